@@ -1,0 +1,118 @@
+"""Plain data exchanged along the one-way data flow of a step.
+
+SUMO state -> TrafficSnapshot -> (planner) PlanResult/Trajectory -> controllers -> Command
+-> bicycle model -> EgoState -> SUMO.
+
+Frame: the road's (SUMO's network) frame. x along the road (+x is the ego's direction),
+y = 0 the line between the two lanes, ego lane centre y = -w/2, left lane centre y = +w/2.
+Units: m, s, m/s, rad. Nothing here knows about SUMO.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(slots=True)
+class EgoState:
+    """Ego state at the CoG. x, y, psi are inertial (road frame); vx, vy are in the vehicle frame."""
+
+    x: float          # m, CoG
+    y: float          # m, CoG
+    psi: float        # rad, yaw, 0 = +x, counter-clockwise positive
+    vx: float         # m/s, longitudinal speed (vehicle frame)
+    vy: float         # m/s, lateral speed (vehicle frame)
+    yaw_rate: float   # rad/s
+
+
+@dataclass(frozen=True, slots=True)
+class RoadGeometry:
+    layout: str            # "two_way" | "one_way"
+    length: float          # m
+    lane_width: float      # m
+    speed_limit: float     # m/s
+
+    @property
+    def ego_lane_y(self) -> float:
+        return -0.5 * self.lane_width
+
+    @property
+    def left_lane_y(self) -> float:
+        return 0.5 * self.lane_width
+
+
+@dataclass(frozen=True, slots=True)
+class TrafficSnapshot:
+    """The surrounding vehicles at one instant (the ego excluded), as parallel arrays.
+
+    x, y: centre of the footprint (not SUMO's front bumper); vx: velocity along +x (negative for
+    oncoming traffic); psi: heading (rad, 0 = +x); length, width: footprint (m).
+    """
+
+    t: float
+    ids: tuple[str, ...]
+    x: np.ndarray
+    y: np.ndarray
+    vx: np.ndarray
+    psi: np.ndarray
+    length: np.ndarray
+    width: np.ndarray
+
+    @staticmethod
+    def empty(t: float = 0.0) -> "TrafficSnapshot":
+        z = np.zeros(0)
+        return TrafficSnapshot(t, (), z, z, z, z, z, z)
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+
+@dataclass(slots=True)
+class Trajectory:
+    """A reference trajectory on absolute simulation time (strictly increasing t)."""
+
+    t: np.ndarray      # s
+    x: np.ndarray      # m
+    y: np.ndarray      # m
+    vx: np.ndarray     # m/s, inertial dX/dt
+    vy: np.ndarray     # m/s, inertial dY/dt
+    ax: np.ndarray     # m/s^2
+
+    def at(self, t: float) -> tuple[float, float, float, float]:
+        """(x, y, vx, vy) interpolated at time t (held at the ends)."""
+        return (
+            float(np.interp(t, self.t, self.x)),
+            float(np.interp(t, self.t, self.y)),
+            float(np.interp(t, self.t, self.vx)),
+            float(np.interp(t, self.t, self.vy)),
+        )
+
+    @property
+    def t_end(self) -> float:
+        return float(self.t[-1])
+
+
+@dataclass(slots=True)
+class PlanResult:
+    """One planner call: a row of plans.csv, and the trajectory if one was accepted."""
+
+    t: float
+    status: str              # e.g. "solved", "infeasible", "skipped", "fallback_keep", "error"
+    accepted: bool
+    solve_ms: float
+    iterations: int
+    reason: str = ""
+    trajectory: Trajectory | None = None
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass(slots=True)
+class Command:
+    """What the driving stack asks of the vehicle at one step, plus what it logs."""
+
+    accel: float         # m/s^2, longitudinal acceleration command (Acc of report eq. 13)
+    steer: float         # rad, front wheel steering angle delta
+    mode: str            # "cruise" | "follow" | "overtake"
+    y_ref: float         # m, lateral reference at this step
+    gamma_ref: float     # rad, course-angle reference
