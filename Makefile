@@ -1,0 +1,30 @@
+# Everything needs only python3 on the machine: the first target run makes the venv.
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-stamp
+
+.PHONY: setup demo test test-fast bench clean
+
+$(STAMP): pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+## demo: the main job end to end on a bundled scenario (report §5.2), with plots
+demo: $(STAMP)
+	$(BIN)/cosim run scenarios/seed_multiple_reoptimisation.yaml --out runs/demo --plot --force
+
+## test: the whole test suite
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+## bench: every benchmark; rewrites bench/RESULTS.md
+bench: $(STAMP)
+	$(BIN)/python bench/run_all.py
+
+clean:
+	rm -rf $(VENV) runs .pytest_cache

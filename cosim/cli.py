@@ -1,0 +1,128 @@
+"""The `cosim` command (contract "The command cosim").
+
+Exit status: 0 the command did its job (whatever the runs' outcomes), 2 invalid input or usage
+(the message names the file and field, no traceback), 1 an unexpected failure.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import traceback
+from pathlib import Path
+
+from .errors import InputError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):   # usage errors: exit 2, one line, no traceback
+        self.print_usage(sys.stderr)
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="cosim", description="Autonomous-overtaking co-simulation with SUMO.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    r = sub.add_parser("run", help="one closed-loop run of a scenario file")
+    r.add_argument("scenario", type=Path)
+    r.add_argument("--out", type=Path, default=None, help="output directory (default runs/<name>)")
+    r.add_argument("--plot", action="store_true", help="write PNG figures of the run")
+    r.add_argument("--driver", choices=["planner", "sumo"], default=None,
+                   help="override ego.driver")
+    r.add_argument("--force", action="store_true", help="write into a non-empty output directory")
+
+    b = sub.add_parser("batch", help="many randomised runs of a scenario family")
+    b.add_argument("batch", type=Path)
+    b.add_argument("--out", type=Path, default=None, help="output directory (default runs/<batch name>)")
+    b.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
+    b.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
+    b.add_argument("--resume", action="store_true", help="skip runs already in the output directory")
+    b.add_argument("--force", action="store_true", help="start over in a non-empty output directory")
+    b.add_argument("--run-timeout", type=float, default=600.0, help="seconds before a run is killed")
+
+    rep = sub.add_parser("report", help="summary tables of a batch directory")
+    rep.add_argument("dir", type=Path)
+    rep.add_argument("--by", action="append", default=None, metavar="PATH",
+                     help="group by this varied path (repeatable)")
+    rep.add_argument("--format", choices=["markdown", "csv", "latex"], default="markdown")
+    rep.add_argument("--plot", action="store_true", help="write PNG plots into DIR/plots")
+
+    v = sub.add_parser("validate", help="check scenario and batch files, print every problem")
+    v.add_argument("files", type=Path, nargs="+")
+    return p
+
+
+def _print_summary(summary: dict, out: Path) -> None:
+    keys = ["outcome", "overtakes", "collisions", "sumo_collisions", "min_gap_m", "min_ttc_s",
+            "time_in_left_lane_s", "max_abs_steer_rad", "max_abs_accel_mps2",
+            "rms_tracking_error_m", "plans", "plan_failures", "plan_ms_median", "sim_time_s",
+            "wall_time_s"]
+    print(f"scenario {summary.get('scenario')}: {summary.get('outcome')}")
+    for k in keys[1:]:
+        print(f"  {k:24s} {summary.get(k)}")
+    if summary.get("error"):
+        print(f"  error: {summary['error']}")
+    print(f"  files in {out}")
+
+
+def cmd_run(args) -> int:
+    from .outputs import prepare_out_dir
+    from .runner import run_scenario
+    from .scenario import load_scenario
+
+    scn = load_scenario(args.scenario)
+    out = args.out or Path("runs") / scn.name
+    prepare_out_dir(out, args.force)
+    summary = run_scenario(scn, out, plot=args.plot, driver=args.driver)
+    _print_summary(summary, out)
+    return 0
+
+
+def cmd_validate(args) -> int:
+    from .validate import validate_file
+
+    problems: list[str] = []
+    for f in args.files:
+        found = validate_file(f)
+        problems += found
+        if not found:
+            print(f"{f}: ok")
+    for msg in problems:
+        print(msg, file=sys.stderr)
+    return 2 if problems else 0
+
+
+def cmd_batch(args) -> int:
+    from .batch import batch_command
+
+    return batch_command(args)
+
+
+def cmd_report(args) -> int:
+    from .report import report_command
+
+    return report_command(args)
+
+
+COMMANDS = {"run": cmd_run, "validate": cmd_validate, "batch": cmd_batch, "report": cmd_report}
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return COMMANDS[args.command](args)
+    except InputError as e:
+        for msg in e.problems:
+            print(msg, file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except Exception:   # noqa: BLE001
+        traceback.print_exc()
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

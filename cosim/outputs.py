@@ -1,0 +1,59 @@
+"""Run files (contract "Run files"), each written atomically: a temp file in the same
+directory, then os.replace, so a crash never leaves a half-written file."""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+
+from .errors import InputError
+
+
+def prepare_out_dir(out: Path, force: bool) -> Path:
+    """Create `out`, refusing a non-empty one unless `force` (contract: never overwrite)."""
+    if out.exists():
+        if not out.is_dir():
+            raise InputError(f"{out}: output path exists and is not a directory")
+        if any(out.iterdir()) and not force:
+            raise InputError(f"{out}: output directory is not empty (use --force to overwrite)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise InputError(f"{out}: output directory is not writable ({e.strerror})") from None
+    return out
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def write_json(path: Path, obj) -> None:
+    atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False, allow_nan=False) + "\n")
+
+
+def write_csv(path: Path, df: pd.DataFrame) -> None:
+    # repr-exact floats: the same run gives the same file byte for byte
+    atomic_write_text(path, df.to_csv(index=False, float_format=None, lineterminator="\n"))

@@ -1,0 +1,141 @@
+"""The project's own safety referee, every step, on oriented rectangles.
+
+It counts collisions (overlap episodes per vehicle), the minimum footprint gap, the minimum time
+to collision with vehicles the ego closes on in a shared lane (oncoming included), time with any
+part of the ego in the left lane, off-road, and overtakes. SUMO's own collision reports are
+tallied beside it as a second opinion (sumo_collisions).
+
+Definitions (contract summary keys):
+- shared lane: the lateral extents of the two footprints touch a common lane ([-w, 0] ego lane,
+  [0, w] left lane); TTC = bumper gap / closing speed along x, for closing speed > 0.
+- overtake: a vehicle that was ahead of the ego in the ego lane and is later wholly behind the
+  ego's rear bumper while the ego is wholly back in its own lane.
+"""
+from __future__ import annotations
+
+import math
+
+from ego.types import EgoState, TrafficSnapshot
+
+from . import geometry
+
+
+class Referee:
+    def __init__(self, lane_width: float, ego_length: float, ego_width: float, dt: float):
+        self.w = lane_width
+        self.L = ego_length
+        self.W = ego_width
+        self.dt = dt
+        self.collisions = 0
+        self.sumo_collisions = 0
+        self.min_gap = math.inf
+        self.min_ttc = math.inf
+        self.time_in_left = 0.0
+        self.off_road = False
+        self.overtakes = 0
+        self.first_collision_t: float | None = None
+        self.first_off_road_t: float | None = None
+        self.collided_with: list[str] = []
+        self._touching: set[str] = set()        # vehicles overlapping the ego at the last step
+        self._sumo_touching: set[str] = set()
+        self._ahead: set[str] = set()           # were ahead of the ego in the ego lane
+        self._overtaken: set[str] = set()
+
+    def update(self, t: float, ego: EgoState, traffic: TrafficSnapshot,
+               sumo_hits: list[tuple[str, str]]) -> None:
+        w, L, W = self.w, self.L, self.W
+        ex, ey, epsi = ego.x, ego.y, ego.psi
+        c, s = math.cos(epsi), math.sin(epsi)
+        evx = ego.vx * c - ego.vy * s                       # inertial, report §1.2
+        hx, hy = geometry.half_extents(epsi, L, W)
+        e_lo, e_hi = ey - hy, ey + hy                      # lateral extent of the ego
+        in_left = e_hi > 0.0
+        if in_left:
+            self.time_in_left += self.dt
+        if (e_lo < -w or e_hi > w) and not self.off_road:
+            self.off_road = True
+            self.first_off_road_t = t
+        wholly_in_lane = e_hi <= 0.0 and e_lo >= -w
+        e_rear = ex - hx
+        e_ego_lane, e_left_lane = e_lo < 0.0, e_hi > 0.0
+        ego_rect = (ex, ey, epsi, L, W)
+
+        touching = set()
+        xs, ys, vxs, psis, ls, ws = (traffic.x, traffic.y, traffic.vx, traffic.psi,
+                                     traffic.length, traffic.width)
+        for i, vid in enumerate(traffic.ids):
+            x, y, psi, Lj, Wj = float(xs[i]), float(ys[i]), float(psis[i]), float(ls[i]), float(ws[i])
+            vx = float(vxs[i])
+            jhx, jhy = geometry.half_extents(psi, Lj, Wj)
+            dx = abs(x - ex) - hx - jhx
+            dy = abs(y - ey) - hy - jhy
+            # the box distance is a lower bound of the true one: skip exact work when it cannot matter
+            box = math.hypot(max(dx, 0.0), max(dy, 0.0))
+            if box < self.min_gap or (dx < 0 and dy < 0):
+                rect = (x, y, psi, Lj, Wj)
+                if dx < 0 and dy < 0 and geometry.overlap(ego_rect, rect):
+                    touching.add(vid)
+                    self.min_gap = 0.0
+                elif box < self.min_gap:
+                    self.min_gap = min(self.min_gap, geometry.distance(ego_rect, rect))
+            # TTC in a shared lane
+            j_lo, j_hi = y - jhy, y + jhy
+            shared = (e_ego_lane and j_lo < 0.0 and j_hi > -w) or (e_left_lane and j_hi > 0.0 and j_lo < w)
+            if shared and dx > 0.0:
+                closing = (evx - vx) if x > ex else (vx - evx)
+                if closing > 0.0:
+                    ttc = dx / closing
+                    if ttc < self.min_ttc:
+                        self.min_ttc = ttc
+            # overtakes
+            if vx > 0.0:
+                if vid not in self._overtaken and -w < y < 0.0 and x - jhx > ex - hx and x > ex:
+                    self._ahead.add(vid)
+                elif vid in self._ahead and wholly_in_lane and x + jhx < e_rear:
+                    self._ahead.discard(vid)
+                    self._overtaken.add(vid)
+                    self.overtakes += 1
+
+        new = touching - self._touching
+        if new:
+            self.collisions += len(new)
+            self.collided_with.extend(sorted(new))
+            if self.first_collision_t is None:
+                self.first_collision_t = t
+        self._touching = touching
+
+        sumo_now = {other for other, _kind in sumo_hits}
+        fresh = sumo_now - self._sumo_touching
+        if fresh:
+            self.sumo_collisions += len(fresh)
+            if self.first_collision_t is None:
+                self.first_collision_t = t
+        self._sumo_touching = sumo_now
+
+    @property
+    def terminal_time(self) -> float | None:
+        """When the run became decided (first collision or off-road), else None."""
+        times = [x for x in (self.first_collision_t, self.first_off_road_t) if x is not None]
+        return min(times) if times else None
+
+    def outcome(self) -> str:
+        if self.collisions or self.sumo_collisions:
+            return "collision"
+        if self.off_road:
+            return "off_road"
+        if self.overtakes > 0:
+            return "overtake"
+        if self.time_in_left > 0:
+            return "aborted"
+        return "no_overtake"
+
+    def summary(self) -> dict:
+        return {
+            "outcome": self.outcome(),
+            "overtakes": self.overtakes,
+            "collisions": self.collisions,
+            "sumo_collisions": self.sumo_collisions,
+            "min_gap_m": None if math.isinf(self.min_gap) else round(self.min_gap, 6),
+            "min_ttc_s": None if math.isinf(self.min_ttc) else round(self.min_ttc, 6),
+            "time_in_left_lane_s": round(self.time_in_left, 6),
+        }

@@ -1,0 +1,173 @@
+"""One closed-loop run of a scenario: network, SUMO, traffic, ego stack, loop, summary, files."""
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ego.controllers import ControlConfig
+from ego.driver import EgoDriver
+from ego.types import EgoState, RoadGeometry
+from ego.vehicle import VehicleParams, vehicle_params
+from sumo_net import RoadSpec, build_network
+
+from . import outputs
+from .loop import TRACE_COLUMNS, ClosedLoop, RunRecord
+from .referee import Referee
+from .scenario import Scenario, control_settings
+from .sumo_sim import SumoSim
+from .traffic import SpeedScript, initial_spawns
+
+SUMMARY_KEYS = ["scenario", "outcome", "overtakes", "collisions", "sumo_collisions", "min_gap_m",
+                "min_ttc_s", "time_in_left_lane_s", "max_abs_steer_rad", "max_abs_accel_mps2",
+                "max_abs_lat_accel_mps2", "rms_tracking_error_m", "plans", "plan_failures",
+                "plan_ms_median", "plan_ms_max", "sim_time_s", "wall_time_s", "seed"]
+
+
+def road_geometry(s: Scenario) -> RoadGeometry:
+    r = s.road
+    return RoadGeometry(r.layout, r.length, r.lane_width, r.speed_limit)
+
+
+def make_planner(s: Scenario, params: VehicleParams):
+    from ego.planner.config import PlannerConfig
+    from ego.planner.planner import OvertakePlanner
+
+    cfg = PlannerConfig(**s.planner.settings())
+    return OvertakePlanner(cfg, road_geometry(s), params.length, params.width, s.ego.set_speed), cfg
+
+
+def _round(x: float | None, nd: int = 6):
+    if x is None or not math.isfinite(x):
+        return None
+    return round(float(x), nd)
+
+
+class Run:
+    """A prepared run; `execute()` runs it and returns (summary, record, plans)."""
+
+    def __init__(self, s: Scenario, driver: str | None = None):
+        self.s = s
+        self.driver_kind = driver or s.ego.driver
+        self.params = vehicle_params(s.ego.vehicle, **s.ego.overrides())
+
+    def execute(self):
+        s, p = self.s, self.params
+        wall0 = time.perf_counter()
+        dt = s.simulation.step
+        net = build_network(RoadSpec(s.road.layout, s.road.length, s.road.lane_width,
+                                     s.road.speed_limit))
+        control = ControlConfig(**control_settings(s.control))
+        planner, replan = None, None
+        if self.driver_kind == "planner" and s.planner.enabled:
+            planner, cfg = make_planner(s, p)
+            replan = cfg.replan_period
+        driver = EgoDriver(p, road_geometry(s), control, s.ego.set_speed, dt,
+                           planner=planner, replan_period=replan)
+        state = EgoState(x=s.ego.x, y=-0.5 * s.road.lane_width, psi=0.0, vx=s.ego.speed,
+                         vy=0.0, yaw_rate=0.0)
+        referee = Referee(s.road.lane_width, p.length, p.width, dt)
+        sim = SumoSim(str(net), s.road.layout, s.road.length, dt, s.simulation.seed,
+                      s.road.speed_limit)
+        record: RunRecord
+        with sim:
+            scripts = {}
+            constant = {v.id for v in s.traffic if v.driver == "constant"}
+            for sp in initial_spawns(s, p.length):
+                sim.add_vehicle(sp.id, sp.lane, sp.x, sp.speed, sp.length, sp.width, sp.driver,
+                                sp.depart, sp.lane_changes)
+            for v in s.traffic:
+                if v.speed_changes:
+                    setter = sim.set_speed if v.id in constant else sim.set_desired_speed
+                    scripts[v.id] = (SpeedScript(v.speed, v.speed_changes), setter)
+            sim.add_ego(state.x, state.y, state.psi, state.vx, p.length, p.width,
+                        s.ego.sensor_range)
+            sim.step()   # insertion step: SUMO places every t = 0 vehicle; our t = 0 starts here
+            loop = ClosedLoop(sim, driver, p, referee, s.road.lane_width, s.road.length, dt,
+                              s.steps, scripts, s.simulation.stop_after_collision_s)
+            record = loop.run(state)
+        wall = time.perf_counter() - wall0
+        return self._summary(record, driver, referee, wall), record, driver.plans
+
+    def _summary(self, rec: RunRecord, driver: EgoDriver, ref: Referee, wall: float) -> dict:
+        s = self.s
+        tr = rec.trace
+        col = {c: i for i, c in enumerate(TRACE_COLUMNS)}
+        plans = driver.plans
+        ms = [pl.solve_ms for pl in plans]
+        summary = {"scenario": s.name}
+        summary.update(ref.summary())
+        summary.update({
+            "max_abs_steer_rad": _round(np.max(np.abs(tr[:, col["steer_cmd"]])) if len(tr) else 0.0),
+            "max_abs_accel_mps2": _round(np.max(np.abs(tr[:, col["accel_cmd"]])) if len(tr) else 0.0),
+            "max_abs_lat_accel_mps2": _round(rec.lat_accel_peak),
+            "rms_tracking_error_m": _round(math.sqrt(rec.tracking_sq_sum / rec.tracking_n))
+            if rec.tracking_n else None,
+            "plans": len(plans),
+            "plan_failures": sum(1 for pl in plans if not pl.accepted),
+            "plan_ms_median": _round(float(np.median(ms)), 3) if ms else None,
+            "plan_ms_max": _round(float(np.max(ms)), 3) if ms else None,
+            "sim_time_s": _round(float(tr[-1, 0]) if len(tr) else 0.0),
+            "wall_time_s": round(wall, 4),
+            "seed": s.simulation.seed,
+            "driver": self.driver_kind,
+            "end_reason": rec.end_reason,
+            "error": rec.error,
+        })
+        if rec.error:
+            summary["outcome"] = "error"
+        return summary
+
+
+def trace_frame(rec: RunRecord) -> pd.DataFrame:
+    df = pd.DataFrame(rec.trace, columns=TRACE_COLUMNS)
+    df["mode"] = rec.modes
+    return df
+
+
+def plans_frame(plans) -> pd.DataFrame:
+    return pd.DataFrame(
+        [(p.t, p.status, p.accepted, p.solve_ms, p.iterations, p.reason) for p in plans],
+        columns=["t", "status", "accepted", "solve_ms", "iterations", "reason"])
+
+
+def traffic_frame(rec: RunRecord) -> pd.DataFrame:
+    return pd.DataFrame(rec.traffic_rows, columns=["t", "id", "x", "y", "speed", "lane", "sumo_lane"])
+
+
+def write_run_files(out: Path, summary: dict, rec: RunRecord, plans) -> None:
+    outputs.write_csv(out / "trace.csv", trace_frame(rec))
+    outputs.write_csv(out / "plans.csv", plans_frame(plans))
+    outputs.write_csv(out / "traffic.csv", traffic_frame(rec))
+    outputs.write_json(out / "summary.json", summary)   # last: its presence marks a complete run
+
+
+def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = False,
+                 driver: str | None = None) -> dict:
+    """One closed-loop run; returns the summary (contract summary.json keys and a few more).
+
+    A failure inside the run (SUMO, solver, numerics) gives outcome "error" with its message,
+    never an exception; invalid input raises InputError before SUMO starts.
+    """
+    run = Run(scenario, driver)
+    try:
+        summary, rec, plans = run.execute()
+    except Exception as e:   # noqa: BLE001 - a run that fails is a result, not a crash
+        summary = {k: None for k in SUMMARY_KEYS}
+        summary.update({"scenario": scenario.name, "outcome": "error", "seed": scenario.simulation.seed,
+                        "driver": run.driver_kind, "end_reason": "error",
+                        "error": f"{type(e).__name__}: {e}"})
+        if out_dir is not None:
+            outputs.write_json(Path(out_dir) / "summary.json", summary)
+        return summary
+    if out_dir is not None:
+        out = Path(out_dir)
+        write_run_files(out, summary, rec, plans)
+        if plot:
+            from .plots import plot_run
+
+            plot_run(out, scenario, trace_frame(rec), plans, traffic_frame(rec))
+    return summary

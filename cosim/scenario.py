@@ -1,0 +1,376 @@
+"""Scenario files (contract "Scenario file"): loading, validation, one message per problem.
+
+Everything a run needs is checked here, before SUMO starts: unknown keys, missing keys, wrong
+types, non-finite or non-physical numbers, vehicles off the road or overlapping at t = 0, a
+duration that is not a multiple of the step, unknown vehicle presets and solvers.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+import dataclasses
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator
+
+from .errors import InputError
+
+MAX_FILE_BYTES = 2_000_000   # a scenario or batch file larger than this is refused
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=False)
+
+
+Pos = Annotated[float, Field(gt=0)]
+NonNeg = Annotated[float, Field(ge=0)]
+
+
+class Road(_Strict):
+    layout: Literal["two_way", "one_way"] = "two_way"
+    length: Annotated[float, Field(gt=0, le=100_000)] = 5000.0      # m
+    lane_width: Annotated[float, Field(ge=2.0, le=6.0)] = 3.5       # m
+    speed_limit: Annotated[float, Field(gt=0, le=70)] = 25.0        # m/s
+
+
+class Simulation(_Strict):
+    duration: Annotated[float, Field(gt=0, le=86_400)]              # s
+    step: Annotated[float, Field(gt=0, le=1.0)] = 0.05              # s
+    seed: Annotated[int, Field(ge=0, lt=2**31)] = 1
+    stop_after_collision_s: NonNeg = 1.0   # s: keep running this long after a collision, then stop
+
+
+class Ego(_Strict):
+    x: float                                                        # m, CoG
+    speed: NonNeg                                                   # m/s
+    set_speed: Pos                                                  # m/s
+    vehicle: str = "volvo_s60"
+    driver: Literal["planner", "sumo"] = "planner"
+    sensor_range: Annotated[float, Field(gt=0, le=5000)] = 1000.0   # m, radius of the context subscription
+    # preset overrides
+    length: Pos | None = None
+    width: Pos | None = None
+    mass: Pos | None = None
+    yaw_inertia: Pos | None = None
+    lf: Pos | None = None
+    lr: Pos | None = None
+    cf: Pos | None = None
+    cr: Pos | None = None
+
+    def overrides(self) -> dict[str, float]:
+        keys = ("length", "width", "mass", "yaw_inertia", "lf", "lr", "cf", "cr")
+        return {k: getattr(self, k) for k in keys if getattr(self, k) is not None}
+
+
+class Planner(_Strict):
+    """Planner settings; any field left out takes the planner's own default."""
+
+    enabled: bool = True                 # false: never plan (cruise / ACC only, lane keeping)
+    horizon: Pos | None = None
+    replan_period: Pos | None = None     # null = optimise once at t = 0
+    solver: str | None = None
+    ds: Pos | None = None
+    v_max: Pos | None = None
+    eps_speed: Pos | None = None
+    ax_min: Annotated[float, Field(lt=0)] | None = None
+    ax_max: Pos | None = None
+    vy_max: Pos | None = None
+    ay_max: Pos | None = None
+    heading_max_deg: Annotated[float, Field(gt=0, lt=45)] | None = None
+    m_lat: NonNeg | None = None
+    m_road: NonNeg | None = None
+    m_lon: NonNeg | None = None
+    tau_f: NonNeg | None = None
+    tau_r: NonNeg | None = None
+    tau_fl: NonNeg | None = None
+    tau_rl: NonNeg | None = None
+    w_y: NonNeg | None = None
+    w_dy: NonNeg | None = None
+    w_ddy: NonNeg | None = None
+    w_v: NonNeg | None = None
+    w_dv: NonNeg | None = None
+    w_ddv: NonNeg | None = None
+    min_speed_advantage: NonNeg | None = None
+    detection_range: Pos | None = None
+
+    @field_validator("solver")
+    @classmethod
+    def _known_solver(cls, v: str | None) -> str | None:
+        if v is None:
+            return v
+        import qpsolvers
+
+        known = sorted(set(qpsolvers.available_solvers) | {"osqp"})
+        if v not in known:
+            raise ValueError(f"unknown solver {v!r}; installed: {', '.join(known)}")
+        return v
+
+    def settings(self) -> dict[str, Any]:
+        """The planner-config fields the user set (an explicit null replan_period included)."""
+        return {k: getattr(self, k) for k in self.model_fields_set if k != "enabled"}
+
+
+def _control_model() -> type[BaseModel]:
+    """The `control:` block mirrors ego.controllers.ControlConfig, every field optional."""
+    from ego.controllers import ControlConfig
+
+    fields = {f.name: (float | None, None) for f in dataclasses.fields(ControlConfig)}
+    return create_model("Control", __base__=_Strict, **fields)
+
+
+Control = _control_model()
+
+
+def control_settings(block: BaseModel) -> dict[str, Any]:
+    """The fields of a `control:` block the user set."""
+    return {k: getattr(block, k) for k in block.model_fields_set}
+
+
+class SpeedChange(_Strict):
+    at: NonNeg          # s
+    speed: NonNeg       # m/s
+    accel: Pos = 3.0    # m/s^2, magnitude limit of the change
+
+
+class Vehicle(_Strict):
+    id: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.\-]+$")]
+    lane: Literal["ego", "left"]
+    x: float                              # m, footprint centre
+    speed: Annotated[float, Field(ge=0, le=70)]    # m/s
+    length: Annotated[float, Field(gt=0, le=30)] = 4.6   # m
+    width: Annotated[float, Field(gt=0, le=3.5)] = 1.8   # m
+    driver: Literal["constant", "sumo"] = "constant"
+    lane_changes: bool = True       # sumo driver: false keeps it in its lane (car following only)
+    speed_changes: list[SpeedChange] = []
+
+    @field_validator("id")
+    @classmethod
+    def _not_ego(cls, v: str) -> str:
+        if v == "ego" or v.startswith("flow."):
+            raise ValueError(f"{v!r} is reserved")
+        return v
+
+
+class SpeedDist(_Strict):
+    mean: Annotated[float, Field(ge=0, le=70)]
+    std: NonNeg = 0.0
+
+
+class Flow(_Strict):
+    id: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.\-]+$")]
+    lane: Literal["ego", "left"]
+    rate: Annotated[float, Field(ge=0, le=3600)]   # vehicles per hour
+    speed: SpeedDist | Annotated[float, Field(ge=0, le=70)]
+    begin: NonNeg = 0.0
+    end: NonNeg | None = None       # s; default: the run's duration
+    driver: Literal["constant", "sumo"] = "sumo"
+    length: Annotated[float, Field(gt=0, le=30)] = 4.6
+    width: Annotated[float, Field(gt=0, le=3.5)] = 1.8
+    prefill: bool = True            # at t = 0 the stream already fills the road at its density
+
+    @property
+    def speed_mean(self) -> float:
+        return self.speed.mean if isinstance(self.speed, SpeedDist) else float(self.speed)
+
+    @property
+    def speed_std(self) -> float:
+        return self.speed.std if isinstance(self.speed, SpeedDist) else 0.0
+
+
+class Scenario(_Strict):
+    name: Annotated[str, Field(min_length=1, max_length=200)]
+    description: str = ""
+    road: Road = Road()
+    simulation: Simulation
+    ego: Ego
+    planner: Planner = Planner()
+    control: Control = Control()  # type: ignore[valid-type]
+    traffic: list[Vehicle] = []
+    flows: list[Flow] = []
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.simulation.duration / self.simulation.step))
+
+
+# --------------------------------------------------------------------------------------------
+# Loading
+
+def _loc(loc: tuple) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif part in ("function-after", "function-before") or "[" in str(part):
+            continue
+        else:
+            out += ("." if out else "") + str(part)
+    return out or "(top level)"
+
+
+def _describe(err: dict) -> str:
+    kind, ctx, got = err["type"], err.get("ctx") or {}, err.get("input")
+    if kind == "missing":
+        return "required field is missing"
+    if kind == "extra_forbidden":
+        return "unknown key"
+    if kind in ("greater_than_equal", "greater_than", "less_than", "less_than_equal"):
+        op = {"greater_than_equal": ">=", "greater_than": ">", "less_than": "<",
+              "less_than_equal": "<="}[kind]
+        bound = next(iter(ctx.values()))
+        return f"must be {op} {bound} (got {got!r})"
+    if kind == "finite_number":
+        return f"must be a finite number (got {got!r})"
+    if kind in ("float_type", "float_parsing", "int_type", "int_parsing", "int_from_float"):
+        want = "an integer" if kind.startswith("int") else "a number"
+        return f"must be {want} (got {got!r})"
+    if kind == "literal_error":
+        return f"must be one of {ctx.get('expected')} (got {got!r})"
+    if kind in ("string_type",):
+        return f"must be a string (got {got!r})"
+    if kind in ("list_type",):
+        return f"must be a list (got {type(got).__name__})"
+    if kind in ("model_type", "dict_type", "model_attributes_type"):
+        return f"must be a mapping (got {type(got).__name__})"
+    if kind == "string_pattern_mismatch":
+        return f"may contain only letters, digits, '_', '.', '-' (got {got!r})"
+    if kind == "bool_type" or kind == "bool_parsing":
+        return f"must be true or false (got {got!r})"
+    if kind == "value_error":
+        return str(ctx.get("error", err["msg"]))
+    return err["msg"].lower() + (f" (got {got!r})" if got is not None and not isinstance(got, dict) else "")
+
+
+def _pydantic_problems(source: str, exc: ValidationError) -> list[str]:
+    seen, out = set(), []
+    for err in exc.errors():
+        loc = err["loc"]
+        # a union (e.g. flow speed: number or {mean, std}) reports each branch; keep the first
+        key = tuple(p for p in loc if not (isinstance(p, str) and ("[" in p or p in ("float", "SpeedDist"))))
+        if key in seen:
+            continue
+        seen.add(key)
+        out.append(f"{source}: {_loc(key)}: {_describe(err)}")
+    return out
+
+
+def read_yaml(path: str | Path) -> Any:
+    """Read a YAML file safely (no object construction from tags), UTF-8 only, size-limited."""
+    p = Path(path)
+    if not p.exists():
+        raise InputError(f"{p}: file not found")
+    if p.is_dir():
+        raise InputError(f"{p}: is a directory, not a file")
+    size = p.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise InputError(f"{p}: file too large ({size} bytes > {MAX_FILE_BYTES})")
+    try:
+        text = p.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise InputError(f"{p}: not UTF-8 text (byte {e.start})") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+        raise InputError(f"{p}: invalid YAML: {where}{problem}") from None
+
+
+def load_scenario_dict(path: str | Path) -> dict:
+    data = read_yaml(path)
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: (top level): must be a mapping of scenario fields "
+                         f"(got {type(data).__name__})")
+    return data
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    return parse_scenario(load_scenario_dict(path), str(path))
+
+
+def parse_scenario(data: dict, source: str) -> Scenario:
+    """Validate a scenario dict; raise InputError listing every problem."""
+    if not isinstance(data, dict):
+        raise InputError(f"{source}: (top level): must be a mapping (got {type(data).__name__})")
+    try:
+        scn = Scenario.model_validate(data)
+    except ValidationError as e:
+        raise InputError(_pydantic_problems(source, e)) from None
+    problems = [f"{source}: {field}: {msg}" for field, msg in semantic_problems(scn)]
+    if problems:
+        raise InputError(problems)
+    return scn
+
+
+# --------------------------------------------------------------------------------------------
+# Checks across fields
+
+def semantic_problems(s: Scenario) -> list[tuple[str, str]]:
+    out: list[tuple[str, str]] = []
+    sim, road = s.simulation, s.road
+    n = sim.duration / sim.step
+    if abs(n - round(n)) > 1e-6 * max(1.0, n):
+        out.append(("simulation.duration", f"must be a multiple of simulation.step "
+                    f"({sim.step:g} s); got {sim.duration:g} s"))
+
+    from ego.vehicle import PRESETS, vehicle_params
+
+    params = None
+    if s.ego.vehicle not in PRESETS:
+        out.append(("ego.vehicle", f"unknown vehicle preset {s.ego.vehicle!r}; known: "
+                    f"{', '.join(sorted(PRESETS))}"))
+    else:
+        params = vehicle_params(s.ego.vehicle, **s.ego.overrides())
+        if params.width > road.lane_width:
+            out.append(("ego.width", f"the ego ({params.width:g} m) is wider than a lane "
+                        f"({road.lane_width:g} m)"))
+
+    if s.control.model_fields_set:
+        from ego.controllers import ControlConfig
+
+        try:
+            ControlConfig(**control_settings(s.control))
+        except (TypeError, ValueError) as e:
+            out.append(("control", str(e)))
+
+    # Footprints at t = 0 along x, per lane: (field, id, lane, x_lo, x_hi)
+    spans: list[tuple[str, str, str, float, float]] = []
+    if params is not None:
+        spans.append(("ego.x", "ego", "ego", s.ego.x - params.length / 2, s.ego.x + params.length / 2))
+    ids: dict[str, str] = {}
+    for i, v in enumerate(s.traffic):
+        if v.id in ids:
+            out.append((f"traffic[{i}].id", f"duplicate id {v.id!r} (also {ids[v.id]})"))
+        ids.setdefault(v.id, f"traffic[{i}]")
+        if v.width > road.lane_width:
+            out.append((f"traffic[{i}].width", f"wider than a lane ({v.width:g} m > {road.lane_width:g} m)"))
+        spans.append((f"traffic[{i}].x", v.id, v.lane, v.x - v.length / 2, v.x + v.length / 2))
+        last = -1.0
+        for j, ch in enumerate(v.speed_changes):
+            if ch.at < last:
+                out.append((f"traffic[{i}].speed_changes[{j}].at", "must not be earlier than the change before it"))
+            last = ch.at
+    for i, f in enumerate(s.flows):
+        if f.id in ids:
+            out.append((f"flows[{i}].id", f"duplicate id {f.id!r} (also {ids[f.id]})"))
+        ids.setdefault(f.id, f"flows[{i}]")
+        end = sim.duration if f.end is None else f.end
+        if end < f.begin:
+            out.append((f"flows[{i}].end", f"must be >= begin ({f.begin:g}); got {end:g}"))
+        if f.width > road.lane_width:
+            out.append((f"flows[{i}].width", f"wider than a lane ({f.width:g} m > {road.lane_width:g} m)"))
+
+    for field, vid, _lane, lo, hi in spans:
+        if lo < 0 or hi > road.length:
+            out.append((field, f"{vid} is off the road: its footprint [{lo:g}, {hi:g}] m is not "
+                        f"within [0, {road.length:g}] m"))
+    for a in range(len(spans)):
+        for b in range(a + 1, len(spans)):
+            fa, ia, la, loa, hia = spans[a]
+            fb, ib, lb, lob, hib = spans[b]
+            if la == lb and loa < hib and lob < hia:
+                out.append((fb, f"{ib} overlaps {ia} at t = 0 (footprints [{lob:g}, {hib:g}] and "
+                            f"[{loa:g}, {hia:g}] m in lane {la})"))
+    return out

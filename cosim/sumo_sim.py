@@ -1,0 +1,227 @@
+"""The one place that talks to libsumo: start/close, vehicles, the ego push, reading states.
+
+One simulation per process (sumo-notes §5: a second libsumo.start silently replaces the first).
+Conventions (sumo-notes §2): the ego is a SUMO vehicle with speed mode 0 and lane-change mode 0,
+pushed every step with setSpeed + moveToXY(keepRoute=2) at its front bumper; surrounding
+vehicles are read through one context subscription around the ego.
+"""
+from __future__ import annotations
+
+import math
+import threading
+
+import libsumo
+import numpy as np
+import traci.constants as tc
+
+from sumo_net import EGO_EDGE, LEFT_EDGE, LEFT_LANE_INDEX
+
+from . import frames
+
+_RUN_LOCK = threading.Lock()   # libsumo is one simulation per process: never two at once
+
+VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LENGTH, tc.VAR_WIDTH]
+_POS, _SPEED, _ANGLE, _LANE, _LEN, _WID = VARS
+
+EGO_ID = "ego"
+
+
+def sumo_version() -> str:
+    return str(libsumo.__version__)
+
+
+class SumoSim:
+    """A running libsumo simulation of one scenario's road."""
+
+    def __init__(self, net_path: str, layout: str, road_length: float, step: float, seed: int,
+                 speed_limit: float, extra_args: list[str] | None = None):
+        self.layout = layout
+        self.road_length = road_length
+        self.step_length = step
+        self.speed_limit = speed_limit
+        self.args = [
+            "sumo", "-n", str(net_path),
+            "--step-length", repr(step),
+            "--seed", str(seed),
+            "--begin", "0",
+            "--no-step-log", "true",
+            "--no-warnings", "true",
+            "--duration-log.disable", "true",
+            # sumo-notes §2.7: report physical overlap, keep both vehicles (never teleport)
+            "--collision.action", "warn",
+            "--collision.mingap-factor", "0",
+            "--time-to-teleport", "-1",
+        ] + list(extra_args or [])
+        self._types: dict[tuple[float, float], str] = {}
+        self._started = False
+
+    # ---- life cycle -------------------------------------------------------------------------
+    def start(self) -> None:
+        if not _RUN_LOCK.acquire(blocking=False):
+            raise RuntimeError("a libsumo simulation is already running in this process")
+        try:
+            libsumo.start(self.args)
+        except Exception:
+            _RUN_LOCK.release()
+            raise
+        self._started = True
+        libsumo.route.add("r_ego_lane", [EGO_EDGE[self.layout]])
+        libsumo.route.add("r_left_lane", [LEFT_EDGE[self.layout]])
+
+    def close(self) -> None:
+        if self._started:
+            self._started = False
+            try:
+                libsumo.close()
+            finally:
+                _RUN_LOCK.release()
+
+    def __enter__(self) -> "SumoSim":
+        self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ---- vehicles ---------------------------------------------------------------------------
+    def _vtype(self, length: float, width: float) -> str:
+        key = (round(length, 4), round(width, 4))
+        tid = self._types.get(key)
+        if tid is None:
+            tid = f"car{len(self._types)}"
+            libsumo.vehicletype.copy("DEFAULT_VEHTYPE", tid)
+            libsumo.vehicletype.setLength(tid, length)
+            libsumo.vehicletype.setWidth(tid, width)
+            libsumo.vehicletype.setMaxSpeed(tid, 70.0)
+            # sumo-notes §4: DEFAULT_VEHTYPE has speedDev 0.1 and sigma 0.5; make them explicit
+            libsumo.vehicletype.setSpeedDeviation(tid, 0.0)
+            libsumo.vehicletype.setImperfection(tid, 0.0)
+            # SUMO refuses a departSpeed above speedFactor * limit; each vehicle's own desired
+            # speed is then set with setSpeedFactor (sumo driver) or setSpeed (constant driver)
+            libsumo.vehicletype.setSpeedFactor(tid, 3.0)
+            self._types[key] = tid
+        return tid
+
+    def lane_pos(self, lane: str, x_front: float) -> float:
+        """Position along the lane of a front bumper at x (the left lane of a two-way road runs -x)."""
+        if lane == "left" and self.layout == "two_way":
+            return self.road_length - x_front
+        return x_front
+
+    def add_vehicle(self, vid: str, lane: str, x_centre: float, speed: float, length: float,
+                    width: float, driver: str, depart: float = 0.0,
+                    lane_changes: bool = True) -> None:
+        """Insert a surrounding vehicle; `x_centre` is its footprint centre (contract frame)."""
+        direction = -1.0 if (lane == "left" and self.layout == "two_way") else 1.0
+        x_front = x_centre + direction * 0.5 * length
+        lane_index = LEFT_LANE_INDEX[self.layout] if lane == "left" else 0
+        route = "r_left_lane" if lane == "left" else "r_ego_lane"
+        libsumo.vehicle.add(vid, route, self._vtype(length, width), depart=repr(depart),
+                            departLane=str(lane_index),
+                            departPos=repr(self.lane_pos(lane, x_front)),
+                            departSpeed=repr(speed))
+        if driver == "constant":
+            # holds its (scripted) speed whatever happens: no safe-speed or accel limits
+            libsumo.vehicle.setSpeedMode(vid, 0)
+            libsumo.vehicle.setLaneChangeMode(vid, 0)
+            libsumo.vehicle.setSpeed(vid, speed)
+        else:
+            # SUMO's own models; desired speed = speedFactor * lane limit = `speed`
+            libsumo.vehicle.setSpeedFactor(vid, max(speed, 0.1) / self.speed_limit)
+            if not lane_changes:
+                libsumo.vehicle.setLaneChangeMode(vid, 0)
+
+    def set_speed(self, vid: str, speed: float) -> None:
+        libsumo.vehicle.setSpeed(vid, speed)
+
+    def set_desired_speed(self, vid: str, speed: float) -> None:
+        libsumo.vehicle.setSpeedFactor(vid, max(speed, 0.1) / self.speed_limit)
+
+    def add_ego(self, x: float, y: float, psi: float, speed: float, length: float, width: float,
+                sensor_range: float) -> None:
+        libsumo.vehicletype.copy("DEFAULT_VEHTYPE", "ego_type")
+        libsumo.vehicletype.setLength("ego_type", length)
+        libsumo.vehicletype.setWidth("ego_type", width)
+        libsumo.vehicletype.setMaxSpeed("ego_type", 70.0)
+        libsumo.vehicletype.setSpeedDeviation("ego_type", 0.0)
+        libsumo.vehicletype.setImperfection("ego_type", 0.0)
+        x_front, _ = frames.centre_to_front(x, y, psi, length)
+        libsumo.vehicle.add(EGO_ID, "r_ego_lane", "ego_type", depart="0", departLane="0",
+                            departPos=repr(x_front), departSpeed=repr(min(speed, 70.0)))
+        libsumo.vehicle.setSpeedMode(EGO_ID, 0)
+        libsumo.vehicle.setLaneChangeMode(EGO_ID, 0)
+        self.ego_length = length
+        self.push_ego(x, y, psi, speed)
+        libsumo.vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, sensor_range, VARS)
+
+    def push_ego(self, x: float, y: float, psi: float, speed: float) -> None:
+        """sumo-notes §2: setSpeed (exact reported speed) then moveToXY at the front bumper."""
+        x_front, y_front = frames.centre_to_front(x, y, psi, self.ego_length)
+        libsumo.vehicle.setSpeed(EGO_ID, speed)
+        libsumo.vehicle.moveToXY(EGO_ID, "", -1, x_front, y_front,
+                                 frames.yaw_to_sumo_angle(psi), 2)
+
+    # ---- stepping and reading ---------------------------------------------------------------
+    def step(self) -> None:
+        libsumo.simulationStep()
+
+    def time(self) -> float:
+        return libsumo.simulation.getTime()
+
+    def ego_present(self) -> bool:
+        return EGO_ID in libsumo.vehicle.getContextSubscriptionResults(EGO_ID)
+
+    def read_context(self) -> dict:
+        """{vehID: {var: value}} of the vehicles within the sensor range, the ego included."""
+        return libsumo.vehicle.getContextSubscriptionResults(EGO_ID)
+
+    def ego_pose_in_sumo(self) -> tuple[float, float, float, float]:
+        """(x_front, y_front, angle_deg, speed) of the ego as SUMO holds it."""
+        x, y = libsumo.vehicle.getPosition(EGO_ID)
+        return x, y, libsumo.vehicle.getAngle(EGO_ID), libsumo.vehicle.getSpeed(EGO_ID)
+
+    def ego_collisions(self) -> list[tuple[str, str]]:
+        """(other vehicle, SUMO collision type) for this step's SUMO collisions involving the ego."""
+        out = []
+        for c in libsumo.simulation.getCollisions():
+            if c.collider == EGO_ID:
+                out.append((c.victim, c.type))
+            elif c.victim == EGO_ID:
+                out.append((c.collider, c.type))
+        return out
+
+    def vehicle_state(self, vid: str) -> tuple[float, float, float, float]:
+        """(x_front, y_front, angle_deg, speed) of any vehicle."""
+        x, y = libsumo.vehicle.getPosition(vid)
+        return x, y, libsumo.vehicle.getAngle(vid), libsumo.vehicle.getSpeed(vid)
+
+    def vehicle_ids(self) -> tuple[str, ...]:
+        return libsumo.vehicle.getIDList()
+
+
+def context_to_arrays(res: dict):
+    """Split a context-subscription result into the ego's record and arrays of the others.
+
+    Returns (ids, x_centre, y_centre, vx, psi, length, width, sumo_lane, speed). Positions are
+    converted from SUMO's front bumper to the footprint centre.
+    """
+    ids, xs, ys, vxs, psis, ls, ws, lanes, speeds = [], [], [], [], [], [], [], [], []
+    for vid, v in res.items():
+        if vid == EGO_ID:
+            continue
+        (xf, yf), angle, length = v[_POS], v[_ANGLE], v[_LEN]
+        psi = frames.sumo_angle_to_yaw(angle)
+        xc, yc = frames.front_to_centre(xf, yf, psi, length)
+        sp = v[_SPEED]
+        ids.append(vid)
+        xs.append(xc)
+        ys.append(yc)
+        vxs.append(sp * math.cos(psi))
+        psis.append(psi)
+        ls.append(length)
+        ws.append(v[_WID])
+        lanes.append(v[_LANE])
+        speeds.append(sp)
+    f = np.array
+    return (tuple(ids), f(xs, float), f(ys, float), f(vxs, float), f(psis, float), f(ls, float),
+            f(ws, float), lanes, speeds)

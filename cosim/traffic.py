@@ -1,0 +1,134 @@
+"""The scenario's surrounding traffic: vehicles at t = 0, flows, and scripted speed changes.
+
+Flows are Poisson streams (rate in vehicles per hour) drawn with the run's seed, so a scenario
+and seed give the same traffic bit for bit. At t = 0 a flow already fills the road at its
+density (prefill): the gaps in space of a Poisson stream at constant speed v are exponential with
+mean v / lambda (lambda = rate / 3600 in 1/s). Later vehicles enter at the road's end where the
+lane begins (x = 0 for +x lanes, x = road.length for the oncoming lane).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .scenario import Flow, Scenario, SpeedChange
+
+MIN_TIME_GAP = 1.0    # s: a flow never inserts a vehicle closer than this behind the one before
+MIN_GAP = 3.0         # m: bumper to bumper, on top of MIN_TIME_GAP
+
+
+@dataclass
+class Spawn:
+    id: str
+    lane: str          # "ego" | "left"
+    x: float           # m, footprint centre at insertion
+    speed: float       # m/s
+    length: float
+    width: float
+    driver: str        # "constant" | "sumo"
+    depart: float      # s
+    lane_changes: bool = True
+
+
+def _flow_rng(seed: int, index: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence(entropy=seed, spawn_key=(1000 + index,)))
+
+
+def _draw_speed(rng: np.random.Generator, f: Flow) -> float:
+    mean, std = f.speed_mean, f.speed_std
+    if std <= 0:
+        return mean
+    lo, hi = max(0.5, mean - 3 * std), mean + 3 * std
+    return float(np.clip(rng.normal(mean, std), lo, hi))
+
+
+def flow_spawns(s: Scenario, index: int, occupied: list[tuple[str, float, float]]) -> list[Spawn]:
+    """Vehicles of flow number `index`: the prefill at t = 0 and the later arrivals.
+
+    `occupied` holds (lane, x_lo, x_hi) footprints already placed at t = 0; a prefill vehicle
+    that would come closer to one of them than its safe gap is left out.
+    """
+    f = s.flows[index]
+    rng = _flow_rng(s.simulation.seed, index)
+    lam = f.rate / 3600.0                                       # 1/s
+    end = s.simulation.duration if f.end is None else min(f.end, s.simulation.duration)
+    toward_minus_x = f.lane == "left" and s.road.layout == "two_way"
+    entry = s.road.length - f.length / 2 if toward_minus_x else f.length / 2
+    sign = -1.0 if toward_minus_x else 1.0                      # direction of travel along x
+    out: list[Spawn] = []
+    if lam <= 0:
+        return out
+    n = 0
+    if f.prefill and f.begin <= 0.0:
+        # vehicles that entered earlier are further downstream: walk from the entry along the
+        # direction of travel with exponential spatial gaps, mean v / lambda
+        pos = entry + sign * _draw_speed(rng, f) / lam * rng.random()
+        while True:
+            v = _draw_speed(rng, f)
+            gap = v / lam * rng.exponential()
+            pos = pos + sign * max(gap, f.length + MIN_GAP + MIN_TIME_GAP * v)
+            x = pos
+            if not (f.length / 2 <= x <= s.road.length - f.length / 2):
+                break
+            lo, hi = x - f.length / 2, x + f.length / 2
+            clear = MIN_GAP + 2.0 * v                           # m, keep 2 s from what is there
+            if all(not (lane == f.lane and lo - clear < ohi and olo < hi + clear)
+                   for lane, olo, ohi in occupied):
+                out.append(Spawn(f"{f.id}.{n}", f.lane, x, v, f.length, f.width, f.driver, 0.0))
+                n += 1
+    t = max(f.begin, 0.0)
+    last_depart = -1e9
+    while True:
+        t += rng.exponential(1.0 / lam)
+        if t >= end:
+            break
+        v = _draw_speed(rng, f)
+        # never insert on top of the previous vehicle of the stream
+        min_headway = (f.length + MIN_GAP) / max(v, 0.5) + MIN_TIME_GAP
+        if t - last_depart < min_headway:
+            t = last_depart + min_headway
+            if t >= end:
+                break
+        out.append(Spawn(f"{f.id}.{n}", f.lane, entry, v, f.length, f.width, f.driver, t))
+        n += 1
+        last_depart = t
+    return out
+
+
+def initial_spawns(s: Scenario, ego_length: float) -> list[Spawn]:
+    """Every surrounding vehicle of the run, scripted traffic first, in insertion order."""
+    spawns = [Spawn(v.id, v.lane, v.x, v.speed, v.length, v.width, v.driver, 0.0, v.lane_changes)
+              for v in s.traffic]
+    occupied = [("ego", s.ego.x - ego_length / 2, s.ego.x + ego_length / 2)]
+    occupied += [(v.lane, v.x - v.length / 2, v.x + v.length / 2) for v in s.traffic]
+    for i in range(len(s.flows)):
+        new = flow_spawns(s, i, occupied)
+        occupied += [(sp.lane, sp.x - sp.length / 2, sp.x + sp.length / 2) for sp in new if sp.depart == 0.0]
+        spawns += new
+    return spawns
+
+
+class SpeedScript:
+    """A vehicle's scripted speed changes: from `at`, move to `speed` with |accel| <= `accel`."""
+
+    __slots__ = ("changes", "speed", "i")
+
+    def __init__(self, speed0: float, changes: list[SpeedChange]):
+        self.changes = list(changes)
+        self.speed = speed0
+        self.i = -1          # index of the change in force
+
+    def update(self, t: float, dt: float) -> float | None:
+        """The commanded speed at time t + dt, or None if it does not change."""
+        while self.i + 1 < len(self.changes) and t >= self.changes[self.i + 1].at - 1e-9:
+            self.i += 1
+        if self.i < 0:
+            return None
+        ch = self.changes[self.i]
+        if self.speed == ch.speed:
+            return None
+        dv = ch.speed - self.speed
+        step = ch.accel * dt
+        self.speed = ch.speed if abs(dv) <= step else self.speed + (step if dv > 0 else -step)
+        return self.speed

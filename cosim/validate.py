@@ -1,0 +1,29 @@
+"""`cosim validate`: scenario or batch file, every problem reported."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from .errors import InputError
+from .scenario import parse_scenario, read_yaml
+
+
+def is_batch(data) -> bool:
+    return isinstance(data, dict) and "scenario" in data and isinstance(data.get("scenario"), str)
+
+
+def validate_file(path: Path) -> list[str]:
+    """Problems of a scenario or batch file (empty if it is valid)."""
+    try:
+        data = read_yaml(path)
+        if is_batch(data):
+            from .batch_file import load_batch
+
+            load_batch(path)
+        else:
+            if not isinstance(data, dict):
+                raise InputError(f"{path}: (top level): must be a mapping of scenario fields "
+                                 f"(got {type(data).__name__})")
+            parse_scenario(data, str(path))
+    except InputError as e:
+        return e.problems
+    return []

@@ -1,0 +1,10 @@
+name: seed-single-reoptimisation
+description: >
+  Report §5.1: ego at 70 km/h (19.44 m/s), one slower leader; the overtaking trajectory is
+  optimised once at t = 0 and followed for 40 s.
+road: {layout: two_way, length: 5000, lane_width: 3.5, speed_limit: 25.0}
+simulation: {duration: 40, step: 0.05, seed: 1}
+ego: {x: 100, speed: 19.44, set_speed: 22.0, vehicle: volvo_s60}
+planner: {horizon: 40, replan_period: null}
+traffic:
+  - {id: lead, lane: ego, x: 160, speed: 15.0, driver: constant}

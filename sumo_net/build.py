@@ -1,0 +1,108 @@
+"""Road networks built with SUMO's own netconvert, cached by their parameters.
+
+Two layouts (contract "Frame and units"; sumo-notes §1):
+- two_way: edge EB (west->east, the ego's lane, centre y = -w/2) and edge WB (east->west, centre
+  y = +w/2), declared as each other's <neigh> so SUMO's own vehicles can overtake through the
+  opposite lane (opposite-direction driving).
+- one_way: edge R with two lanes, spreadType="center": R_0 at y = -w/2 (ego lane), R_1 at y = +w/2.
+The road runs from x = 0 to x = length along +x; the edges of the road are y = +-w.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+LAYOUTS = ("two_way", "one_way")
+
+# Edge and lane ids, by layout: (ego-lane edge, ego-lane index, left-lane edge, left-lane index).
+EGO_EDGE = {"two_way": "EB", "one_way": "R"}
+LEFT_EDGE = {"two_way": "WB", "one_way": "R"}
+LEFT_LANE_INDEX = {"two_way": 0, "one_way": 1}
+
+
+@dataclass(frozen=True)
+class RoadSpec:
+    layout: str          # "two_way" | "one_way"
+    length: float        # m
+    lane_width: float    # m
+    speed_limit: float   # m/s
+
+    def key(self) -> str:
+        text = f"v1|{self.layout}|{self.length:.6f}|{self.lane_width:.6f}|{self.speed_limit:.6f}"
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """Where built networks live: $COSIM_CACHE_DIR, else ~/.cache/overtake-cosim/nets."""
+    root = os.environ.get("COSIM_CACHE_DIR")
+    base = Path(root) if root else Path(os.path.expanduser("~")) / ".cache" / "overtake-cosim"
+    return base / "nets"
+
+
+def netconvert_binary() -> str:
+    import sumo  # the eclipse-sumo wheel
+
+    return str(Path(sumo.SUMO_HOME) / "bin" / "netconvert")
+
+
+def _nodes_xml(spec: RoadSpec) -> str:
+    return (
+        "<nodes>\n"
+        '  <node id="W" x="0" y="0"/>\n'
+        f'  <node id="E" x="{spec.length:.3f}" y="0"/>\n'
+        "</nodes>\n"
+    )
+
+
+def _edges_xml(spec: RoadSpec) -> str:
+    common = f'numLanes="{{n}}" speed="{spec.speed_limit:.4f}" width="{spec.lane_width:.4f}"'
+    if spec.layout == "two_way":
+        one = common.format(n=1)
+        return (
+            "<edges>\n"
+            f'  <edge id="EB" from="W" to="E" {one}><neigh lane="WB_0"/></edge>\n'
+            f'  <edge id="WB" from="E" to="W" {one}><neigh lane="EB_0"/></edge>\n'
+            "</edges>\n"
+        )
+    two = common.format(n=2)
+    return f'<edges>\n  <edge id="R" from="W" to="E" {two} spreadType="center"/>\n</edges>\n'
+
+
+def build_network(spec: RoadSpec, directory: Path | None = None) -> Path:
+    """Return the path of the network for `spec`, building it with netconvert if not cached.
+
+    Safe with concurrent batch workers: each builds in a private temp dir and renames the
+    finished file into place (os.replace is atomic on one filesystem).
+    """
+    if spec.layout not in LAYOUTS:
+        raise ValueError(f"unknown road layout {spec.layout!r}; expected one of {LAYOUTS}")
+    out_dir = directory or cache_dir()
+    target = out_dir / f"{spec.layout}-{spec.key()}.net.xml"
+    if target.exists():
+        return target
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
+        tmp_path = Path(tmp)
+        (tmp_path / "road.nod.xml").write_text(_nodes_xml(spec))
+        (tmp_path / "road.edg.xml").write_text(_edges_xml(spec))
+        net = tmp_path / "road.net.xml"
+        cmd = [
+            netconvert_binary(),
+            "-n", str(tmp_path / "road.nod.xml"),
+            "-e", str(tmp_path / "road.edg.xml"),
+            "--no-turnarounds", "true",
+            "--offset.disable-normalization", "true",   # keep x = 0 at the west end
+            "-o", str(net),
+            "--no-warnings", "true",
+        ]
+        if spec.layout == "two_way":
+            cmd += ["--opposites.guess", "true"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0 or not net.exists():
+            raise RuntimeError(f"netconvert failed ({proc.returncode}): {proc.stderr.strip()}")
+        os.replace(net, target)
+    return target

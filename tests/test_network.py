@@ -1,0 +1,50 @@
+"""The road networks netconvert builds match the contract's frame exactly."""
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from sumo_net import RoadSpec, build_network
+
+
+def lanes(path):
+    root = ET.parse(path).getroot()
+    out = {}
+    for edge in root.iter("edge"):
+        if edge.get("function") == "internal":
+            continue
+        for lane in edge.iter("lane"):
+            pts = [tuple(map(float, p.split(","))) for p in lane.get("shape").split()]
+            neigh = lane.find("neigh")
+            out[lane.get("id")] = (pts, float(lane.get("width")), float(lane.get("length")),
+                                   float(lane.get("speed")), None if neigh is None else neigh.get("lane"))
+    return out
+
+
+@pytest.mark.parametrize("width", [3.0, 3.5])
+def test_two_way_lanes_centres_and_opposite_neighbours(tmp_path, width):
+    net = build_network(RoadSpec("two_way", 1234.0, width, 22.0), tmp_path)
+    ls = lanes(net)
+    assert set(ls) == {"EB_0", "WB_0"}
+    eb, wb = ls["EB_0"], ls["WB_0"]
+    assert eb[0] == [(0.0, -width / 2), (1234.0, -width / 2)]
+    assert wb[0] == [(1234.0, width / 2), (0.0, width / 2)]
+    assert eb[1] == wb[1] == width and eb[2] == wb[2] == 1234.0 and eb[3] == 22.0
+    # opposite-direction overtaking for SUMO's own drivers needs the neigh relation (sumo-notes §1)
+    assert eb[4] == "WB_0" and wb[4] == "EB_0"
+
+
+def test_one_way_lanes_centred_on_the_centre_line(tmp_path):
+    net = build_network(RoadSpec("one_way", 800.0, 3.5, 25.0), tmp_path)
+    ls = lanes(net)
+    assert set(ls) == {"R_0", "R_1"}
+    assert ls["R_0"][0] == [(0.0, -1.75), (800.0, -1.75)]
+    assert ls["R_1"][0] == [(0.0, 1.75), (800.0, 1.75)]
+
+
+def test_networks_are_cached_by_parameters(tmp_path):
+    a = build_network(RoadSpec("two_way", 1000.0, 3.5, 25.0), tmp_path)
+    mtime = a.stat().st_mtime_ns
+    assert build_network(RoadSpec("two_way", 1000.0, 3.5, 25.0), tmp_path) == a
+    assert a.stat().st_mtime_ns == mtime          # not rebuilt
+    b = build_network(RoadSpec("two_way", 1000.0, 3.25, 25.0), tmp_path)
+    assert b != a and b.exists()
