@@ -2,6 +2,9 @@
 
 SUMO state -> traffic snapshot -> referee -> ego driving stack (planner every replan period,
 controllers) -> inputs (acceleration, steering) -> bicycle model -> ego pose -> SUMO -> step.
+
+With the SUMO baseline (`ego.driver: sumo`) SUMO's own models drive the ego: its state is read
+back from SUMO instead of integrated, and the same referee and records apply.
 """
 from __future__ import annotations
 
@@ -13,15 +16,17 @@ import numpy as np
 
 from ego import bicycle
 from ego.driver import EgoDriver
-from ego.types import EgoState, TrafficSnapshot
+from ego.types import Command, EgoState, TrafficSnapshot
 from ego.vehicle import VehicleParams
 
+from . import frames
 from .referee import Referee
-from .sumo_sim import EGO_ID, SumoSim, context_to_arrays
+from .sumo_sim import EGO_ID, VAR_ANGLE, VAR_POSITION, VAR_SPEED, SumoSim, context_to_arrays
 from .traffic import SpeedScript
 
 TRACE_COLUMNS = ["t", "x", "y", "psi", "vx", "vy", "yaw_rate", "accel_cmd", "steer_cmd",
                  "beta", "gamma", "gamma_ref", "y_ref"]
+SUMO_LEADER_RANGE = 150.0   # m: the baseline ego is "following" with a SUMO leader this close
 
 
 @dataclass
@@ -40,13 +45,12 @@ class RunRecord:
 
 
 class ClosedLoop:
-    def __init__(self, sim: SumoSim, driver: EgoDriver, params: VehicleParams, referee: Referee,
-                 lane_width: float, road_length: float, dt: float, steps: int,
+    def __init__(self, sim: SumoSim, driver: EgoDriver | None, params: VehicleParams,
+                 referee: Referee, lane_width: float, road_length: float, dt: float, steps: int,
                  scripts: dict[str, tuple[SpeedScript, Callable[[str, float], None]]],
-                 stop_after_collision: float,
-                 record_traffic: bool = True):
+                 stop_after_collision: float, record_traffic: bool = True):
         self.sim = sim
-        self.driver = driver
+        self.driver = driver          # None: SUMO drives the ego (baseline)
         self.p = params
         self.referee = referee
         self.w = lane_width
@@ -57,6 +61,21 @@ class ClosedLoop:
         self.stop_after = stop_after_collision
         self.record_traffic = record_traffic
 
+    def _sumo_ego(self, rec: dict, prev: EgoState | None) -> tuple[EgoState, Command]:
+        """The baseline ego's state as SUMO holds it, and what SUMO 'commanded'."""
+        (xf, yf), angle, speed = rec[0], rec[1], rec[2]
+        psi = frames.sumo_angle_to_yaw(angle)
+        x, y = frames.front_to_centre(xf, yf, psi, self.p.length)
+        r = 0.0 if prev is None else (psi - prev.psi) / self.dt
+        state = EgoState(x=x, y=y, psi=psi, vx=speed, vy=0.0, yaw_rate=r)
+        if y + 0.5 * self.p.width > 0.0:
+            mode = "overtake"
+        elif self.sim.ego_has_leader(SUMO_LEADER_RANGE):
+            mode = "follow"
+        else:
+            mode = "cruise"
+        return state, Command(self.sim.ego_acceleration(), math.nan, mode, math.nan, math.nan)
+
     def run(self, state: EgoState) -> RunRecord:
         sim, driver, p, ref, dt = self.sim, self.driver, self.p, self.referee, self.dt
         trace = np.full((self.steps + 1, len(TRACE_COLUMNS)), np.nan)
@@ -66,11 +85,13 @@ class ClosedLoop:
         end_reason, error = "duration", ""
         half_len = 0.5 * p.length
         rows = 0
+        prev: EgoState | None = None
         for k in range(self.steps + 1):
             t = k * dt
             # 1. SUMO state -> traffic snapshot
             res = sim.read_context()
-            if EGO_ID not in res:
+            ego_rec = res.get(EGO_ID)
+            if ego_rec is None:
                 end_reason, error = "error", "the ego left the SUMO network"
                 break
             ids, xs, ys, vxs, psis, ls, ws, lanes, speeds = context_to_arrays(res)
@@ -79,16 +100,25 @@ class ClosedLoop:
                 for i, vid in enumerate(ids):
                     traffic_rows.append((t, vid, float(xs[i]), float(ys[i]), speeds[i],
                                          "left" if ys[i] > 0.0 else "ego", lanes[i]))
-            # 2. referee (our own geometry; SUMO's collision list as second opinion)
+            # 2. driving stack: ours, or (baseline) SUMO's, whose result we read back
+            if driver is None:
+                prev = state
+                state, cmd = self._sumo_ego(
+                    (ego_rec[VAR_POSITION], ego_rec[VAR_ANGLE], ego_rec[VAR_SPEED]), None if k == 0 else prev)
+                if k > 0:
+                    ay = state.vx * state.yaw_rate        # vy = 0 in SUMO's point model
+                    lat_peak = max(lat_peak, abs(ay))
+                beta = 0.0
+            else:
+                cmd = driver.step(t, state, snap)
+                beta = bicycle.beta(cmd.steer, p)
+            # 3. referee (our own geometry; SUMO's collision list as second opinion)
             ref.update(t, state, snap, sim.ego_collisions())
-            # 3. driving stack
-            cmd = driver.step(t, state, snap)
-            beta = bicycle.beta(cmd.steer, p)
             trace[k] = (t, state.x, state.y, state.psi, state.vx, state.vy, state.yaw_rate,
                         cmd.accel, cmd.steer, beta, state.psi + beta, cmd.gamma_ref, cmd.y_ref)
             modes.append(cmd.mode)
             rows = k + 1
-            if cmd.mode == "overtake":
+            if driver is not None and cmd.mode == "overtake":
                 trk_sq += (state.y - cmd.y_ref) ** 2
                 trk_n += 1
             # 4. stop conditions
@@ -100,18 +130,20 @@ class ClosedLoop:
                 break
             if k == self.steps:
                 break
-            # 5. integrate the bicycle model (report §1)
-            new = bicycle.step(state, cmd.accel, cmd.steer, dt, p)
-            if not all(map(math.isfinite, (new.x, new.y, new.psi, new.vx, new.vy, new.yaw_rate))):
-                end_reason, error = "error", f"non-finite ego state at t = {t + dt:.3f} s"
-                break
-            # lateral acceleration at the CoG, report eq. 2: a_y = dvy/dt + vx * yaw_rate
-            ay = (new.vy - state.vy) / dt + new.vx * new.yaw_rate
-            if abs(ay) > lat_peak:
-                lat_peak = abs(ay)
-            state = new
-            # 6. push the ego pose, scripted speeds, step SUMO
-            sim.push_ego(state.x, state.y, state.psi, math.hypot(state.vx, state.vy))
+            if driver is not None:
+                # 5. integrate the bicycle model (report §1)
+                new = bicycle.step(state, cmd.accel, cmd.steer, dt, p)
+                if not all(map(math.isfinite, (new.x, new.y, new.psi, new.vx, new.vy, new.yaw_rate))):
+                    end_reason, error = "error", f"non-finite ego state at t = {t + dt:.3f} s"
+                    break
+                # lateral acceleration at the CoG, report eq. 2: a_y = dvy/dt + vx * yaw_rate
+                ay = (new.vy - state.vy) / dt + new.vx * new.yaw_rate
+                if abs(ay) > lat_peak:
+                    lat_peak = abs(ay)
+                state = new
+                # 6. push the ego pose
+                sim.push_ego(state.x, state.y, state.psi, math.hypot(state.vx, state.vy))
+            # 7. scripted speeds, step SUMO
             for vid, (script, setter) in self.scripts.items():
                 v = script.update(t + dt, dt)
                 if v is not None and vid in res:

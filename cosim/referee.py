@@ -72,12 +72,20 @@ class Referee:
             # the box distance is a lower bound of the true one: skip exact work when it cannot matter
             box = math.hypot(max(dx, 0.0), max(dy, 0.0))
             if box < self.min_gap or (dx < 0 and dy < 0):
-                rect = (x, y, psi, Lj, Wj)
-                if dx < 0 and dy < 0 and geometry.overlap(ego_rect, rect):
-                    touching.add(vid)
-                    self.min_gap = 0.0
-                elif box < self.min_gap:
-                    self.min_gap = min(self.min_gap, geometry.distance(ego_rect, rect))
+                if epsi == 0.0 and (psi == 0.0 or abs(psi) == math.pi):
+                    # both axis-aligned: the boxes are the footprints, the box distance is exact
+                    if dx < 0 and dy < 0:
+                        touching.add(vid)
+                        self.min_gap = 0.0
+                    else:
+                        self.min_gap = box
+                else:
+                    rect = (x, y, psi, Lj, Wj)
+                    if dx < 0 and dy < 0 and geometry.overlap(ego_rect, rect):
+                        touching.add(vid)
+                        self.min_gap = 0.0
+                    elif box < self.min_gap:
+                        self.min_gap = min(self.min_gap, geometry.distance(ego_rect, rect))
             # TTC in a shared lane
             j_lo, j_hi = y - jhy, y + jhy
             shared = (e_ego_lane and j_lo < 0.0 and j_hi > -w) or (e_left_lane and j_hi > 0.0 and j_lo < w)

@@ -65,8 +65,10 @@ class Run:
         if self.driver_kind == "planner" and s.planner.enabled:
             planner, cfg = make_planner(s, p)
             replan = cfg.replan_period
-        driver = EgoDriver(p, road_geometry(s), control, s.ego.set_speed, dt,
-                           planner=planner, replan_period=replan)
+        driver = None
+        if self.driver_kind == "planner":
+            driver = EgoDriver(p, road_geometry(s), control, s.ego.set_speed, dt,
+                               planner=planner, replan_period=replan)
         state = EgoState(x=s.ego.x, y=-0.5 * s.road.lane_width, psi=0.0, vx=s.ego.speed,
                          vy=0.0, yaw_rate=0.0)
         referee = Referee(s.road.lane_width, p.length, p.width, dt)
@@ -83,25 +85,30 @@ class Run:
                 if v.speed_changes:
                     setter = sim.set_speed if v.id in constant else sim.set_desired_speed
                     scripts[v.id] = (SpeedScript(v.speed, v.speed_changes), setter)
-            sim.add_ego(state.x, state.y, state.psi, state.vx, p.length, p.width,
-                        s.ego.sensor_range)
+            if driver is None:
+                sim.add_ego_sumo_driven(state.x, state.vx, s.ego.set_speed, p.length, p.width,
+                                        s.ego.sensor_range)
+            else:
+                sim.add_ego(state.x, state.y, state.psi, state.vx, p.length, p.width,
+                            s.ego.sensor_range)
             sim.step()   # insertion step: SUMO places every t = 0 vehicle; our t = 0 starts here
             loop = ClosedLoop(sim, driver, p, referee, s.road.lane_width, s.road.length, dt,
                               s.steps, scripts, s.simulation.stop_after_collision_s)
             record = loop.run(state)
         wall = time.perf_counter() - wall0
-        return self._summary(record, driver, referee, wall), record, driver.plans
+        plans = driver.plans if driver is not None else []
+        return self._summary(record, plans, referee, wall), record, plans
 
-    def _summary(self, rec: RunRecord, driver: EgoDriver, ref: Referee, wall: float) -> dict:
+    def _summary(self, rec: RunRecord, plans: list, ref: Referee, wall: float) -> dict:
         s = self.s
         tr = rec.trace
         col = {c: i for i, c in enumerate(TRACE_COLUMNS)}
-        plans = driver.plans
         ms = [pl.solve_ms for pl in plans]
         summary = {"scenario": s.name}
         summary.update(ref.summary())
         summary.update({
-            "max_abs_steer_rad": _round(np.max(np.abs(tr[:, col["steer_cmd"]])) if len(tr) else 0.0),
+            "max_abs_steer_rad": _round(np.nanmax(np.abs(tr[:, col["steer_cmd"]])))
+            if len(tr) and not np.all(np.isnan(tr[:, col["steer_cmd"]])) else None,
             "max_abs_accel_mps2": _round(np.max(np.abs(tr[:, col["accel_cmd"]])) if len(tr) else 0.0),
             "max_abs_lat_accel_mps2": _round(rec.lat_accel_peak),
             "rms_tracking_error_m": _round(math.sqrt(rec.tracking_sq_sum / rec.tracking_n))

@@ -63,8 +63,8 @@ class Ego(_Strict):
         return {k: getattr(self, k) for k in keys if getattr(self, k) is not None}
 
 
-class Planner(_Strict):
-    """Planner settings; any field left out takes the planner's own default."""
+class _PlannerBase(_Strict):
+    """Planner settings with their checks; any field left out takes the planner's default."""
 
     enabled: bool = True                 # false: never plan (cruise / ACC only, lane keeping)
     horizon: Pos | None = None
@@ -109,6 +109,22 @@ class Planner(_Strict):
     def settings(self) -> dict[str, Any]:
         """The planner-config fields the user set (an explicit null replan_period included)."""
         return {k: getattr(self, k) for k in self.model_fields_set if k != "enabled"}
+
+
+def _planner_model() -> type[BaseModel]:
+    """The `planner:` block: the checked fields above, plus every other field of
+    ego.planner.config.PlannerConfig (implementation settings), typed from the dataclass."""
+    import typing
+
+    from ego.planner.config import PlannerConfig
+
+    hints = typing.get_type_hints(PlannerConfig)
+    extra = {f.name: (hints[f.name] | None, None) for f in dataclasses.fields(PlannerConfig)
+             if f.name not in _PlannerBase.model_fields}
+    return create_model("Planner", __base__=_PlannerBase, **extra)
+
+
+Planner = _planner_model()
 
 
 def _control_model() -> type[BaseModel]:
@@ -184,7 +200,7 @@ class Scenario(_Strict):
     road: Road = Road()
     simulation: Simulation
     ego: Ego
-    planner: Planner = Planner()
+    planner: Planner = Planner()  # type: ignore[valid-type]
     control: Control = Control()  # type: ignore[valid-type]
     traffic: list[Vehicle] = []
     flows: list[Flow] = []
@@ -219,6 +235,8 @@ def _describe(err: dict) -> str:
         op = {"greater_than_equal": ">=", "greater_than": ">", "less_than": "<",
               "less_than_equal": "<="}[kind]
         bound = next(iter(ctx.values()))
+        if isinstance(bound, (int, float)):
+            bound = f"{bound:g}"
         return f"must be {op} {bound} (got {got!r})"
     if kind == "finite_number":
         return f"must be a finite number (got {got!r})"
@@ -327,6 +345,13 @@ def semantic_problems(s: Scenario) -> list[tuple[str, str]]:
             out.append(("ego.width", f"the ego ({params.width:g} m) is wider than a lane "
                         f"({road.lane_width:g} m)"))
 
+    if s.planner.model_fields_set - {"enabled"}:
+        from ego.planner.config import PlannerConfig
+
+        try:
+            PlannerConfig(**s.planner.settings())
+        except (TypeError, ValueError, AssertionError) as e:
+            out.append(("planner", f"inconsistent settings{': ' + str(e) if str(e) else ''}"))
     if s.control.model_fields_set:
         from ego.controllers import ControlConfig
 

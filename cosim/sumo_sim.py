@@ -22,6 +22,7 @@ _RUN_LOCK = threading.Lock()   # libsumo is one simulation per process: never tw
 
 VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LENGTH, tc.VAR_WIDTH]
 _POS, _SPEED, _ANGLE, _LANE, _LEN, _WID = VARS
+VAR_POSITION, VAR_SPEED, VAR_ANGLE = _POS, _SPEED, _ANGLE
 
 EGO_ID = "ego"
 
@@ -51,6 +52,7 @@ class SumoSim:
             "--collision.action", "warn",
             "--collision.mingap-factor", "0",
             "--time-to-teleport", "-1",
+            "--lanechange.duration", "3",   # continuous lateral motion of SUMO lane changes
         ] + list(extra_args or [])
         self._types: dict[tuple[float, float], str] = {}
         self._started = False
@@ -153,6 +155,24 @@ class SumoSim:
         self.ego_length = length
         self.push_ego(x, y, psi, speed)
         libsumo.vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, sensor_range, VARS)
+
+    def add_ego_sumo_driven(self, x: float, speed: float, set_speed: float, length: float,
+                            width: float, sensor_range: float) -> None:
+        """The baseline: the ego is an ordinary SUMO car (car following, lane changes and
+        opposite-direction overtaking by SUMO's own models) with the ego's size and set speed."""
+        libsumo.vehicletype.copy(self._vtype(length, width), "ego_type")
+        libsumo.vehicle.add(EGO_ID, "r_ego_lane", "ego_type", depart="0", departLane="0",
+                            departPos=repr(x + 0.5 * length), departSpeed=repr(speed))
+        libsumo.vehicle.setSpeedFactor(EGO_ID, set_speed / self.speed_limit)
+        self.ego_length = length
+        libsumo.vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, sensor_range, VARS)
+
+    def ego_acceleration(self) -> float:
+        return libsumo.vehicle.getAcceleration(EGO_ID)
+
+    def ego_has_leader(self, distance: float) -> bool:
+        lead = libsumo.vehicle.getLeader(EGO_ID, distance)
+        return bool(lead) and bool(lead[0])
 
     def push_ego(self, x: float, y: float, psi: float, speed: float) -> None:
         """sumo-notes §2: setSpeed (exact reported speed) then moveToXY at the front bumper."""

@@ -1,0 +1,91 @@
+"""Closed-loop cost without the planner, against bare SUMO stepping of the same traffic.
+
+Prints, per traffic size: the real-time factor of the closed loop, the wall time per step of
+bare SUMO stepping (same network, same vehicles, the ego a plain SUMO car) and of our loop,
+their ratio, and our own per-step cost (loop minus bare). Both are measured in the same run,
+interleaved, median of several repetitions.
+
+    .venv/bin/python bench/bench_loop.py [--vehicles 5 50 500] [--duration 60] [--reps 5]
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from cosim.runner import Run                       # noqa: E402
+from cosim.scenario import parse_scenario          # noqa: E402
+from cosim.sumo_sim import SumoSim                 # noqa: E402
+from cosim.traffic import initial_spawns           # noqa: E402
+from sumo_net import RoadSpec, build_network      # noqa: E402
+
+
+def scenario(n: int, duration: float):
+    """n surrounding vehicles on a 10 km two-way road: a slow leader, then alternately
+    oncoming and same-lane cars spread over the road (most of them far from the ego)."""
+    traffic = [{"id": "lead", "lane": "ego", "x": 200.0, "speed": 15.0}]
+    spacing = 9000.0 / max(n - 1, 1)
+    for i in range(1, n):
+        lane = "left" if i % 2 else "ego"
+        x = 300.0 + i * spacing if lane == "left" else 400.0 + i * spacing
+        traffic.append({"id": f"v{i}", "lane": lane, "x": min(x, 9990.0 - (i % 7)), "speed": 15.0,
+                        "driver": "sumo"})
+    data = {
+        "name": f"bench-loop-{n}",
+        "road": {"layout": "two_way", "length": 10000.0, "lane_width": 3.5, "speed_limit": 25.0},
+        "simulation": {"duration": duration, "step": 0.05, "seed": 1},
+        "ego": {"x": 100.0, "speed": 20.0, "set_speed": 22.0, "sensor_range": 1000.0},
+        "planner": {"enabled": False},
+        "traffic": traffic,
+    }
+    return parse_scenario(data, "<bench>")
+
+
+def bare_sumo(s, steps: int) -> float:
+    net = build_network(RoadSpec(s.road.layout, s.road.length, s.road.lane_width, s.road.speed_limit))
+    sim = SumoSim(str(net), s.road.layout, s.road.length, s.simulation.step, s.simulation.seed,
+                  s.road.speed_limit)
+    with sim:
+        for sp in initial_spawns(s, 4.63):
+            sim.add_vehicle(sp.id, sp.lane, sp.x, sp.speed, sp.length, sp.width, sp.driver, sp.depart)
+        sim.add_ego_sumo_driven(s.ego.x, s.ego.speed, s.ego.set_speed, 4.63, 1.87, 1.0)
+        sim.step()
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            sim.step()
+        return time.perf_counter() - t0
+
+
+def closed_loop(s) -> tuple[float, dict]:
+    t0 = time.perf_counter()
+    summary, rec, _ = Run(s).execute()
+    return time.perf_counter() - t0, summary
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--vehicles", type=int, nargs="+", default=[5, 50, 500])
+    ap.add_argument("--duration", type=float, default=60.0)
+    ap.add_argument("--reps", type=int, default=5)
+    a = ap.parse_args()
+    print(f"closed loop without planner, {a.duration:g} s simulated at 0.05 s, median of {a.reps}")
+    print(f"{'vehicles':>8} {'RTF':>8} {'bare us/step':>13} {'loop us/step':>13} {'ratio':>7} {'ours us/step':>13}")
+    for n in a.vehicles:
+        s = scenario(n, a.duration)
+        steps = s.steps
+        closed_loop(s)                       # warm up: network build, imports
+        bare, loop = [], []
+        for _ in range(a.reps):
+            bare.append(bare_sumo(s, steps))
+            loop.append(closed_loop(s)[0])
+        b, l = statistics.median(bare), statistics.median(loop)
+        print(f"{n:>8} {a.duration / l:>8.0f} {b / steps * 1e6:>13.1f} {l / steps * 1e6:>13.1f} "
+              f"{l / b:>7.2f} {(l - b) / steps * 1e6:>13.1f}")
+
+
+if __name__ == "__main__":
+    main()

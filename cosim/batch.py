@@ -1,0 +1,647 @@
+"""Batch execution: plan the runs of a batch file, run them one per process (local worker
+processes or a Dask cluster), journal every finished run, write the tables.
+
+- Local: `workers` processes of our own (default os.cpu_count()); each runs one scenario at a
+  time. A run that raises, hangs past `run_timeout` or kills its process becomes a row with
+  outcome `error` and the batch goes on (a dead or hung worker is killed and replaced).
+- Dask: `scheduler=ADDRESS` submits one task per run to a dask.distributed cluster. A
+  process-wide lock makes sure two libsumo runs never overlap in one worker process (start the
+  workers with --nthreads 1 all the same). A task that kills its worker ends as KilledWorker (an
+  error row); a task past `run_timeout` is cancelled and its worker restarted.
+- Nothing is lost: each finished run is appended (and flushed) to DIR/runs.jsonl as it arrives,
+  runs.parquet / runs.csv are rewritten atomically every few seconds and at the end, Ctrl-C keeps
+  every finished run, and `resume=True` runs only the runs missing from the journal. The final
+  table is sorted by run index, so resumed and uninterrupted batches give the same table.
+"""
+from __future__ import annotations
+
+import collections
+import datetime as _dt
+import json
+import math
+import multiprocessing as mp
+import multiprocessing.connection as mpc
+import os
+import platform
+import shutil
+import signal
+import sys
+import threading
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import yaml
+
+from .batch_file import Batch, load_batch, with_values
+from .errors import InputError
+from .sampling import run_seed, sample
+from .tables import (error_row, result_row, runs_table, summarise, to_markdown, write_runs,
+                     write_summary, write_text_atomic)
+
+DEFAULT_RUN_TIMEOUT = 600.0
+JOURNAL = "runs.jsonl"
+SCENARIO_DIR = "scenarios"
+# files and folders a batch writes (removed by force=True)
+BATCH_FILES = ("runs.jsonl", "runs.parquet", "runs.csv", "summary.csv", "summary.md", "batch.json")
+BATCH_DIRS = ("scenarios", "plots")
+TABLE_EVERY_S = 10.0
+
+# a run: (run index, resolved scenario dict, source name for messages)
+Task = tuple[int, dict, str]
+# a run function: (scenario dict, source) -> summary dict
+RunFn = Callable[[dict, str], dict]
+
+_RUN_LOCK = threading.Lock()   # one libsumo simulation at a time in this process
+
+
+# ---------------------------------------------------------------------------------- run functions
+
+def run_scenario_data(data: dict, source: str) -> dict:
+    """The default run function: validate the scenario dict and run it closed-loop (libsumo)."""
+    from .runner import run_scenario
+    from .scenario import parse_scenario
+    return run_scenario(parse_scenario(data, source), out_dir=None, plot=False)
+
+
+def _error_message(e: BaseException) -> str:
+    if isinstance(e, InputError):
+        return "; ".join(e.problems)
+    msg = str(e).strip().splitlines()
+    return f"{type(e).__name__}: {msg[0] if msg else ''}".rstrip(": ") + (" ..." if len(msg) > 1 else "")
+
+
+def execute_task(index: int, data: dict, source: str, run_fn: RunFn) -> tuple[int, str, Any]:
+    """Run one task in this process: (index, "ok", summary) or (index, "error", message).
+
+    Holds the process-wide lock, so concurrent calls (threads) run one after the other.
+    """
+    with _RUN_LOCK:
+        try:
+            summary = run_fn(data, source)
+            if not isinstance(summary, dict):
+                raise TypeError(f"the run function returned {type(summary).__name__}, not a dict")
+            return index, "ok", summary
+        except Exception as e:     # noqa: BLE001 - any failure of a run is a row, not a lost batch
+            return index, "error", _error_message(e)
+
+
+# ---------------------------------------------------------------------------------- planning
+
+@dataclass
+class RunPlan:
+    run: int
+    seed: int
+    values: dict
+    data: dict | None       # the resolved scenario (None if it could not be built)
+    error: str = ""         # why the scenario is invalid ("" if valid)
+    source: str = ""        # its file, DIR/scenarios/run_XXXXX.yaml
+
+
+def scenario_file(out_dir: Path, run: int) -> Path:
+    return Path(out_dir) / SCENARIO_DIR / f"run_{run:05d}.yaml"
+
+
+def plan_runs(batch: Batch, out_dir: Path | None = None,
+              parse: Callable[[dict, str], Any] | None = None, write: bool = True) -> list[RunPlan]:
+    """Every run of the batch: its seed, sampled values and resolved scenario, validated with
+    `parse` (default cosim.scenario.parse_scenario). With `out_dir` and `write`, each resolved
+    scenario is written to DIR/scenarios/run_XXXXX.yaml (also the invalid ones, to inspect)."""
+    if parse is None:
+        from .scenario import parse_scenario as parse
+    values = sample(batch.vary, batch.sampling, batch.runs, batch.seed)
+    if out_dir is not None and write:
+        (Path(out_dir) / SCENARIO_DIR).mkdir(parents=True, exist_ok=True)
+    plans = []
+    for i, vals in enumerate(values):
+        seed = run_seed(batch.seed, i)
+        data = with_values(batch.base, vals)
+        data.setdefault("simulation", {})
+        if isinstance(data["simulation"], dict):
+            data["simulation"]["seed"] = seed
+        source = str(scenario_file(out_dir, i)) if out_dir is not None else f"{batch.path}#run{i}"
+        header = (f"# run {i} of batch {batch.path} (seed {batch.seed}, {batch.sampling}); "
+                  f"sampled: {json.dumps(vals, default=str)}\n")
+        text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+        data = yaml.safe_load(text)     # exactly what `cosim run` of that file reads
+        if out_dir is not None and write:
+            write_text_atomic(Path(source), header + text)
+        err = ""
+        try:
+            parse(data, source)
+        except InputError as e:
+            err = "invalid scenario: " + "; ".join(e.problems)
+        plans.append(RunPlan(i, seed, vals, data, err, source))
+    return plans
+
+
+# ---------------------------------------------------------------------------------- local engine
+
+def _worker_main(conn, run_fn: RunFn, preload: tuple[str, ...]) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)      # the parent handles Ctrl-C
+    for mod in preload:
+        try:
+            __import__(mod)
+        except Exception:   # noqa: BLE001 - the run itself will report it
+            pass
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):
+            return
+        if msg is None:
+            return
+        index, data, source = msg
+        result = execute_task(index, data, source, run_fn)
+        try:
+            conn.send(result)
+        except Exception as e:   # noqa: BLE001 - e.g. a summary that does not pickle
+            conn.send((index, "error", f"cannot send the result back: {_error_message(e)}"))
+
+
+def _describe_exit(code: int | None) -> str:
+    if code is None:
+        return "the worker process died"
+    if code < 0:
+        try:
+            return f"the worker process was killed by signal {signal.Signals(-code).name}"
+        except ValueError:
+            return f"the worker process was killed by signal {-code}"
+    return f"the worker process exited with code {code}"
+
+
+class _Slot:
+    def __init__(self, ctx, run_fn: RunFn, preload: tuple[str, ...]):
+        self.conn, child = ctx.Pipe(duplex=True)
+        self.proc = ctx.Process(target=_worker_main, args=(child, run_fn, preload), daemon=True)
+        self.proc.start()
+        child.close()
+        self.task: int | None = None
+        self.deadline = math.inf
+
+    def kill(self) -> None:
+        try:
+            self.proc.kill()
+        except Exception:   # noqa: BLE001
+            pass
+        self.proc.join(5)
+        self.conn.close()
+
+
+class LocalEngine:
+    """`workers` processes of our own, one run at a time each, killed and replaced when a run
+    hangs past `run_timeout` or kills its process."""
+
+    def __init__(self, workers: int | None = None, run_fn: RunFn | None = None,
+                 run_timeout: float | None = DEFAULT_RUN_TIMEOUT, start_method: str | None = None):
+        self.workers = max(1, int(workers or os.cpu_count() or 1))
+        self.run_fn = run_fn or run_scenario_data
+        self.run_timeout = run_timeout if run_timeout and run_timeout > 0 else None
+        if start_method is None:
+            start_method = os.environ.get("COSIM_MP_START") or (
+                "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
+        self.ctx = mp.get_context(start_method)
+        self.preload = ("cosim.runner", "cosim.scenario") if self.run_fn is run_scenario_data else ()
+        if start_method == "forkserver" and self.preload:
+            self.ctx.set_forkserver_preload(list(self.preload))
+
+    def describe(self) -> dict:
+        return {"engine": "local", "workers": self.workers, "start_method": self.ctx.get_start_method()}
+
+    def run(self, tasks: Iterable[Task], on_result: Callable[[int, str, Any], None]) -> None:
+        pending = collections.deque(tasks)
+        if not pending:
+            return
+        slots = [_Slot(self.ctx, self.run_fn, self.preload) for _ in range(min(self.workers, len(pending)))]
+        try:
+            while True:
+                for i, s in enumerate(slots):
+                    if s.task is None and pending:
+                        if not s.proc.is_alive():
+                            s.kill()
+                            slots[i] = s = _Slot(self.ctx, self.run_fn, self.preload)
+                        index, data, source = pending.popleft()
+                        try:
+                            s.conn.send((index, data, source))
+                        except (OSError, EOFError):
+                            pending.appendleft((index, data, source))
+                            s.kill()
+                            slots[i] = _Slot(self.ctx, self.run_fn, self.preload)
+                            continue
+                        s.task = index
+                        s.deadline = time.monotonic() + self.run_timeout if self.run_timeout else math.inf
+                busy = [s for s in slots if s.task is not None]
+                if not busy:
+                    break
+                wait_for = min(s.deadline for s in busy) - time.monotonic()
+                objs = [s.conn for s in busy] + [s.proc.sentinel for s in busy]
+                ready = mpc.wait(objs, timeout=None if math.isinf(wait_for) else max(0.0, wait_for))
+                now = time.monotonic()
+                for i, s in enumerate(slots):
+                    if s.task is None:
+                        continue
+                    index = s.task
+                    if s.conn in ready:
+                        try:
+                            r_index, status, payload = s.conn.recv()
+                        except (EOFError, OSError):
+                            s.proc.join(1)
+                            msg = _describe_exit(s.proc.exitcode)
+                            s.kill()
+                            slots[i] = _Slot(self.ctx, self.run_fn, self.preload)
+                            on_result(index, "error", msg)
+                            continue
+                        s.task, s.deadline = None, math.inf
+                        on_result(r_index, status, payload)
+                    elif s.proc.sentinel in ready:
+                        s.proc.join(1)
+                        msg = _describe_exit(s.proc.exitcode)
+                        s.kill()
+                        slots[i] = _Slot(self.ctx, self.run_fn, self.preload)
+                        on_result(index, "error", msg)
+                    elif now >= s.deadline:
+                        s.kill()
+                        slots[i] = _Slot(self.ctx, self.run_fn, self.preload)
+                        on_result(index, "error", f"timed out after {self.run_timeout:g} s (the run was killed)")
+        finally:
+            for s in slots:
+                if s.proc.is_alive() and s.task is None:
+                    try:
+                        s.conn.send(None)
+                    except (OSError, EOFError):
+                        pass
+            deadline = time.monotonic() + 2.0
+            for s in slots:
+                if s.task is None:
+                    s.proc.join(max(0.0, deadline - time.monotonic()))
+                s.kill()
+
+
+# ---------------------------------------------------------------------------------- dask engine
+
+_EVENT_TOPIC = "cosim-batch-run-start"
+
+
+def dask_task(index: int, data: dict, source: str, run_fn: RunFn, token: str) -> tuple[int, str, Any]:
+    """One run inside a Dask worker (serialised with the process-wide lock)."""
+    with _RUN_LOCK:
+        try:
+            from distributed import get_worker
+            w = get_worker()
+            w.log_event(_EVENT_TOPIC, {"token": token, "run": index, "worker": w.address})
+        except Exception:   # noqa: BLE001 - not in a worker (e.g. a test calls it directly)
+            pass
+        try:
+            summary = run_fn(data, source)
+            if not isinstance(summary, dict):
+                raise TypeError(f"the run function returned {type(summary).__name__}, not a dict")
+            return index, "ok", summary
+        except Exception as e:   # noqa: BLE001
+            return index, "error", _error_message(e)
+
+
+class DaskEngine:
+    """One task per run on a dask.distributed cluster (`scheduler` address, or a Client)."""
+
+    def __init__(self, scheduler: Any, run_fn: RunFn | None = None,
+                 run_timeout: float | None = DEFAULT_RUN_TIMEOUT):
+        self.scheduler = scheduler
+        self.run_fn = run_fn or run_scenario_data
+        self.run_timeout = run_timeout if run_timeout and run_timeout > 0 else None
+
+    def describe(self) -> dict:
+        addr = self.scheduler if isinstance(self.scheduler, str) else getattr(self.scheduler, "scheduler", None)
+        addr = getattr(addr, "address", addr)
+        return {"engine": "dask", "scheduler": str(addr)}
+
+    def run(self, tasks: Iterable[Task], on_result: Callable[[int, str, Any], None]) -> None:
+        from distributed import Client, KilledWorker, wait
+        import uuid
+
+        tasks = list(tasks)
+        if not tasks:
+            return
+        own = isinstance(self.scheduler, str)
+        try:
+            client = Client(self.scheduler, timeout="30s") if own else self.scheduler
+        except Exception as e:   # noqa: BLE001
+            raise InputError(f"--scheduler {self.scheduler}: cannot connect to the Dask scheduler: "
+                             f"{_error_message(e)}") from None
+        token = uuid.uuid4().hex[:8]
+        started: dict[int, tuple[float, str]] = {}
+        lock = threading.Lock()
+
+        def on_event(event):
+            _, msg = event
+            if isinstance(msg, dict) and msg.get("token") == token:
+                with lock:
+                    started[msg["run"]] = (time.monotonic(), msg.get("worker", ""))
+
+        subscribed = False
+        if self.run_timeout:
+            try:
+                client.subscribe_topic(_EVENT_TOPIC, on_event)
+                subscribed = True
+            except Exception:   # noqa: BLE001
+                pass
+        futures = {}
+        try:
+            for index, data, source in tasks:
+                fut = client.submit(dask_task, index, data, source, self.run_fn, token,
+                                    key=f"cosim-run-{token}-{index:05d}", pure=False)
+                futures[fut] = index
+            remaining = set(futures)
+            while remaining:
+                done, _ = wait(list(remaining), timeout=1.0, return_when="FIRST_COMPLETED") \
+                    if remaining else (set(), set())
+                for fut in done:
+                    remaining.discard(fut)
+                    index = futures[fut]
+                    try:
+                        r_index, status, payload = fut.result()
+                    except KilledWorker as e:
+                        on_result(index, "error", f"the worker process died (KilledWorker: {e})")
+                    except Exception as e:   # noqa: BLE001
+                        on_result(index, "error", _error_message(e))
+                    else:
+                        on_result(r_index, status, payload)
+                if self.run_timeout and subscribed:
+                    now = time.monotonic()
+                    with lock:
+                        late = [(f, started[futures[f]][1]) for f in remaining
+                                if futures[f] in started and now - started[futures[f]][0] > self.run_timeout]
+                    for fut, worker in late:
+                        remaining.discard(fut)
+                        fut.cancel()
+                        on_result(futures[fut], "error", f"timed out after {self.run_timeout:g} s "
+                                                         f"(its worker {worker} was restarted)")
+                        try:
+                            client.restart_workers([worker], raise_for_error=False)
+                        except Exception:   # noqa: BLE001
+                            pass
+        finally:
+            for fut in futures:
+                if not fut.done():
+                    fut.cancel()
+            if subscribed:
+                try:
+                    client.unsubscribe_topic(_EVENT_TOPIC)
+                except Exception:   # noqa: BLE001
+                    pass
+            if own:
+                client.close()
+
+
+# ---------------------------------------------------------------------------------- the batch
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def project_version() -> str | None:
+    try:
+        from importlib.metadata import version
+        return version("overtake-cosim")
+    except Exception:   # noqa: BLE001
+        return None
+
+
+def sumo_version() -> str | None:
+    try:
+        import libsumo
+        v = getattr(libsumo, "__version__", None)
+        if v:
+            return str(v)
+        return str(libsumo.getVersion()[1])
+    except Exception:   # noqa: BLE001
+        return None
+
+
+def read_journal(out_dir: Path, runs: int | None = None) -> dict[int, dict]:
+    """{run: row} of every complete line of DIR/runs.jsonl (the last one wins for a run)."""
+    path = Path(out_dir) / JOURNAL
+    rows: dict[int, dict] = {}
+    if not path.is_file():
+        return rows
+    with open(path, encoding="utf-8") as f:
+        for line in f:
+            if not line.endswith("\n"):
+                break                         # a line cut by a crash
+            try:
+                row = json.loads(line)
+                i = int(row["run"])
+            except (ValueError, KeyError, TypeError):
+                continue
+            if runs is None or 0 <= i < runs:
+                rows[i] = row
+    return rows
+
+
+def _prepare_dir(out: Path, batch: Batch, resume: bool, force: bool) -> None:
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{out}: output path exists and is not a directory")
+    nonempty = out.is_dir() and any(out.iterdir())
+    if not nonempty:
+        out.mkdir(parents=True, exist_ok=True)
+        return
+    if resume:
+        meta_path = out / "batch.json"
+        if not meta_path.is_file() and not (out / JOURNAL).is_file():
+            raise InputError(f"{out}: not a batch directory (no batch.json or {JOURNAL}); cannot resume")
+        if meta_path.is_file():
+            try:
+                meta = json.loads(meta_path.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                meta = {}
+            fp = meta.get("fingerprint")
+            if fp and fp != batch.fingerprint():
+                raise InputError(f"{out}: was made by a different batch (batch file or base scenario "
+                                 f"changed); cannot resume it with {batch.path} (use --force to start again)")
+        return
+    if force:
+        for name in BATCH_FILES:
+            try:
+                (out / name).unlink()
+            except FileNotFoundError:
+                pass
+        for name in BATCH_DIRS:
+            shutil.rmtree(out / name, ignore_errors=True)
+        return
+    raise InputError(f"{out}: output directory is not empty (use --force to overwrite it, "
+                     f"or --resume to continue its batch)")
+
+
+@dataclass
+class BatchResult:
+    out_dir: Path
+    table: Any                       # pandas DataFrame, the runs table
+    summary: Any                     # pandas DataFrame, per group
+    total: int
+    done: int
+    interrupted: bool = False
+    ran: int = 0                     # runs executed in this call
+    meta: dict = field(default_factory=dict)
+
+
+def run_batch(batch: Batch | str | Path, out_dir: str | Path | None = None, *,
+              workers: int | None = None, scheduler: Any = None, resume: bool = False,
+              force: bool = False, run_timeout: float | None = DEFAULT_RUN_TIMEOUT,
+              run_fn: RunFn | None = None, parse: Callable[[dict, str], Any] | None = None,
+              progress: bool | None = None, start_method: str | None = None,
+              stop_after: int | None = None) -> BatchResult:
+    """Run a batch (a Batch or a batch file path) into `out_dir` and write its tables.
+
+    `run_fn(data, source) -> summary` defaults to the real closed-loop run; `parse` to
+    cosim.scenario.parse_scenario. `stop_after` (tests) stops after that many finished runs, as
+    an interruption would. Ctrl-C stops the batch keeping every finished run (interrupted=True).
+    """
+    if not isinstance(batch, Batch):
+        batch = load_batch(batch, parse=parse) if parse else load_batch(batch)
+    out = Path(out_dir) if out_dir is not None else Path("runs") / batch.path.stem
+    _prepare_dir(out, batch, resume, force)
+    varied = list(batch.vary)
+    scenario_name = str(batch.base.get("name", "")) if isinstance(batch.base, dict) else ""
+
+    if scheduler is not None:
+        engine: Any = DaskEngine(scheduler, run_fn, run_timeout)
+    else:
+        engine = LocalEngine(workers, run_fn, run_timeout, start_method)
+
+    meta_path = out / "batch.json"
+    old_meta: dict = {}
+    if resume and meta_path.is_file():
+        try:
+            old_meta = json.loads(meta_path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            old_meta = {}
+    start = _now()
+    session = {"start_time": start, "end_time": None, **engine.describe(),
+               "run_timeout_s": run_timeout}
+    meta = {
+        "batch_file": str(batch.path),
+        "batch": batch.raw,
+        "scenario_file": str(batch.scenario_path),
+        "fingerprint": batch.fingerprint(),
+        "runs": batch.runs,
+        "seed": batch.seed,
+        "sampling": batch.sampling,
+        "varied": varied,
+        "group_by": batch.group_by,
+        "project_version": project_version(),
+        "sumo_version": sumo_version(),
+        "python_version": platform.python_version(),
+        "host": platform.node(),
+        "start_time": old_meta.get("start_time", start),
+        "end_time": None,
+        "status": "running",
+        **engine.describe(),
+        "run_timeout_s": run_timeout,
+        "sessions": list(old_meta.get("sessions", [])) + [session],
+    }
+    write_text_atomic(meta_path, json.dumps(meta, indent=2, default=str) + "\n")
+
+    plans = plan_runs(batch, out, parse=parse)
+    rows = read_journal(out, batch.runs) if resume else {}
+    if not resume:
+        (out / JOURNAL).unlink(missing_ok=True)
+    journal = open(out / JOURNAL, "a", encoding="utf-8")
+    last_table = [time.monotonic()]
+    ran = [0]
+
+    def record(row: dict) -> None:
+        rows[row["run"]] = row
+        journal.write(json.dumps(row, default=str) + "\n")
+        journal.flush()
+        os.fsync(journal.fileno())
+        ran[0] += 1
+        if time.monotonic() - last_table[0] > TABLE_EVERY_S:
+            write_runs(runs_table(rows.values(), varied), out)
+            last_table[0] = time.monotonic()
+
+    todo: list[Task] = []
+    for p in plans:
+        if p.run in rows:
+            continue
+        if p.error:
+            record(error_row(p.run, p.seed, p.values, p.error, scenario_name))
+        else:
+            todo.append((p.run, p.data, p.source))
+    if stop_after is not None:
+        todo = todo[:max(0, stop_after)]
+    by_run = {p.run: p for p in plans}
+
+    from tqdm import tqdm
+    bar = tqdm(total=batch.runs, initial=len(rows), unit="run", desc=batch.name, file=sys.stderr,
+               disable=(None if progress is None else not progress), dynamic_ncols=True, smoothing=0.1)
+    errors = [sum(1 for r in rows.values() if r.get("outcome") == "error")]
+
+    def on_result(index: int, status: str, payload: Any) -> None:
+        p = by_run[index]
+        if status == "ok":
+            row = result_row(index, p.seed, p.values, payload)
+        else:
+            row = error_row(index, p.seed, p.values, str(payload), scenario_name)
+        if row.get("outcome") == "error":
+            errors[0] += 1
+        record(row)
+        bar.update(1)
+        if errors[0]:
+            bar.set_postfix(errors=errors[0], refresh=False)
+
+    interrupted = False
+    try:
+        engine.run(todo, on_result)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        bar.close()
+        journal.close()
+        table = runs_table(rows.values(), varied)
+        write_runs(table, out)
+        summary = summarise(table, batch.group_by)
+        write_summary(summary, out)
+        done = len(table)
+        if done < batch.runs:
+            interrupted = True
+        end = _now()
+        session["end_time"] = end
+        meta.update(end_time=end, status="interrupted" if interrupted else "complete",
+                    runs_done=done, errors=int((table["outcome"] == "error").sum()) if done else 0)
+        write_text_atomic(meta_path, json.dumps(meta, indent=2, default=str) + "\n")
+    return BatchResult(out, table, summary, batch.runs, done, interrupted, ran[0], meta)
+
+
+# ---------------------------------------------------------------------------------- command
+
+def batch_command(args) -> int:
+    """`cosim batch BATCH [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume] [--force]
+    [--run-timeout S]`. InputError propagates (the CLI exits 2)."""
+    batch_path = Path(args.batch)
+    batch = load_batch(batch_path)
+    out = getattr(args, "out", None)
+    out = Path(out) if out else Path("runs") / batch_path.stem
+    workers = getattr(args, "workers", None)
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers: must be >= 1 (got {workers})")
+    timeout = getattr(args, "run_timeout", None)
+    if timeout is None:
+        timeout = DEFAULT_RUN_TIMEOUT
+    if timeout <= 0:
+        raise InputError(f"--run-timeout: must be > 0 (got {timeout})")
+    if getattr(args, "resume", False) and getattr(args, "force", False):
+        raise InputError("--resume and --force: choose one")
+    t0 = time.monotonic()
+    res = run_batch(batch, out, workers=workers, scheduler=getattr(args, "scheduler", None),
+                    resume=bool(getattr(args, "resume", False)), force=bool(getattr(args, "force", False)),
+                    run_timeout=timeout)
+    dt = time.monotonic() - t0
+    errors = res.meta.get("errors", 0)
+    print(f"{res.done} of {res.total} runs ({res.ran} run now, {errors} errors) in {dt:.1f} s -> {out}")
+    print(to_markdown(res.summary), end="")
+    if res.interrupted:
+        print(f"interrupted: {res.done} of {res.total} runs kept; continue with "
+              f"`cosim batch {batch_path} --out {out} --resume`", file=sys.stderr)
+        return 130
+    return 0

@@ -1,0 +1,328 @@
+"""Batch files: schema, validation and the dotted paths into a scenario.
+
+A batch file (YAML, see docs/contract) names a base scenario, the number of runs, a seed, a
+sampling method, the distributions of the varied paths and the paths to group the summary by.
+`load_batch` checks everything before any run starts and raises one `InputError` listing every
+problem, each message ``FILE: FIELD: what is wrong``.
+
+Dotted paths: ``traffic.<id>.<field>`` and ``flows.<id>.<field>`` address a vehicle or a flow by
+its id; any other segment is a mapping key, or a list index (``traffic.lead.speed_changes.0.at``).
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, ValidationError
+
+from .errors import InputError
+from .sampling import Discrete, Distribution, Normal, Uniform, grid_cells, int_values, range_values
+
+DIST_KINDS = ("uniform", "normal", "int_uniform", "choice", "range")
+# paths the batch sets itself, per run
+RESERVED_PATHS = {"simulation.seed": "each run's seed is derived from the batch `seed`; vary that instead"}
+
+
+# ---------------------------------------------------------------------------------- paths
+
+class PathError(KeyError):
+    """A dotted path that addresses nothing; `args[0]` says where it stopped."""
+
+
+def _child(node: Any, key: str, by_id: bool) -> tuple[Any, Any]:
+    """(container key or index, child) of `node` for one path segment; PathError if none."""
+    if isinstance(node, dict):
+        if key in node:
+            return key, node[key]
+        raise PathError(f"no key {key!r}" + (f" (keys: {', '.join(map(str, node))})" if node else ""))
+    if isinstance(node, list):
+        if by_id:
+            for i, item in enumerate(node):
+                if isinstance(item, dict) and str(item.get("id")) == key:
+                    return i, item
+        if key.isdigit() and int(key) < len(node):
+            return int(key), node[int(key)]
+        if by_id:
+            ids = [str(it.get("id")) for it in node if isinstance(it, dict) and "id" in it]
+            raise PathError(f"no id {key!r}" + (f" (ids: {', '.join(ids)})" if ids else " (the list is empty)"))
+        raise PathError(f"no index {key} (the list has {len(node)} items)")
+    raise PathError(f"{key!r} under a {type(node).__name__} value")
+
+
+def _walk(data: dict, path: str) -> tuple[Any, Any, Any]:
+    """(parent, key, value) at `path`; PathError naming the first segment that fails.
+
+    If only the last segment is missing and the parent is a mapping, returns (parent, key,
+    MISSING) so callers can decide whether a new key is acceptable.
+    """
+    parts = path.split(".")
+    if not path or any(p == "" for p in parts):
+        raise PathError("empty segment")
+    node: Any = data
+    parent: Any = None
+    key: Any = None
+    for depth, part in enumerate(parts):
+        by_id = depth == 1 and parts[0] in ("traffic", "flows")
+        try:
+            key, child = _child(node, part, by_id)
+        except PathError as e:
+            if depth == len(parts) - 1 and isinstance(node, dict):
+                return node, part, MISSING
+            where = ".".join(parts[:depth]) or "the scenario"
+            raise PathError(f"at {where}: {e.args[0]}") from None
+        parent, node = node, child
+    return parent, key, node
+
+
+class _Missing:
+    def __repr__(self) -> str:
+        return "MISSING"
+
+
+MISSING = _Missing()
+
+
+def get_path(data: dict, path: str) -> Any:
+    """The value at a dotted path (PathError if it addresses nothing)."""
+    _, key, value = _walk(data, path)
+    if value is MISSING:
+        raise PathError(f"no key {key!r}")
+    return value
+
+
+def set_path(data: dict, path: str, value: Any) -> None:
+    """Set the value at a dotted path in place (a missing last mapping key is created)."""
+    parent, key, _ = _walk(data, path)
+    parent[key] = value
+
+
+def with_values(base: dict, values: dict[str, Any]) -> dict:
+    """A deep copy of `base` with every {path: value} set."""
+    data = copy.deepcopy(base)
+    for p, v in values.items():
+        set_path(data, p, copy.deepcopy(v))
+    return data
+
+
+# ---------------------------------------------------------------------------------- schema
+
+class _BatchModel(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    scenario: StrictStr
+    runs: StrictInt | None = Field(None, ge=1)
+    seed: StrictInt = Field(0, ge=0)
+    sampling: Literal["random", "lhs", "grid"] = "random"
+    vary: dict[StrictStr, Any] = Field(default_factory=dict)
+    group_by: list[StrictStr] = Field(default_factory=list)
+    name: StrictStr | None = None
+    description: StrictStr | None = None
+
+
+@dataclass
+class Batch:
+    """A validated batch file."""
+
+    path: Path                      # the batch file
+    raw: dict                       # its YAML, as written
+    scenario_path: Path             # the base scenario file
+    base: dict                      # the base scenario's YAML
+    runs: int
+    seed: int
+    sampling: str
+    vary: dict[str, Distribution]   # in file order
+    group_by: list[str] = field(default_factory=list)
+    name: str = ""
+
+    def fingerprint(self) -> str:
+        """A hash of everything that determines the runs (batch settings and base scenario)."""
+        blob = json.dumps({"runs": self.runs, "seed": self.seed, "sampling": self.sampling,
+                           "vary": self.raw.get("vary", {}), "base": self.base},
+                          sort_keys=True, default=str)
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _is_num(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def parse_distribution(spec: Any, where: str) -> tuple[Distribution | None, list[str]]:
+    """A distribution from its batch-file form; (None, problems) if it is wrong."""
+    kinds = ", ".join(DIST_KINDS)
+    if not isinstance(spec, dict) or len(spec) != 1:
+        return None, [f"{where}: must be a mapping with exactly one of {kinds} (got {spec!r})"]
+    (kind, arg), = spec.items()
+    w = f"{where}.{kind}"
+    if kind == "uniform" or kind == "int_uniform":
+        if not (isinstance(arg, list) and len(arg) == 2 and all(_is_num(a) for a in arg)):
+            return None, [f"{w}: must be [lo, hi], two numbers (got {arg!r})"]
+        lo, hi = arg
+        if lo > hi:
+            return None, [f"{w}: lo > hi ({lo} > {hi})"]
+        if kind == "uniform":
+            return Uniform(float(lo), float(hi)), []
+        if not all(isinstance(a, int) for a in arg):
+            return None, [f"{w}: lo and hi must be integers (got {arg!r})"]
+        return Discrete(tuple(int_values(lo, hi)), "int_uniform"), []
+    if kind == "normal":
+        if not isinstance(arg, dict):
+            return None, [f"{w}: must be {{mean: M, std: S}} (got {arg!r})"]
+        problems = []
+        extra = set(arg) - {"mean", "std", "min", "max"}
+        if extra:
+            problems.append(f"{w}: unknown keys {sorted(extra)} (allowed: mean, std, min, max)")
+        for k in ("mean", "std"):
+            if k not in arg:
+                problems.append(f"{w}.{k}: required")
+        for k in ("mean", "std", "min", "max"):
+            if k in arg and not _is_num(arg[k]):
+                problems.append(f"{w}.{k}: must be a number (got {arg[k]!r})")
+        if problems:
+            return None, problems
+        if arg["std"] < 0:
+            return None, [f"{w}.std: must be >= 0 (got {arg['std']})"]
+        if "min" in arg and "max" in arg and arg["min"] > arg["max"]:
+            return None, [f"{w}: min > max ({arg['min']} > {arg['max']})"]
+        return Normal(float(arg["mean"]), float(arg["std"]), arg.get("min"), arg.get("max")), []
+    if kind == "choice":
+        if not isinstance(arg, list) or not arg:
+            return None, [f"{w}: must be a non-empty list of values (got {arg!r})"]
+        return Discrete(tuple(arg), "choice"), []
+    if kind == "range":
+        if not (isinstance(arg, list) and len(arg) == 3 and all(_is_num(a) for a in arg)):
+            return None, [f"{w}: must be [lo, hi, step], three numbers (got {arg!r})"]
+        lo, hi, step = arg
+        if step <= 0:
+            return None, [f"{w}: step must be > 0 (got {step})"]
+        if lo > hi:
+            return None, [f"{w}: lo > hi ({lo} > {hi})"]
+        values = range_values(lo, hi, step)
+        if len(values) > 100_000:
+            return None, [f"{w}: {len(values)} values, too many"]
+        return Discrete(tuple(values), "range"), []
+    return None, [f"{where}: unknown distribution {kind!r} (one of {kinds})"]
+
+
+def _pydantic_problems(err: ValidationError, src: str) -> list[str]:
+    out = []
+    for e in err.errors():
+        loc = ""
+        for part in e["loc"]:
+            loc += f"[{part}]" if isinstance(part, int) else (f".{part}" if loc else str(part))
+        msg = e["msg"]
+        if e["type"] == "extra_forbidden":
+            msg = "unknown key"
+        elif e["type"] != "missing":
+            msg += f" (got {e.get('input')!r})"
+        else:
+            msg = "required"
+        out.append(f"{src}: {loc or '(file)'}: {msg}")
+    return out
+
+
+def read_yaml(path: Path, what: str = "file") -> Any:
+    """A YAML file's content (safe loader, UTF-8), InputError if unreadable or not YAML."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: {what} not found") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(f"{path}: cannot read: {e}") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        raise InputError(f"{path}: {where}not valid YAML: {getattr(e, 'problem', None) or e}") from None
+
+
+def looks_like_batch(data: Any) -> bool:
+    """True for the YAML of a batch file (vs a scenario file): a `scenario` path and no road."""
+    return isinstance(data, dict) and isinstance(data.get("scenario"), str) and "road" not in data
+
+
+def load_batch(path: str | Path,
+               load_scenario: Callable[[Path], dict] | None = None,
+               parse: Callable[[dict, str], Any] | None = None) -> Batch:
+    """Read and check a batch file; InputError listing every problem.
+
+    `load_scenario` and `parse` default to cosim.scenario.load_scenario_dict / parse_scenario.
+    """
+    if load_scenario is None:
+        from .scenario import load_scenario_dict as load_scenario
+    if parse is None:
+        from .scenario import parse_scenario as parse
+    path = Path(path)
+    src = str(path)
+    raw = read_yaml(path, "batch file")
+    if not isinstance(raw, dict):
+        raise InputError(f"{src}: (file): must be a mapping of batch settings (got {type(raw).__name__})")
+    try:
+        m = _BatchModel.model_validate(raw)
+    except ValidationError as e:
+        raise InputError(_pydantic_problems(e, src)) from None
+
+    problems: list[str] = []
+    scenario_path = (path.parent / m.scenario)
+    if not scenario_path.is_file():
+        raise InputError(f"{src}: scenario: file not found: {scenario_path}")
+    base = load_scenario(scenario_path)
+    try:
+        parse(copy.deepcopy(base), str(scenario_path))
+    except InputError as e:
+        raise InputError([f"{src}: scenario: the base scenario {scenario_path} is invalid"] + e.problems) from None
+
+    dists: dict[str, Distribution] = {}
+    for p, spec in m.vary.items():
+        where = f"{src}: vary[{p}]"
+        if p in RESERVED_PATHS:
+            problems.append(f"{where}: cannot be varied: {RESERVED_PATHS[p]}")
+            continue
+        d, probs = parse_distribution(spec, where)
+        problems += probs
+        try:
+            _, key, value = _walk(base, p)
+        except PathError as e:
+            problems.append(f"{where}: addresses nothing in the base scenario {scenario_path} ({e.args[0]})")
+            continue
+        if d is None:
+            continue
+        if value is MISSING:
+            # an optional field the base scenario leaves out (e.g. ego.mass): accept it if the
+            # scenario schema does
+            trial = with_values(base, {p: d.from_unit(0.5)})
+            try:
+                parse(trial, str(scenario_path))
+            except InputError as e:
+                problems.append(f"{where}: addresses nothing in the base scenario {scenario_path} "
+                                f"(no key {key!r}; setting it gives: {e.problems[0]})")
+                continue
+        dists[p] = d
+
+    if m.sampling == "grid":
+        bad = [p for p, d in dists.items() if d.grid_values() is None]
+        for p in bad:
+            problems.append(f"{src}: vary[{p}]: {dists[p].describe()} has no grid values; "
+                            f"with sampling: grid use range, choice or int_uniform")
+        cells = len(grid_cells([d for p, d in dists.items() if p not in bad])) if dists else 1
+        runs = m.runs if m.runs is not None else cells
+    else:
+        if m.runs is None:
+            problems.append(f"{src}: runs: required (with sampling: {m.sampling})")
+        runs = m.runs or 0
+
+    for i, g in enumerate(m.group_by):
+        if g not in m.vary:
+            problems.append(f"{src}: group_by[{i}]: {g!r} is not a varied path"
+                            + (f" (varied: {', '.join(m.vary)})" if m.vary else " (nothing is varied)"))
+    if problems:
+        raise InputError(problems)
+    name = m.name or path.stem
+    return Batch(path=path, raw=raw, scenario_path=scenario_path, base=base, runs=runs,
+                 seed=m.seed, sampling=m.sampling, vary=dists, group_by=list(m.group_by), name=name)

@@ -1,0 +1,177 @@
+"""Sampling of scenario families: distributions, random / Latin-hypercube / grid designs, seeds.
+
+Everything here is pure and deterministic: the same batch seed gives the same run seeds and the
+same sampled values on every machine, whatever the number of workers or the order runs finish.
+
+Distributions (one key each, as written in a batch file's ``vary``):
+
+- ``{uniform: [lo, hi]}``       continuous uniform on [lo, hi]
+- ``{normal: {mean: m, std: s}}`` normal, optionally truncated by clipping with ``min``/``max``
+- ``{int_uniform: [lo, hi]}``   integers lo..hi, both included, equally likely
+- ``{choice: [a, b, ...]}``     one of the listed values, equally likely
+- ``{range: [lo, hi, step]}``   the values lo, lo+step, ... <= hi, equally likely (grid values)
+
+Every distribution maps a unit number u in [0, 1) to a value (its inverse CDF), so random and
+Latin-hypercube sampling share one code path; discrete ones also list their grid values.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from statistics import NormalDist
+from typing import Any, Sequence
+
+import numpy as np
+
+SAMPLING_METHODS = ("random", "lhs", "grid")
+
+# spawn keys of the independent random streams derived from the batch seed
+_KEY_RUN_SEED = 0
+_KEY_RANDOM = 1
+_KEY_LHS = 2
+
+
+def _py(v: Any) -> Any:
+    """numpy scalars -> plain Python values (for YAML, JSON and exact comparisons)."""
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+@dataclass(frozen=True)
+class Uniform:
+    lo: float
+    hi: float
+
+    def from_unit(self, u: float) -> float:
+        return float(self.lo + (self.hi - self.lo) * u)
+
+    def grid_values(self) -> list | None:
+        return None
+
+    def describe(self) -> str:
+        return f"uniform [{self.lo}, {self.hi}]"
+
+
+@dataclass(frozen=True)
+class Normal:
+    mean: float
+    std: float
+    min: float | None = None
+    max: float | None = None
+
+    def from_unit(self, u: float) -> float:
+        if self.std == 0:
+            v = float(self.mean)
+        else:
+            u = min(max(u, 1e-12), 1.0 - 1e-12)
+            v = NormalDist(self.mean, self.std).inv_cdf(u)
+        if self.min is not None:
+            v = max(v, self.min)
+        if self.max is not None:
+            v = min(v, self.max)
+        return float(v)
+
+    def grid_values(self) -> list | None:
+        return None
+
+    def describe(self) -> str:
+        return f"normal mean {self.mean} std {self.std}"
+
+
+@dataclass(frozen=True)
+class Discrete:
+    """choice / range / int_uniform: equally likely values."""
+
+    values: tuple
+    kind: str = "choice"
+
+    def from_unit(self, u: float) -> Any:
+        i = min(int(math.floor(u * len(self.values))), len(self.values) - 1)
+        return _py(self.values[i])
+
+    def grid_values(self) -> list | None:
+        return [_py(v) for v in self.values]
+
+    def describe(self) -> str:
+        return f"{self.kind} of {len(self.values)} values"
+
+
+Distribution = Uniform | Normal | Discrete
+
+
+def range_values(lo: float, hi: float, step: float) -> list:
+    """lo, lo+step, ... up to hi included (with a tolerance for float steps); ints stay ints."""
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in (lo, hi, step)):
+        return list(range(lo, hi + 1, step))
+    n = int(math.floor((hi - lo) / step + 1e-9)) + 1
+    # round away the accumulated float noise (0.1 + 0.2 ...), keeping 12 significant digits
+    return [float(f"{lo + k * step:.12g}") for k in range(n)]
+
+
+def int_values(lo: int, hi: int) -> list:
+    return list(range(int(lo), int(hi) + 1))
+
+
+# ---------------------------------------------------------------------------------- seeds
+
+def run_seed(batch_seed: int, run: int) -> int:
+    """The simulation seed of run `run`: derived from the batch seed and the run index only.
+
+    A 31-bit non-negative integer (SUMO's --seed is an int).
+    """
+    ss = np.random.SeedSequence(int(batch_seed), spawn_key=(_KEY_RUN_SEED, int(run)))
+    return int(ss.generate_state(1, np.uint32)[0] & 0x7FFFFFFF)
+
+
+def _rng(batch_seed: int, *key: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence(int(batch_seed), spawn_key=tuple(key)))
+
+
+# ---------------------------------------------------------------------------------- designs
+
+def grid_cells(dists: Sequence[Distribution]) -> list[tuple]:
+    """The full factorial product of the distributions' grid values (first path varies slowest)."""
+    values = []
+    for d in dists:
+        gv = d.grid_values()
+        if gv is None:
+            raise ValueError(f"{d.describe()} has no grid values")
+        values.append(gv)
+    return list(itertools.product(*values))
+
+
+def lhs_unit(n: int, d: int, batch_seed: int) -> np.ndarray:
+    """An n x d Latin-hypercube design on [0, 1)^d: each column has exactly one point in each of
+    the n strata [k/n, (k+1)/n)."""
+    rng = _rng(batch_seed, _KEY_LHS)
+    out = np.empty((n, d))
+    for j in range(d):
+        perm = rng.permutation(n)
+        out[:, j] = (perm + rng.random(n)) / n
+    return out
+
+
+def random_unit(run: int, d: int, batch_seed: int) -> np.ndarray:
+    """Run `run`'s d unit numbers: its own stream, independent of the number of runs."""
+    return _rng(batch_seed, _KEY_RANDOM, int(run)).random(d)
+
+
+def sample(dists: dict[str, Distribution], method: str, runs: int, batch_seed: int) -> list[dict]:
+    """Sampled values of every run: a list (index = run) of {path: value}, in `dists` order."""
+    paths = list(dists)
+    ds = [dists[p] for p in paths]
+    if method not in SAMPLING_METHODS:
+        raise ValueError(f"unknown sampling method {method!r}")
+    if not paths:
+        return [{} for _ in range(runs)]
+    if method == "grid":
+        cells = grid_cells(ds)
+        return [dict(zip(paths, cells[i % len(cells)])) for i in range(runs)]
+    if method == "lhs":
+        units = lhs_unit(runs, len(ds), batch_seed)
+    else:
+        units = np.array([random_unit(i, len(ds), batch_seed) for i in range(runs)]).reshape(runs, len(ds))
+    return [{p: d.from_unit(float(units[i, j])) for j, (p, d) in enumerate(zip(paths, ds))}
+            for i in range(runs)]

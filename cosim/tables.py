@@ -1,0 +1,246 @@
+"""Batch tables: the runs table, Wilson intervals, per-group summaries, and their file formats."""
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Callable, Iterable, Sequence
+
+import numpy as np
+import pandas as pd
+
+# the contract's summary.json keys, in its order
+SUMMARY_KEYS = (
+    "scenario", "outcome", "overtakes", "collisions", "sumo_collisions", "min_gap_m", "min_ttc_s",
+    "time_in_left_lane_s", "max_abs_steer_rad", "max_abs_accel_mps2", "max_abs_lat_accel_mps2",
+    "rms_tracking_error_m", "plans", "plan_failures", "plan_ms_median", "plan_ms_max",
+    "sim_time_s", "wall_time_s", "seed",
+)
+OUTCOMES = ("overtake", "no_overtake", "aborted", "collision", "off_road", "error")
+# columns that measure the machine, not the simulation: they differ between identical runs
+TIMING_COLUMNS = ("wall_time_s", "plan_ms_median", "plan_ms_max")
+SUMMARY_COLUMNS = ("runs", "success_rate", "success_ci_low", "success_ci_high", "collision_rate",
+                   "mean_time_in_left_lane_s", "min_ttc_s_p05", "plan_ms_median")
+Z95 = 1.959963984540054
+
+
+def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (95 % by default); (nan, nan) if n = 0."""
+    if n <= 0:
+        return (math.nan, math.nan)
+    if not 0 <= successes <= n:
+        raise ValueError(f"successes must be in [0, n] (got {successes} of {n})")
+    p = successes / n
+    z2 = z * z
+    denom = 1.0 + z2 / n
+    centre = (p + z2 / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / denom
+    lo, hi = centre - half, centre + half
+    # exact at the ends (no rounding noise below 0 or above 1)
+    if successes == 0:
+        lo = 0.0
+    if successes == n:
+        hi = 1.0
+    return (max(0.0, lo), min(1.0, hi))
+
+
+# ---------------------------------------------------------------------------------- runs table
+
+def error_row(run: int, seed: int, values: dict, message: str, scenario: str = "") -> dict:
+    """The row of a run that failed: outcome `error`, the message in `error`."""
+    row = {"run": run, "seed": seed, **values}
+    row.update({k: None for k in SUMMARY_KEYS})
+    row.update({"scenario": scenario, "outcome": "error", "seed": seed, "error": message})
+    return row
+
+
+def result_row(run: int, seed: int, values: dict, summary: dict) -> dict:
+    row = {"run": run, "seed": seed, **values}
+    row.update({k: summary.get(k) for k in SUMMARY_KEYS})
+    for k, v in summary.items():          # extra keys a newer runner adds
+        if k not in row and k != "error":
+            row[k] = v
+    row["seed"] = seed
+    err = summary.get("error")
+    row["error"] = "" if err in (None, "") else str(err)
+    return row
+
+
+def runs_table(rows: Iterable[dict], varied: Sequence[str]) -> pd.DataFrame:
+    """The runs table: one row per run sorted by `run`, columns run, seed, the varied paths,
+    every summary key (then any extra ones), error."""
+    rows = list(rows)
+    cols = ["run", "seed", *varied, *(k for k in SUMMARY_KEYS if k != "seed")]
+    extra: list[str] = []
+    for r in rows:
+        for k in r:
+            if k not in cols and k not in extra and k != "error":
+                extra.append(k)
+    cols = cols + extra + ["error"]
+    df = pd.DataFrame(rows, columns=cols)
+    if len(df):
+        df = df.sort_values("run", kind="stable").drop_duplicates("run", keep="last")
+    df = df.reset_index(drop=True)
+    df["run"] = df["run"].astype("int64")
+    df["seed"] = df["seed"].astype("int64")
+    df["error"] = df["error"].fillna("").astype(str)
+    for c in ("scenario", "outcome"):
+        df[c] = df[c].astype(object).where(df[c].notna(), None)
+    for c in df.columns:
+        if df[c].dtype == object and c not in ("scenario", "outcome", "error"):
+            df[c] = _tidy_object_column(df[c])
+    return df
+
+
+def _tidy_object_column(s: pd.Series) -> pd.Series:
+    """Numbers-with-None -> float; mixed types -> str (parquet needs one type per column)."""
+    vals = [v for v in s if v is not None and not (isinstance(v, float) and math.isnan(v))]
+    if all(isinstance(v, bool) for v in vals) and vals:
+        return s
+    if all(isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) for v in vals):
+        return pd.to_numeric(s, errors="coerce")
+    if all(isinstance(v, str) for v in vals):
+        return s
+    return s.map(lambda v: None if v is None else str(v))
+
+
+def _atomic(path: Path, write: Callable[[Path], Any]) -> None:
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    _atomic(path, lambda p: p.write_text(text, encoding="utf-8"))
+
+
+def write_runs(df: pd.DataFrame, out_dir: Path) -> None:
+    """runs.parquet and runs.csv, each written atomically."""
+    out_dir = Path(out_dir)
+    _atomic(out_dir / "runs.parquet", lambda p: df.to_parquet(p, index=False))
+    _atomic(out_dir / "runs.csv", lambda p: df.to_csv(p, index=False))
+
+
+def read_runs(out_dir: Path) -> pd.DataFrame:
+    """The runs table of a batch directory (runs.parquet, else runs.csv)."""
+    out_dir = Path(out_dir)
+    if (out_dir / "runs.parquet").is_file():
+        df = pd.read_parquet(out_dir / "runs.parquet")
+    elif (out_dir / "runs.csv").is_file():
+        df = pd.read_csv(out_dir / "runs.csv", keep_default_na=True)
+    else:
+        raise FileNotFoundError(out_dir / "runs.parquet")
+    if "error" in df:
+        df["error"] = df["error"].fillna("").astype(str)
+    return df
+
+
+# ---------------------------------------------------------------------------------- summary
+
+def _summary_of(g: pd.DataFrame) -> dict:
+    n = len(g)
+    outcome = g["outcome"].astype(str)
+    k = int((outcome == "overtake").sum())
+    lo, hi = wilson_interval(k, n)
+    collisions = pd.to_numeric(g.get("collisions"), errors="coerce").fillna(0) if "collisions" in g else 0
+    collided = (outcome == "collision") | (collisions > 0)
+    ttc = pd.to_numeric(g["min_ttc_s"], errors="coerce").dropna() if "min_ttc_s" in g else pd.Series(dtype=float)
+    def num(c: str) -> pd.Series:
+        return pd.to_numeric(g[c], errors="coerce") if c in g else pd.Series(dtype=float)
+    row = {
+        "runs": n,
+        "success_rate": k / n if n else math.nan,
+        "success_ci_low": lo,
+        "success_ci_high": hi,
+        "collision_rate": float(collided.sum()) / n if n else math.nan,
+        "mean_time_in_left_lane_s": num("time_in_left_lane_s").mean(),
+        "min_ttc_s_p05": float(ttc.quantile(0.05)) if len(ttc) else math.nan,
+        "plan_ms_median": num("plan_ms_median").median(),
+        "errors": int((outcome == "error").sum()),
+    }
+    for o in OUTCOMES:
+        row[f"n_{o}"] = int((outcome == o).sum())
+    row["mean_min_gap_m"] = num("min_gap_m").mean()
+    row["plan_ms_max"] = num("plan_ms_max").max()
+    row["mean_wall_time_s"] = num("wall_time_s").mean()
+    return row
+
+
+def summarise(df: pd.DataFrame, by: Sequence[str] = ()) -> pd.DataFrame:
+    """Per-group summary: the group columns, then SUMMARY_COLUMNS, then extras (errors, outcome
+    counts n_<outcome>, mean_min_gap_m, plan_ms_max, mean_wall_time_s). No `by`: one row."""
+    by = list(by)
+    missing = [b for b in by if b not in df.columns]
+    if missing:
+        raise KeyError(missing)
+    if not by:
+        return pd.DataFrame([_summary_of(df)])
+    rows = []
+    for key, g in df.groupby(by, dropna=False, sort=True):
+        key = key if isinstance(key, tuple) else (key,)
+        rows.append({**dict(zip(by, key)), **_summary_of(g)})
+    return pd.DataFrame(rows)
+
+
+# ---------------------------------------------------------------------------------- formats
+
+def _fmt(v: Any, digits: int = 4) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, (float, np.floating)):
+        if math.isnan(v):
+            return ""
+        return f"{v:.{digits}g}"
+    return str(v)
+
+
+def to_markdown(df: pd.DataFrame) -> str:
+    cols = [str(c) for c in df.columns]
+    cells = [[_fmt(v) for v in row] for row in df.itertuples(index=False)]
+    num = [pd.api.types.is_numeric_dtype(df[c]) for c in df.columns]
+    widths = [max([len(c)] + [len(r[i]) for r in cells]) for i, c in enumerate(cols)]
+    def line(vals):
+        return "| " + " | ".join(v.rjust(w) if n else v.ljust(w) for v, w, n in zip(vals, widths, num)) + " |"
+    sep = "|" + "|".join(("-" * (w + 1) + ":") if n else ("-" * (w + 2)) for w, n in zip(widths, num)) + "|"
+    return "\n".join([line(cols), sep] + [line(r) for r in cells]) + "\n"
+
+
+def _tex(s: str) -> str:
+    for a, b in (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("$", r"\$"), ("#", r"\#"),
+                 ("_", r"\_"), ("{", r"\{"), ("}", r"\}"), ("~", r"\textasciitilde{}"), ("^", r"\^{}")):
+        s = s.replace(a, b) if a != "\\" else s.replace(a, "\0")
+    return s.replace("\0", r"\textbackslash{}")
+
+
+def to_latex(df: pd.DataFrame) -> str:
+    num = [pd.api.types.is_numeric_dtype(df[c]) for c in df.columns]
+    spec = "".join("r" if n else "l" for n in num)
+    lines = [rf"\begin{{tabular}}{{{spec}}}", r"\toprule",
+             " & ".join(_tex(str(c)) for c in df.columns) + r" \\", r"\midrule"]
+    for row in df.itertuples(index=False):
+        lines.append(" & ".join(_tex(_fmt(v)) for v in row) + r" \\")
+    lines += [r"\bottomrule", r"\end{tabular}"]
+    return "\n".join(lines) + "\n"
+
+
+def to_csv(df: pd.DataFrame) -> str:
+    return df.to_csv(index=False)
+
+
+FORMATS = {"markdown": to_markdown, "csv": to_csv, "latex": to_latex}
+
+
+def write_summary(summary: pd.DataFrame, out_dir: Path) -> None:
+    out_dir = Path(out_dir)
+    write_text_atomic(out_dir / "summary.csv", to_csv(summary))
+    write_text_atomic(out_dir / "summary.md", to_markdown(summary))

@@ -1,0 +1,1 @@
+# expect: (top level): must be a mapping

@@ -1,0 +1,7 @@
+# expect: flows[0].rate: must be >= 0
+name: bad
+road: {layout: two_way, length: 2000, lane_width: 3.5, speed_limit: 25.0}
+simulation: {duration: 20, step: 0.05, seed: 1}
+ego: {x: 100, speed: 20.0, set_speed: 22.0}
+flows:
+  - {id: f, lane: left, rate: -100, speed: 20}

@@ -1,0 +1,3 @@
+# expect: not UTF-8
+name: café
+simulation: {duration: 20}
