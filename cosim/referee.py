@@ -6,8 +6,9 @@ part of the ego in the left lane, off-road, and overtakes. SUMO's own collision 
 tallied beside it as a second opinion (sumo_collisions).
 
 Definitions (contract summary keys):
-- shared lane: the lateral extents of the two footprints touch a common lane ([-w, 0] ego lane,
-  [0, w] left lane); TTC = bumper gap / closing speed along x, for closing speed > 0.
+- shared lane: the lateral extents of the two footprints overlap, i.e. they would collide if
+  both kept their lateral positions (a car the ego passes beside it, in the next lane, is not
+  on a collision course); TTC = bumper gap along x / closing speed along x, for closing > 0.
 - overtake: a vehicle that was ahead of the ego in the ego lane and is later wholly behind the
   ego's rear bumper while the ego is wholly back in its own lane.
 """
@@ -57,20 +58,21 @@ class Referee:
             self.first_off_road_t = t
         wholly_in_lane = e_hi <= 0.0 and e_lo >= -w
         e_rear = ex - hx
-        e_ego_lane, e_left_lane = e_lo < 0.0, e_hi > 0.0
         ego_rect = (ex, ey, epsi, L, W)
 
         touching = set()
-        xs, ys, vxs, psis, ls, ws = (traffic.x, traffic.y, traffic.vx, traffic.psi,
-                                     traffic.length, traffic.width)
-        for i, vid in enumerate(traffic.ids):
-            x, y, psi, Lj, Wj = float(xs[i]), float(ys[i]), float(psis[i]), float(ls[i]), float(ws[i])
-            vx = float(vxs[i])
-            jhx, jhy = geometry.half_extents(psi, Lj, Wj)
+        half_extents, hypot = geometry.half_extents, math.hypot
+        for vid, x, y, vx, psi, Lj, Wj in zip(traffic.ids, traffic.x.tolist(), traffic.y.tolist(),
+                                               traffic.vx.tolist(), traffic.psi.tolist(),
+                                               traffic.length.tolist(), traffic.width.tolist()):
+            if psi == 0.0 or psi == math.pi or psi == -math.pi:
+                jhx, jhy = 0.5 * Lj, 0.5 * Wj
+            else:
+                jhx, jhy = half_extents(psi, Lj, Wj)
             dx = abs(x - ex) - hx - jhx
             dy = abs(y - ey) - hy - jhy
             # the box distance is a lower bound of the true one: skip exact work when it cannot matter
-            box = math.hypot(max(dx, 0.0), max(dy, 0.0))
+            box = hypot(dx if dx > 0.0 else 0.0, dy if dy > 0.0 else 0.0)
             if box < self.min_gap or (dx < 0 and dy < 0):
                 if epsi == 0.0 and (psi == 0.0 or abs(psi) == math.pi):
                     # both axis-aligned: the boxes are the footprints, the box distance is exact
@@ -86,10 +88,8 @@ class Referee:
                         self.min_gap = 0.0
                     elif box < self.min_gap:
                         self.min_gap = min(self.min_gap, geometry.distance(ego_rect, rect))
-            # TTC in a shared lane
-            j_lo, j_hi = y - jhy, y + jhy
-            shared = (e_ego_lane and j_lo < 0.0 and j_hi > -w) or (e_left_lane and j_hi > 0.0 and j_lo < w)
-            if shared and dx > 0.0:
+            # TTC in a shared lane (lateral extents overlap, dy < 0)
+            if dy < 0.0 and dx > 0.0:
                 closing = (evx - vx) if x > ex else (vx - evx)
                 if closing > 0.0:
                     ttc = dx / closing
@@ -97,7 +97,7 @@ class Referee:
                         self.min_ttc = ttc
             # overtakes
             if vx > 0.0:
-                if vid not in self._overtaken and -w < y < 0.0 and x - jhx > ex - hx and x > ex:
+                if vid not in self._overtaken and -w < y < 0.0 and x > ex:
                     self._ahead.add(vid)
                 elif vid in self._ahead and wholly_in_lane and x + jhx < e_rear:
                     self._ahead.discard(vid)

@@ -220,23 +220,27 @@ class SumoSim:
 
 
 def context_to_arrays(res: dict):
-    """Split a context-subscription result into the ego's record and arrays of the others.
+    """Split a context-subscription result into arrays of the surrounding vehicles.
 
     Returns (ids, x_centre, y_centre, vx, psi, length, width, sumo_lane, speed). Positions are
-    converted from SUMO's front bumper to the footprint centre.
+    converted from SUMO's front bumper to the footprint centre (frames.front_to_centre, inlined:
+    this runs every step for every vehicle in range).
     """
     ids, xs, ys, vxs, psis, ls, ws, lanes, speeds = [], [], [], [], [], [], [], [], []
+    cos, sin, rad = math.cos, math.sin, math.radians
     for vid, v in res.items():
         if vid == EGO_ID:
             continue
-        (xf, yf), angle, length = v[_POS], v[_ANGLE], v[_LEN]
-        psi = frames.sumo_angle_to_yaw(angle)
-        xc, yc = frames.front_to_centre(xf, yf, psi, length)
-        sp = v[_SPEED]
+        (xf, yf), length, sp = v[_POS], v[_LEN], v[_SPEED]
+        psi = rad(90.0 - v[_ANGLE])          # frames.sumo_angle_to_yaw; SUMO angles are [0, 360)
+        if psi <= -math.pi:
+            psi += 2.0 * math.pi
+        c, s_ = cos(psi), sin(psi)
+        half = 0.5 * length
         ids.append(vid)
-        xs.append(xc)
-        ys.append(yc)
-        vxs.append(sp * math.cos(psi))
+        xs.append(xf - half * c)
+        ys.append(yf - half * s_)
+        vxs.append(sp * c)
         psis.append(psi)
         ls.append(length)
         ws.append(v[_WID])
