@@ -47,7 +47,7 @@ class RunRecord:
 class ClosedLoop:
     def __init__(self, sim: SumoSim, driver: EgoDriver | None, params: VehicleParams,
                  referee: Referee, lane_width: float, road_length: float, dt: float, steps: int,
-                 scripts: dict[str, tuple[SpeedScript, Callable[[str, float], None]]],
+                 scripts: dict[str, tuple[SpeedScript, Callable[[str, float], bool]]],
                  stop_after_collision: float, record_traffic: bool = True):
         self.sim = sim
         self.driver = driver          # None: SUMO drives the ego (baseline)
@@ -146,8 +146,8 @@ class ClosedLoop:
             # 7. scripted speeds, step SUMO
             for vid, (script, setter) in self.scripts.items():
                 v = script.update(t + dt, dt)
-                if v is not None and vid in res:
-                    setter(vid, v)
+                if v is not None and not setter(vid, v):
+                    script.stop()               # the vehicle has left the simulation
             sim.step()
         return RunRecord(trace[:rows], modes, traffic_rows, lat_peak, trk_sq, trk_n,
                          end_reason, error)

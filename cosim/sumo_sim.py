@@ -133,11 +133,20 @@ class SumoSim:
             if not lane_changes:
                 libsumo.vehicle.setLaneChangeMode(vid, 0)
 
-    def set_speed(self, vid: str, speed: float) -> None:
-        libsumo.vehicle.setSpeed(vid, speed)
+    def set_speed(self, vid: str, speed: float) -> bool:
+        """Command a vehicle's speed; False if SUMO no longer has it (arrived or removed)."""
+        try:
+            libsumo.vehicle.setSpeed(vid, speed)
+        except libsumo.TraCIException:
+            return False
+        return True
 
-    def set_desired_speed(self, vid: str, speed: float) -> None:
-        libsumo.vehicle.setSpeedFactor(vid, max(speed, 0.1) / self.speed_limit)
+    def set_desired_speed(self, vid: str, speed: float) -> bool:
+        try:
+            libsumo.vehicle.setSpeedFactor(vid, max(speed, 0.1) / self.speed_limit)
+        except libsumo.TraCIException:
+            return False
+        return True
 
     def add_ego(self, x: float, y: float, psi: float, speed: float, length: float, width: float,
                 sensor_range: float) -> None:

@@ -119,6 +119,10 @@ class SpeedScript:
         self.speed = speed0
         self.i = -1          # index of the change in force
 
+    def stop(self) -> None:
+        """No more changes (the vehicle has left the simulation)."""
+        self.changes, self.i = [], -1
+
     def update(self, t: float, dt: float) -> float | None:
         """The commanded speed at time t + dt, or None if it does not change."""
         while self.i + 1 < len(self.changes) and t >= self.changes[self.i + 1].at - 1e-9:

@@ -1,0 +1,55 @@
+"""Faults inside a run end it with a defined outcome, never an exception or a hang."""
+import math
+
+import pytest
+
+from cosim import loop as loop_mod
+from cosim.runner import run_scenario
+from cosim.scenario import parse_scenario
+from ego.types import EgoState
+from tests.conftest import make_scenario
+
+
+def scn(**blocks):
+    return parse_scenario(make_scenario(**blocks), "test.yaml")
+
+
+def test_nan_in_the_ego_state_ends_the_run_with_error(monkeypatch, tmp_path):
+    real = loop_mod.bicycle.step
+
+    def poisoned(state, accel, steer, dt, p):
+        new = real(state, accel, steer, dt, p)
+        return EgoState(new.x, math.nan, new.psi, new.vx, new.vy, new.yaw_rate) if new.x > 150 else new
+
+    monkeypatch.setattr(loop_mod.bicycle, "step", poisoned)
+    s = run_scenario(scn(), tmp_path)
+    assert s["outcome"] == "error" and "non-finite ego state" in s["error"]
+    assert 2.0 < s["sim_time_s"] < 3.0
+    assert (tmp_path / "summary.json").exists() and (tmp_path / "trace.csv").exists()
+
+
+def test_ego_reaching_the_end_of_the_road_stops_the_run(tmp_path):
+    s = run_scenario(scn(road={"layout": "two_way", "length": 600, "lane_width": 3.5, "speed_limit": 25},
+                         simulation={"duration": 40, "step": 0.05, "seed": 1}), tmp_path)
+    assert s["end_reason"] == "road_end" and s["outcome"] == "no_overtake"
+    # x + L/2 reaches 599 m from x = 100 at 20 m/s: about 24.8 s
+    assert s["sim_time_s"] == pytest.approx((599 - 100 - 4.63 / 2) / 20.0, abs=0.1)
+
+
+def test_scripted_vehicle_leaving_the_network_does_not_break_the_run(tmp_path):
+    # the car runs off the end of the road (SUMO removes it) before its speed change is due
+    s = run_scenario(scn(road={"layout": "two_way", "length": 2000, "lane_width": 3.5, "speed_limit": 25},
+                         ego={"x": 100, "speed": 10.0, "set_speed": 10.0},
+                         traffic=[{"id": "fast", "lane": "ego", "x": 1900, "speed": 25.0,
+                                   "speed_changes": [{"at": 10, "speed": 5, "accel": 2}]}]), tmp_path)
+    assert s["outcome"] == "no_overtake" and s["error"] == "" and s["sim_time_s"] == 20.0
+
+
+def test_an_exception_inside_the_run_becomes_an_error_summary(monkeypatch, tmp_path):
+    def boom(*a, **k):
+        raise RuntimeError("SUMO went away")
+
+    monkeypatch.setattr(loop_mod.ClosedLoop, "run", boom)
+    s = run_scenario(scn(), tmp_path)
+    assert s["outcome"] == "error" and "SUMO went away" in s["error"]
+    assert (tmp_path / "summary.json").exists()
