@@ -45,6 +45,29 @@ def scenario(n: int, duration: float):
     return parse_scenario(data, "<bench>")
 
 
+def far_scenario(n_far: int, duration: float):
+    """5 vehicles near the ego and n_far more beyond its sensor range on a 10 km one-way road
+    (two lanes, +x): SUMO moves them all, only the near ones reach our code."""
+    traffic = [{"id": "lead", "lane": "ego", "x": 200.0, "speed": 15.0}]
+    traffic += [{"id": f"n{i}", "lane": "left", "x": 150.0 + 100.0 * i, "speed": 15.0, "driver": "sumo"}
+                for i in range(4)]
+    per_lane = (n_far + 1) // 2
+    spacing = 7000.0 / max(per_lane, 1)
+    for i in range(n_far):
+        lane = "ego" if i % 2 == 0 else "left"
+        traffic.append({"id": f"far{i}", "lane": lane, "x": 3000.0 + (i // 2) * spacing, "speed": 15.0,
+                        "driver": "sumo", "lane_changes": False})
+    data = {
+        "name": f"bench-loop-far-{n_far}",
+        "road": {"layout": "one_way", "length": 10000.0, "lane_width": 3.5, "speed_limit": 25.0},
+        "simulation": {"duration": duration, "step": 0.05, "seed": 1},
+        "ego": {"x": 100.0, "speed": 20.0, "set_speed": 22.0, "sensor_range": 1000.0},
+        "planner": {"enabled": False},
+        "traffic": traffic,
+    }
+    return parse_scenario(data, "<bench>")
+
+
 def bare_sumo(s, steps: int) -> float:
     net = build_network(RoadSpec(s.road.layout, s.road.length, s.road.lane_width, s.road.speed_limit))
     sim = SumoSim(str(net), s.road.layout, s.road.length, s.simulation.step, s.simulation.seed,
@@ -66,25 +89,41 @@ def closed_loop(s) -> tuple[float, dict]:
     return time.perf_counter() - t0, summary
 
 
+def measure(s, reps: int) -> tuple[float, float]:
+    """(bare, loop) wall seconds per step, medians of interleaved repetitions."""
+    steps = s.steps
+    closed_loop(s)                           # warm up: network build, imports
+    bare, loop = [], []
+    for _ in range(reps):
+        bare.append(bare_sumo(s, steps))
+        loop.append(closed_loop(s)[0])
+    return statistics.median(bare) / steps, statistics.median(loop) / steps
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--vehicles", type=int, nargs="+", default=[5, 50, 500])
     ap.add_argument("--duration", type=float, default=60.0)
     ap.add_argument("--reps", type=int, default=5)
     a = ap.parse_args()
-    print(f"closed loop without planner, {a.duration:g} s simulated at 0.05 s, median of {a.reps}")
-    print(f"{'vehicles':>8} {'RTF':>8} {'bare us/step':>13} {'loop us/step':>13} {'ratio':>7} {'ours us/step':>13}")
+    dur = a.duration
+    print(f"closed loop without planner, {dur:g} s simulated at 0.05 s, median of {a.reps}")
+    print("\nA. vehicles spread over a 10 km two-way road (sensor range 1000 m: about 10 % in range)")
+    head = f"{'vehicles':>8} {'RTF':>8} {'bare us/step':>13} {'loop us/step':>13} {'ratio':>7} {'ours us/step':>13}"
+    print(head)
     for n in a.vehicles:
-        s = scenario(n, a.duration)
-        steps = s.steps
-        closed_loop(s)                       # warm up: network build, imports
-        bare, loop = [], []
-        for _ in range(a.reps):
-            bare.append(bare_sumo(s, steps))
-            loop.append(closed_loop(s)[0])
-        b, l = statistics.median(bare), statistics.median(loop)
-        print(f"{n:>8} {a.duration / l:>8.0f} {b / steps * 1e6:>13.1f} {l / steps * 1e6:>13.1f} "
-              f"{l / b:>7.2f} {(l - b) / steps * 1e6:>13.1f}")
+        b, l = measure(scenario(n, dur), a.reps)
+        print(f"{n:>8} {0.05 / l:>8.0f} {b * 1e6:>13.1f} {l * 1e6:>13.1f} {l / b:>7.2f} {(l - b) * 1e6:>13.1f}")
+    print("\nB. 5 vehicles near the ego plus N far beyond its sensor range (10 km one-way road)")
+    print(head.replace("vehicles", "   far N"))
+    ours5 = None
+    for n in sorted(set([0] + [v for v in a.vehicles if v > 5])):
+        b, l = measure(far_scenario(n, dur), a.reps)
+        if n == 0:
+            ours5 = l - b
+        print(f"{n:>8} {0.05 / l:>8.0f} {b * 1e6:>13.1f} {l * 1e6:>13.1f} {l / b:>7.2f} {(l - b) * 1e6:>13.1f}")
+        if n and ours5 is not None:
+            print(f"{'':>8} loop / (bare + our cost with 5 near) = {l / (b + ours5):.2f}   (target <= 1.5)")
 
 
 if __name__ == "__main__":

@@ -48,7 +48,8 @@ class ClosedLoop:
     def __init__(self, sim: SumoSim, driver: EgoDriver | None, params: VehicleParams,
                  referee: Referee, lane_width: float, road_length: float, dt: float, steps: int,
                  scripts: dict[str, tuple[SpeedScript, Callable[[str, float], bool]]],
-                 stop_after_collision: float, record_traffic: bool = True):
+                 stop_after_collision: float, record_traffic: bool = True,
+                 on_step: Callable[[int], None] | None = None):
         self.sim = sim
         self.driver = driver          # None: SUMO drives the ego (baseline)
         self.p = params
@@ -60,6 +61,7 @@ class ClosedLoop:
         self.scripts = scripts
         self.stop_after = stop_after_collision
         self.record_traffic = record_traffic
+        self.on_step = on_step        # called with the step index after each step (benchmarks)
 
     def _sumo_ego(self, rec: dict, prev: EgoState | None) -> tuple[EgoState, Command]:
         """The baseline ego's state as SUMO holds it, and what SUMO 'commanded'."""
@@ -149,5 +151,7 @@ class ClosedLoop:
                 if v is not None and not setter(vid, v):
                     script.stop()               # the vehicle has left the simulation
             sim.step()
+            if self.on_step is not None:
+                self.on_step(k)
         return RunRecord(trace[:rows], modes, traffic_rows, lat_peak, trk_sq, trk_n,
                          end_reason, error)

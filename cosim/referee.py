@@ -36,6 +36,8 @@ class Referee:
         self.overtakes = 0
         self.first_collision_t: float | None = None
         self.first_off_road_t: float | None = None
+        self.first_left_t: float | None = None      # first step with the ego in the left lane
+        self.first_overtake_t: float | None = None  # when the first overtake was completed
         self.collided_with: list[str] = []
         self._touching: set[str] = set()        # vehicles overlapping the ego at the last step
         self._sumo_touching: set[str] = set()
@@ -53,6 +55,8 @@ class Referee:
         in_left = e_hi > 0.0
         if in_left:
             self.time_in_left += self.dt
+            if self.first_left_t is None:
+                self.first_left_t = t
         if (e_lo < -w or e_hi > w) and not self.off_road:
             self.off_road = True
             self.first_off_road_t = t
@@ -103,6 +107,8 @@ class Referee:
                     self._ahead.discard(vid)
                     self._overtaken.add(vid)
                     self.overtakes += 1
+                    if self.first_overtake_t is None:
+                        self.first_overtake_t = t
 
         new = touching - self._touching
         if new:
@@ -146,4 +152,9 @@ class Referee:
             "min_gap_m": None if math.isinf(self.min_gap) else round(self.min_gap, 6),
             "min_ttc_s": None if math.isinf(self.min_ttc) else round(self.min_ttc, 6),
             "time_in_left_lane_s": round(self.time_in_left, 6),
+            # from first entering the left lane to being wholly back ahead of the first
+            # overtaken vehicle
+            "overtake_duration_s": None if self.first_overtake_t is None or self.first_left_t is None
+            else round(self.first_overtake_t - self.first_left_t, 6),
+            "first_overtake_t_s": self.first_overtake_t,
         }

@@ -49,8 +49,11 @@ def _round(x: float | None, nd: int = 6):
 class Run:
     """A prepared run; `execute()` runs it and returns (summary, record, plans)."""
 
-    def __init__(self, s: Scenario, driver: str | None = None):
+    def __init__(self, s: Scenario, driver: str | None = None, record_traffic: bool = True,
+                 on_step=None):
         self.s = s
+        self.record_traffic = record_traffic
+        self.on_step = on_step
         self.driver_kind = driver or s.ego.driver
         self.params = vehicle_params(s.ego.vehicle, **s.ego.overrides())
 
@@ -72,8 +75,11 @@ class Run:
         state = EgoState(x=s.ego.x, y=-0.5 * s.road.lane_width, psi=0.0, vx=s.ego.speed,
                          vy=0.0, yaw_rate=0.0)
         referee = Referee(s.road.lane_width, p.length, p.width, dt)
+        # the SUMO-driven ego changes lanes over 3 s instead of in one step, so that the referee
+        # sees its lateral motion (costly with many vehicles: only for the baseline)
+        extra = ["--lanechange.duration", "3"] if driver is None else []
         sim = SumoSim(str(net), s.road.layout, s.road.length, dt, s.simulation.seed,
-                      s.road.speed_limit)
+                      s.road.speed_limit, extra)
         record: RunRecord
         with sim:
             scripts = {}
@@ -93,7 +99,8 @@ class Run:
                             s.ego.sensor_range)
             sim.step()   # insertion step: SUMO places every t = 0 vehicle; our t = 0 starts here
             loop = ClosedLoop(sim, driver, p, referee, s.road.lane_width, s.road.length, dt,
-                              s.steps, scripts, s.simulation.stop_after_collision_s)
+                              s.steps, scripts, s.simulation.stop_after_collision_s,
+                              record_traffic=self.record_traffic, on_step=self.on_step)
             record = loop.run(state)
         wall = time.perf_counter() - wall0
         plans = driver.plans if driver is not None else []

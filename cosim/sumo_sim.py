@@ -52,7 +52,6 @@ class SumoSim:
             "--collision.action", "warn",
             "--collision.mingap-factor", "0",
             "--time-to-teleport", "-1",
-            "--lanechange.duration", "3",   # continuous lateral motion of SUMO lane changes
         ] + list(extra_args or [])
         self._types: dict[tuple[float, float], str] = {}
         self._started = False

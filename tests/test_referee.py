@@ -67,6 +67,7 @@ def test_overtake_counted_once_when_back_in_lane_ahead():
     ref.update(3.0, EgoState(170.0, -1.75, 0.0, 20.0, 0, 0), lead(3.0, 150.0), [])
     ref.update(4.0, EgoState(180.0, -1.75, 0.0, 20.0, 0, 0), lead(4.0, 150.0), [])
     assert ref.overtakes == 1 and ref.outcome() == "overtake"
+    assert ref.summary()["overtake_duration_s"] == pytest.approx(2.0)   # left at t = 1, done at t = 3
 
 
 def test_aborted_and_off_road():
