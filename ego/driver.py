@@ -1,0 +1,278 @@
+"""The ego's driving stack of one step: planner scheduling, mode logic and controllers.
+
+Modes (``Command.mode``):
+* "overtake": a reference trajectory is active (t < its end) and its remaining part enters
+  the left lane (y > 0 anywhere from now on). Lateral: track the reference. Longitudinal: the
+  speed loop follows the plan's speed |(Xdot_ref, Ydot_ref)| plus a small position feedback
+  k_x (x_ref - x), with the plan's ax as feed-forward.
+* "follow": no overtake under way and a leader is detected in the ego lane ahead within
+  ``ControlConfig.detect_range``: ACC (report §3.1.2), spacing control -> cruise control.
+* "cruise": otherwise, cruise control at ``set_speed`` (report §3.1.1).
+
+Lateral reference in follow/cruise: if a reference trajectory is still active (e.g. the last
+part of an overtake, back in the ego lane) it is tracked; otherwise lane keeping at the ego
+lane centre y = -w/2. The lateral loop is report §3.2 (course-angle PI, eqs. 16-17) with the
+look-ahead position correction of ``controllers.course_reference``.
+
+Leader detection uses only x, y, heading and footprint (never lane ids).
+"""
+from __future__ import annotations
+
+import bisect
+import logging
+import math
+from dataclasses import dataclass
+
+from .controllers import ControlConfig, CruiseControl, LateralController, SpacingControl, course_reference
+from .planner_protocol import Planner
+from .types import Command, EgoState, PlanResult, RoadGeometry, TrafficSnapshot, Trajectory
+from .vehicle import VehicleParams
+
+__all__ = ["EgoDriver", "Leader", "find_leader"]
+
+log = logging.getLogger(__name__)
+
+_T_EPS = 1e-9  # s, tolerance on the replanning clock
+
+
+@dataclass(frozen=True, slots=True)
+class Leader:
+    index: int       # index in the TrafficSnapshot
+    id: str
+    gap: float       # m, bumper to bumper along x (leader rear - ego front); < 0 if overlapping
+    vx: float        # m/s, leader speed along +x
+
+
+def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
+                p: VehicleParams, detect_range: float) -> Leader | None:
+    """The nearest vehicle ahead in the ego lane, or None.
+
+    A vehicle qualifies if its footprint (rectangle of length x width rotated by its heading psi)
+    overlaps the ego lane, y in (-w, 0), laterally; it heads along +x (cos psi > 0) and does not
+    move backwards (vx >= 0; stopped cars count: they are obstacles to stop behind); its centre
+    is ahead of the ego CoG; and the bumper-to-bumper gap is <= detect_range.
+    """
+    n = len(traffic.ids)
+    if n == 0:
+        return None
+    w = road.lane_width
+    lane_lo = -w
+    lane_hi = 0.0
+    cpe = math.cos(state.psi)
+    ego_front = state.x + p.front_offset * cpe + 0.5 * p.width * abs(math.sin(state.psi))
+    best_i = -1
+    best_gap = math.inf
+    best_v = 0.0
+    for i, (x, y, vx, psi, ln, wd) in enumerate(zip(
+            traffic.x.tolist(), traffic.y.tolist(), traffic.vx.tolist(),
+            traffic.psi.tolist(), traffic.length.tolist(), traffic.width.tolist())):
+        if x <= state.x or vx < 0.0:
+            continue
+        c = math.cos(psi)
+        if c <= 0.0:
+            continue
+        s = abs(math.sin(psi))
+        hy = 0.5 * (s * ln + c * wd)
+        if y - hy >= lane_hi or y + hy <= lane_lo:
+            continue
+        gap = x - 0.5 * (c * ln + s * wd) - ego_front
+        if gap < best_gap:
+            best_gap = gap
+            best_i = i
+            best_v = vx
+    if best_i < 0 or best_gap > detect_range:
+        return None
+    return Leader(best_i, traffic.ids[best_i], best_gap, best_v)
+
+
+class _Reference:
+    """A Trajectory cached as Python lists for cheap scalar interpolation every step."""
+
+    __slots__ = ("traj", "t", "x", "y", "vx", "vy", "ax", "t_end", "left_until")
+
+    def __init__(self, traj: Trajectory) -> None:
+        self.traj = traj
+        self.t = [float(v) for v in traj.t]
+        self.x = [float(v) for v in traj.x]
+        self.y = [float(v) for v in traj.y]
+        self.vx = [float(v) for v in traj.vx]
+        self.vy = [float(v) for v in traj.vy]
+        self.ax = [float(v) for v in traj.ax]
+        n = len(self.t)
+        if n == 0 or not all(len(a) == n for a in (self.x, self.y, self.vx, self.vy, self.ax)):
+            raise ValueError("trajectory arrays must be non-empty and of equal length")
+        self.t_end = self.t[-1]
+        # The reference "enters the left lane from t on" iff t < left_until: left_until is the
+        # end of the last sample interval touching y > 0 (the interpolated y may be > 0 there).
+        last = -1
+        for i in range(n - 1, -1, -1):
+            if self.y[i] > 0.0:
+                last = i
+                break
+        if last < 0:
+            self.left_until = -math.inf
+        else:
+            self.left_until = self.t[last + 1] if last + 1 < n else self.t[last]
+
+    def _locate(self, t: float) -> tuple[int, float]:
+        """(i, w): the value at t is a[i] + w*(a[i+1]-a[i]) (held at the ends: w in [0, 1])."""
+        ts = self.t
+        if t <= ts[0] or len(ts) == 1:
+            return 0, 0.0
+        if t >= ts[-1]:
+            return len(ts) - 2, 1.0
+        i = bisect.bisect_right(ts, t) - 1
+        return i, (t - ts[i]) / (ts[i + 1] - ts[i])
+
+    @staticmethod
+    def _lerp(a: list[float], i: int, w: float) -> float:
+        if w == 0.0:
+            return a[i]
+        return a[i] + w * (a[i + 1] - a[i])
+
+    def at(self, t: float) -> tuple[float, float, float, float, float]:
+        """(x, y, vx, vy, ax) at t, linear interpolation as Trajectory.at, held at the ends."""
+        i, w = self._locate(t)
+        lp = self._lerp
+        return lp(self.x, i, w), lp(self.y, i, w), lp(self.vx, i, w), lp(self.vy, i, w), lp(self.ax, i, w)
+
+    def velocity_at(self, t: float) -> tuple[float, float]:
+        i, w = self._locate(t)
+        return self._lerp(self.vx, i, w), self._lerp(self.vy, i, w)
+
+
+class EgoDriver:
+    """One driving-stack step: ``step(t, state, traffic) -> Command``.
+
+    Attributes for logging after each step: ``mode``, ``beta`` (rad, §1.3.2 of the commanded
+    steer), ``gamma`` (rad, eq. 16: psi + beta of the commanded steer), ``leader`` (Leader|None),
+    ``plans`` (every PlanResult, in call order), ``reference`` (the tracked Trajectory or None).
+    """
+
+    def __init__(self, params: VehicleParams, road: RoadGeometry, cfg: ControlConfig | None,
+                 set_speed: float, dt: float, planner: Planner | None = None,
+                 replan_period: float | None = 2.0, *, catch_planner_errors: bool = True) -> None:
+        if dt <= 0.0:
+            raise ValueError("dt must be > 0")
+        if replan_period is not None and replan_period <= 0.0:
+            raise ValueError("replan_period must be > 0 or None")
+        if set_speed < 0.0:
+            raise ValueError("set_speed must be >= 0")
+        self.params = params
+        self.road = road
+        self.cfg = cfg if cfg is not None else ControlConfig()
+        self.set_speed = float(set_speed)
+        self.dt = float(dt)
+        self.planner = planner
+        self.replan_period = replan_period
+        self.catch_planner_errors = catch_planner_errors
+
+        self.cruise = CruiseControl(self.cfg)
+        self.spacing = SpacingControl(self.cfg)
+        self.lateral = LateralController(self.cfg, params)
+
+        self.plans: list[PlanResult] = []
+        self._ref: _Reference | None = None
+        self._next_plan: float | None = None  # None: plan at the first step
+        self.mode = "cruise"
+        self.beta = 0.0
+        self.gamma = 0.0
+        self.leader: Leader | None = None
+        self.last_command: Command | None = None
+
+    # ------------------------------------------------------------------ reference handling
+    @property
+    def reference(self) -> Trajectory | None:
+        """The last accepted trajectory (it may have ended; see ``reference_active``)."""
+        return None if self._ref is None else self._ref.traj
+
+    def reference_active(self, t: float) -> bool:
+        return self._ref is not None and t < self._ref.t_end
+
+    def set_reference(self, traj: Trajectory | None) -> None:
+        """Replace the reference trajectory (None clears it)."""
+        self._ref = None if traj is None else _Reference(traj)
+
+    def _maybe_plan(self, t: float, state: EgoState, traffic: TrafficSnapshot) -> None:
+        if self.planner is None:
+            return
+        if self._next_plan is not None and t < self._next_plan - _T_EPS:
+            return
+        previous = self._ref.traj if self.reference_active(t) else None
+        try:
+            res = self.planner.plan(t, state, traffic, previous)
+        except Exception as exc:  # keep driving on the current reference; record the failure
+            if not self.catch_planner_errors:
+                raise
+            log.exception("planner raised at t=%.3f", t)
+            res = PlanResult(t=t, status="error", accepted=False, solve_ms=float("nan"),
+                             iterations=0, reason=f"{type(exc).__name__}: {exc}")
+        self.plans.append(res)
+        if res.accepted:
+            if res.trajectory is None:
+                log.warning("planner accepted a plan without trajectory at t=%.3f; ignored", t)
+            else:
+                self._ref = _Reference(res.trajectory)
+        # schedule the next call on the grid t0 + k*period (no drift, robust to skipped steps)
+        if self.replan_period is None:
+            self._next_plan = math.inf
+        else:
+            nxt = t if self._next_plan is None else self._next_plan
+            while nxt <= t + _T_EPS:
+                nxt += self.replan_period
+            self._next_plan = nxt
+
+    # ------------------------------------------------------------------ the step
+    def step(self, t: float, state: EgoState, traffic: TrafficSnapshot) -> Command:
+        cfg = self.cfg
+        dt = self.dt
+        self._maybe_plan(t, state, traffic)
+
+        ref = self._ref
+        active = ref is not None and t < ref.t_end
+        overtake = active and t < ref.left_until
+
+        # ---- lateral (report §3.2) ----
+        if active:
+            x_r, y_ref, vx_r, vy_r, ax_r = ref.at(t)
+            if cfg.ff_preview > 0.0:
+                vxf, vyf = ref.velocity_at(t + cfg.ff_preview)
+            else:
+                vxf, vyf = vx_r, vy_r
+            gamma_ff = math.atan2(vyf, vxf) if (vxf != 0.0 or vyf != 0.0) else 0.0  # eq. 17
+        else:
+            y_ref = self.road.ego_lane_y
+            gamma_ff = 0.0
+        gamma_ref = course_reference(gamma_ff, y_ref, state.y, state.vx, cfg)
+        steer = self.lateral.update(gamma_ref, state.psi, dt)
+
+        # ---- longitudinal (report §3.1) ----
+        if overtake:
+            self.leader = None
+            mode = "overtake"
+            x_corr = cfg.k_x * (x_r - state.x)
+            if x_corr > cfg.x_corr_max:
+                x_corr = cfg.x_corr_max
+            elif x_corr < -cfg.x_corr_max:
+                x_corr = -cfg.x_corr_max
+            v_des = math.hypot(vx_r, vy_r) + x_corr
+            if v_des < 0.0:
+                v_des = 0.0
+            accel = self.cruise.update(v_des, state.vx, dt, ax_r)
+        else:
+            leader = find_leader(state, traffic, self.road, self.params, cfg.detect_range)
+            self.leader = leader
+            if leader is not None:
+                mode = "follow"
+                v_des = self.spacing.desired_speed(leader.gap, state.vx, leader.vx, self.set_speed)
+            else:
+                mode = "cruise"
+                v_des = self.set_speed
+            accel = self.cruise.update(v_des, state.vx, dt)
+
+        self.mode = mode
+        self.beta = self.lateral.beta               # §1.3.2 of the commanded steer
+        self.gamma = state.psi + self.beta          # eq. 16
+        cmd = Command(accel, steer, mode, y_ref, gamma_ref)
+        self.last_command = cmd
+        return cmd
