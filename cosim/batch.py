@@ -354,15 +354,18 @@ class DaskEngine:
                 futures[fut] = index
             remaining = set(futures)
             while remaining:
-                done, _ = wait(list(remaining), timeout=1.0, return_when="FIRST_COMPLETED") \
-                    if remaining else (set(), set())
+                try:
+                    done, _ = wait(list(remaining), timeout=1.0, return_when="FIRST_COMPLETED")
+                except TimeoutError:
+                    done = set()
                 for fut in done:
                     remaining.discard(fut)
                     index = futures[fut]
                     try:
                         r_index, status, payload = fut.result()
                     except KilledWorker as e:
-                        on_result(index, "error", f"the worker process died (KilledWorker: {e})")
+                        first = str(e).split(". ")[0].rstrip(".")
+                        on_result(index, "error", f"the worker process died (Dask KilledWorker: {first})")
                     except Exception as e:   # noqa: BLE001
                         on_result(index, "error", _error_message(e))
                     else:
@@ -437,6 +440,16 @@ def read_journal(out_dir: Path, runs: int | None = None) -> dict[int, dict]:
             if runs is None or 0 <= i < runs:
                 rows[i] = row
     return rows
+
+
+def _trim_journal(path: Path) -> None:
+    """Cut a last line left unfinished by a crash, so appended rows start on a line of their own."""
+    if not path.is_file():
+        return
+    with open(path, "rb+") as f:
+        data = f.read()
+        if data and not data.endswith(b"\n"):
+            f.truncate(data.rfind(b"\n") + 1)
 
 
 def _prepare_dir(out: Path, batch: Batch, resume: bool, force: bool) -> None:
@@ -546,6 +559,7 @@ def run_batch(batch: Batch | str | Path, out_dir: str | Path | None = None, *,
     rows = read_journal(out, batch.runs) if resume else {}
     if not resume:
         (out / JOURNAL).unlink(missing_ok=True)
+    _trim_journal(out / JOURNAL)
     journal = open(out / JOURNAL, "a", encoding="utf-8")
     last_table = [time.monotonic()]
     ran = [0]

@@ -34,24 +34,18 @@ class VehicleParams:
         return self.lf + self.lr
 
     @property
-    def overhang(self) -> float:
-        """Front (= rear) overhang (m), ASSUMING equal front and rear overhangs."""
-        return 0.5 * (self.length - self.lf - self.lr)
-
-    @property
     def front_offset(self) -> float:
-        """Distance CoG -> front bumper along the body axis (m); equal overhangs assumed."""
-        return self.lf + self.overhang
+        """Distance CoG -> front bumper along the body axis (m).
+
+        The project's contract places the footprint centred on the CoG (a scenario's ego x is
+        "the CoG for the ego" and the centre of its footprint), so this is length / 2; SUMO's
+        front bumper and the referee's rectangle use the same convention."""
+        return 0.5 * self.length
 
     @property
     def rear_offset(self) -> float:
-        """Distance CoG -> rear bumper along the body axis (m); equal overhangs assumed."""
-        return self.lr + self.overhang
-
-    @property
-    def centre_offset(self) -> float:
-        """Signed distance CoG -> footprint centre along the body axis (m, + = forward)."""
-        return 0.5 * (self.front_offset - self.rear_offset)
+        """Distance CoG -> rear bumper along the body axis (m); length / 2, see front_offset."""
+        return 0.5 * self.length
 
 
 # Volvo S60, 2nd generation (2010-2018), the car of the report (§1: "All the dimensions used in

@@ -222,7 +222,7 @@ def test_overtake_modes_and_no_collision():
     # footprints never overlap (bounding boxes with the ego's actual CoG position)
     for tt, st, _ in log:
         xl = x_lead0 + v_lead * tt
-        dx = abs(xl - (st.x + P.centre_offset))
+        dx = abs(xl - st.x)
         dy = abs(EGO_Y - st.y)
         assert dx > 0.5 * (4.6 + P.length) or dy > 0.5 * (1.8 + P.width)
 
