@@ -81,10 +81,12 @@ class Run:
         sim = SumoSim(str(net), s.road.layout, s.road.length, dt, s.simulation.seed,
                       s.road.speed_limit, extra)
         record: RunRecord
+        dropped: list[str] = []
         with sim:
             scripts = {}
             constant = {v.id for v in s.traffic if v.driver == "constant"}
-            for sp in initial_spawns(s, p.length):
+            spawns = initial_spawns(s, p.length)
+            for sp in spawns:
                 sim.add_vehicle(sp.id, sp.lane, sp.x, sp.speed, sp.length, sp.width, sp.driver,
                                 sp.depart, sp.lane_changes)
             for v in s.traffic:
@@ -98,10 +100,12 @@ class Run:
                 sim.add_ego(state.x, state.y, state.psi, state.vx, p.length, p.width,
                             s.ego.sensor_range)
             sim.step()   # insertion step: SUMO places every t = 0 vehicle; our t = 0 starts here
+            dropped = sim.drop_not_inserted({sp.id for sp in spawns if sp.depart == 0.0})
             loop = ClosedLoop(sim, driver, p, referee, s.road.lane_width, s.road.length, dt,
                               s.steps, scripts, s.simulation.stop_after_collision_s,
                               record_traffic=self.record_traffic, on_step=self.on_step)
             record = loop.run(state)
+        record.extras["not_inserted_at_start"] = dropped
         wall = time.perf_counter() - wall0
         plans = driver.plans if driver is not None else []
         return self._summary(record, plans, referee, wall), record, plans
@@ -129,6 +133,8 @@ class Run:
             "seed": s.simulation.seed,
             "driver": self.driver_kind,
             "end_reason": rec.end_reason,
+            # t = 0 vehicles SUMO could not insert where asked (too close to the one ahead)
+            "vehicles_not_inserted": len(rec.extras.get("not_inserted_at_start", [])),
             "error": rec.error,
         })
         if rec.error:

@@ -52,6 +52,7 @@ class SumoSim:
             "--collision.action", "warn",
             "--collision.mingap-factor", "0",
             "--time-to-teleport", "-1",
+            "--eager-insert", "true",       # one refused insertion must not block the others
         ] + list(extra_args or [])
         self._types: dict[tuple[float, float], str] = {}
         self._started = False
@@ -222,6 +223,14 @@ class SumoSim:
         """(x_front, y_front, angle_deg, speed) of any vehicle."""
         x, y = libsumo.vehicle.getPosition(vid)
         return x, y, libsumo.vehicle.getAngle(vid), libsumo.vehicle.getSpeed(vid)
+
+    def drop_not_inserted(self, ids: set[str]) -> list[str]:
+        """Remove the vehicles of `ids` SUMO has not managed to insert (they would appear later
+        at stale positions); returns their ids."""
+        stuck = [v for v in libsumo.simulation.getPendingVehicles() if v in ids]
+        for v in stuck:
+            libsumo.vehicle.remove(v)
+        return stuck
 
     def vehicle_ids(self) -> tuple[str, ...]:
         return libsumo.vehicle.getIDList()

@@ -14,8 +14,12 @@ import numpy as np
 
 from .scenario import Flow, Scenario, SpeedChange
 
-MIN_TIME_GAP = 1.0    # s: a flow never inserts a vehicle closer than this behind the one before
-MIN_GAP = 3.0         # m: bumper to bumper, on top of MIN_TIME_GAP
+# A flow never places a vehicle closer than MIN_GAP + MIN_TIME_GAP * v (bumper to bumper) behind
+# the one before: SUMO's insertion check needs about v * tau + minGap (Krauss, tau = 1 s,
+# minGap = 2.5 m) for a SUMO driver inserted at speed v behind a car at the same speed.
+MIN_TIME_GAP = 1.5    # s
+MIN_GAP = 3.0         # m
+BRAKE = 4.5           # m/s^2, SUMO's default decel: a faster follower needs (v^2 - vL^2) / 2b more
 
 
 @dataclass
@@ -62,12 +66,17 @@ def flow_spawns(s: Scenario, index: int, occupied: list[tuple[str, float, float]
     n = 0
     if f.prefill and f.begin <= 0.0:
         # vehicles that entered earlier are further downstream: walk from the entry along the
-        # direction of travel with exponential spatial gaps, mean v / lambda
+        # direction of travel with exponential spatial gaps, mean v / lambda. They are inserted
+        # downstream first (each then has its leader in place when SUMO checks its insertion).
+        prefill: list[Spawn] = []
         pos = entry + sign * _draw_speed(rng, f) / lam * rng.random()
+        v_behind = 0.0                                          # the vehicle placed before
         while True:
             v = _draw_speed(rng, f)
             gap = v / lam * rng.exponential()
-            pos = pos + sign * max(gap, f.length + MIN_GAP + MIN_TIME_GAP * v)
+            safe = MIN_GAP + MIN_TIME_GAP * v_behind + max(0.0, v_behind ** 2 - v ** 2) / (2 * BRAKE)
+            pos = pos + sign * max(gap, f.length + safe)
+            v_behind = v
             x = pos
             if not (f.length / 2 <= x <= s.road.length - f.length / 2):
                 break
@@ -75,8 +84,11 @@ def flow_spawns(s: Scenario, index: int, occupied: list[tuple[str, float, float]
             clear = MIN_GAP + 2.0 * v                           # m, keep 2 s from what is there
             if all(not (lane == f.lane and lo - clear < ohi and olo < hi + clear)
                    for lane, olo, ohi in occupied):
-                out.append(Spawn(f"{f.id}.{n}", f.lane, x, v, f.length, f.width, f.driver, 0.0))
-                n += 1
+                prefill.append(Spawn("", f.lane, x, v, f.length, f.width, f.driver, 0.0))
+        for sp in reversed(prefill):
+            sp.id = f"{f.id}.{n}"
+            out.append(sp)
+            n += 1
     t = max(f.begin, 0.0)
     last_depart = -1e9
     while True:

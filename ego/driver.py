@@ -213,6 +213,10 @@ class EgoDriver:
                 log.warning("planner accepted a plan without trajectory at t=%.3f; ignored", t)
             else:
                 self._ref = _Reference(res.trajectory)
+        elif res.extra.get("drop_previous"):
+            # the planner re-checked the reference being tracked and found it unsafe now:
+            # stop tracking it (back to lane keeping and ACC behind the leader)
+            self._ref = None
         # schedule the next call on the grid t0 + k*period (no drift, robust to skipped steps)
         if self.replan_period is None:
             self._next_plan = math.inf

@@ -135,6 +135,21 @@ def test_rejected_plan_keeps_the_reference_and_previous_is_passed():
     assert d.plans[1].accepted is False
 
 
+def test_reference_the_planner_judges_unsafe_is_dropped():
+    traj = lane_change(1.0, 5.0, 20.0, EGO_Y, LEFT_Y, 30.0)
+    fp = FakePlanner(traj)
+    d = make_driver(fp, replan_period=2.0)
+    s = EgoState(0, EGO_Y, 0, 20, 0, 0)
+    d.step(0.0, s, traffic(0.0))
+    assert d.reference is traj
+    fp.accept = False
+    fp.plan = lambda t, ego, tr, prev: PlanResult(t, "infeasible", False, 1.0, 5, reason="unsafe now",
+                                                   extra={"drop_previous": True})
+    cmd = d.step(2.0, s, traffic(2.0))
+    assert d.reference is None
+    assert cmd.y_ref == EGO_Y and cmd.mode == "cruise"        # lane keeping again
+
+
 def test_planner_exception_is_recorded_and_driving_goes_on():
     d = make_driver(FakePlanner(fail=True))
     cmd = d.step(0.0, EgoState(0, EGO_Y, 0, 20, 0, 0), traffic(0.0))
