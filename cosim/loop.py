@@ -39,6 +39,7 @@ class RunRecord:
     lat_accel_peak: float
     tracking_sq_sum: float
     tracking_n: int
+    tracking_max: float
     end_reason: str
     error: str = ""
     extras: dict = field(default_factory=dict)
@@ -83,7 +84,7 @@ class ClosedLoop:
         trace = np.full((self.steps + 1, len(TRACE_COLUMNS)), np.nan)
         modes: list[str] = []
         traffic_rows: list[tuple] = []
-        lat_peak, trk_sq, trk_n = 0.0, 0.0, 0
+        lat_peak, trk_sq, trk_n, trk_max = 0.0, 0.0, 0, 0.0
         end_reason, error = "duration", ""
         half_len = 0.5 * p.length
         rows = 0
@@ -121,8 +122,11 @@ class ClosedLoop:
             modes.append(cmd.mode)
             rows = k + 1
             if driver is not None and cmd.mode == "overtake":
-                trk_sq += (state.y - cmd.y_ref) ** 2
+                err = abs(state.y - cmd.y_ref)
+                trk_sq += err * err
                 trk_n += 1
+                if err > trk_max:
+                    trk_max = err
             # 4. stop conditions
             if ref.terminal_time is not None and t - ref.terminal_time >= self.stop_after - 1e-9:
                 end_reason = "collision" if ref.first_collision_t is not None else "off_road"
@@ -153,5 +157,5 @@ class ClosedLoop:
             sim.step()
             if self.on_step is not None:
                 self.on_step(k)
-        return RunRecord(trace[:rows], modes, traffic_rows, lat_peak, trk_sq, trk_n,
+        return RunRecord(trace[:rows], modes, traffic_rows, lat_peak, trk_sq, trk_n, trk_max,
                          end_reason, error)

@@ -124,6 +124,7 @@ class Run:
             "max_abs_lat_accel_mps2": _round(rec.lat_accel_peak),
             "rms_tracking_error_m": _round(math.sqrt(rec.tracking_sq_sum / rec.tracking_n))
             if rec.tracking_n else None,
+            "max_tracking_error_m": _round(rec.tracking_max) if rec.tracking_n else None,
             "plans": len(plans),
             "plan_failures": sum(1 for pl in plans if not pl.accepted),
             "plan_ms_median": _round(float(np.median(ms)), 3) if ms else None,
@@ -139,7 +140,8 @@ class Run:
         })
         if rec.error:
             summary["outcome"] = "error"
-        return summary
+        # the contract's keys first, in the contract's order, then the extras
+        return {**{k: summary[k] for k in SUMMARY_KEYS}, **summary}
 
 
 def trace_frame(rec: RunRecord) -> pd.DataFrame:
