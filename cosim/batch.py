@@ -73,19 +73,23 @@ def _error_message(e: BaseException) -> str:
     return f"{type(e).__name__}: {msg[0] if msg else ''}".rstrip(": ") + (" ..." if len(msg) > 1 else "")
 
 
+def _guarded(index: int, data: dict, source: str, run_fn: RunFn) -> tuple[int, str, Any]:
+    try:
+        summary = run_fn(data, source)
+        if not isinstance(summary, dict):
+            raise TypeError(f"the run function returned {type(summary).__name__}, not a dict")
+        return index, "ok", summary
+    except Exception as e:     # noqa: BLE001 - any failure of a run is a row, not a lost batch
+        return index, "error", _error_message(e)
+
+
 def execute_task(index: int, data: dict, source: str, run_fn: RunFn) -> tuple[int, str, Any]:
     """Run one task in this process: (index, "ok", summary) or (index, "error", message).
 
     Holds the process-wide lock, so concurrent calls (threads) run one after the other.
     """
     with _RUN_LOCK:
-        try:
-            summary = run_fn(data, source)
-            if not isinstance(summary, dict):
-                raise TypeError(f"the run function returned {type(summary).__name__}, not a dict")
-            return index, "ok", summary
-        except Exception as e:     # noqa: BLE001 - any failure of a run is a row, not a lost batch
-            return index, "error", _error_message(e)
+        return _guarded(index, data, source, run_fn)
 
 
 # ---------------------------------------------------------------------------------- planning
@@ -146,6 +150,7 @@ def _worker_main(conn, run_fn: RunFn, preload: tuple[str, ...]) -> None:
             __import__(mod)
         except Exception:   # noqa: BLE001 - the run itself will report it
             pass
+    conn.send(("ready", os.getpid()))
     while True:
         try:
             msg = conn.recv()
@@ -172,6 +177,14 @@ def _describe_exit(code: int | None) -> str:
     return f"the worker process exited with code {code}"
 
 
+STARTUP_TIMEOUT_S = 120.0
+MAX_STARTUP_FAILURES = 3
+
+
+class WorkerStartError(RuntimeError):
+    """Local worker processes cannot be started (not a failure of any one run)."""
+
+
 class _Slot:
     def __init__(self, ctx, run_fn: RunFn, preload: tuple[str, ...]):
         self.conn, child = ctx.Pipe(duplex=True)
@@ -179,7 +192,10 @@ class _Slot:
         self.proc.start()
         child.close()
         self.task: int | None = None
+        self.pending: Task | None = None     # the task it runs (to requeue it if start-up fails)
         self.deadline = math.inf
+        self.ready = False
+        self.started = time.monotonic()
 
     def kill(self) -> None:
         try:
@@ -210,64 +226,82 @@ class LocalEngine:
     def describe(self) -> dict:
         return {"engine": "local", "workers": self.workers, "start_method": self.ctx.get_start_method()}
 
+    def _new_slot(self) -> _Slot:
+        return _Slot(self.ctx, self.run_fn, self.preload)
+
     def run(self, tasks: Iterable[Task], on_result: Callable[[int, str, Any], None]) -> None:
         pending = collections.deque(tasks)
         if not pending:
             return
-        slots = [_Slot(self.ctx, self.run_fn, self.preload) for _ in range(min(self.workers, len(pending)))]
+        slots: list[_Slot] = [self._new_slot() for _ in range(min(self.workers, len(pending)))]
+        start_failures = 0          # consecutive workers that died before they were ready
+
+        def replace(i: int) -> None:
+            slots[i].kill()
+            slots[i] = self._new_slot()
+
+        def start_failed(i: int, why: str) -> None:
+            nonlocal start_failures
+            start_failures += 1
+            if start_failures >= MAX_STARTUP_FAILURES:
+                raise WorkerStartError(f"cannot start a local worker process: {why}")
+            replace(i)
+
         try:
-            while True:
-                for i, s in enumerate(slots):
-                    if s.task is None and pending:
-                        if not s.proc.is_alive():
-                            s.kill()
-                            slots[i] = s = _Slot(self.ctx, self.run_fn, self.preload)
-                        index, data, source = pending.popleft()
+            while pending or any(s.task is not None for s in slots):
+                for s in slots:
+                    if s.ready and s.task is None and pending:
+                        task = pending.popleft()
                         try:
-                            s.conn.send((index, data, source))
+                            s.conn.send(task)
                         except (OSError, EOFError):
-                            pending.appendleft((index, data, source))
-                            s.kill()
-                            slots[i] = _Slot(self.ctx, self.run_fn, self.preload)
+                            pending.appendleft(task)      # its death is handled below
                             continue
-                        s.task = index
+                        s.task, s.pending = task[0], task
                         s.deadline = time.monotonic() + self.run_timeout if self.run_timeout else math.inf
-                busy = [s for s in slots if s.task is not None]
-                if not busy:
+                watched = [s for s in slots if s.task is not None or not s.ready]
+                if not watched:
+                    # idle ready workers and nothing to do cannot happen: pending is empty
                     break
-                wait_for = min(s.deadline for s in busy) - time.monotonic()
-                objs = [s.conn for s in busy] + [s.proc.sentinel for s in busy]
+                limits = [s.deadline for s in watched if s.task is not None]
+                limits += [s.started + STARTUP_TIMEOUT_S for s in watched if not s.ready]
+                wait_for = min(limits) - time.monotonic()
+                objs = [s.conn for s in watched] + [s.proc.sentinel for s in watched]
                 ready = mpc.wait(objs, timeout=None if math.isinf(wait_for) else max(0.0, wait_for))
                 now = time.monotonic()
                 for i, s in enumerate(slots):
-                    if s.task is None:
-                        continue
-                    index = s.task
                     if s.conn in ready:
                         try:
-                            r_index, status, payload = s.conn.recv()
+                            msg = s.conn.recv()
                         except (EOFError, OSError):
-                            s.proc.join(1)
-                            msg = _describe_exit(s.proc.exitcode)
-                            s.kill()
-                            slots[i] = _Slot(self.ctx, self.run_fn, self.preload)
-                            on_result(index, "error", msg)
+                            msg = None
+                        if msg is not None and msg[0] == "ready":
+                            s.ready, start_failures = True, 0
                             continue
-                        s.task, s.deadline = None, math.inf
-                        on_result(r_index, status, payload)
-                    elif s.proc.sentinel in ready:
+                        if msg is not None:
+                            r_index, status, payload = msg
+                            s.task, s.pending, s.deadline = None, None, math.inf
+                            on_result(r_index, status, payload)
+                            continue
+                    if s.conn in ready or s.proc.sentinel in ready:      # the process died
                         s.proc.join(1)
-                        msg = _describe_exit(s.proc.exitcode)
-                        s.kill()
-                        slots[i] = _Slot(self.ctx, self.run_fn, self.preload)
-                        on_result(index, "error", msg)
-                    elif now >= s.deadline:
-                        s.kill()
-                        slots[i] = _Slot(self.ctx, self.run_fn, self.preload)
+                        why = _describe_exit(s.proc.exitcode)
+                        if not s.ready:
+                            start_failed(i, why)
+                            continue
+                        index = s.task
+                        replace(i)
+                        if index is not None:
+                            on_result(index, "error", why)
+                    elif s.task is not None and now >= s.deadline:
+                        index = s.task
+                        replace(i)
                         on_result(index, "error", f"timed out after {self.run_timeout:g} s (the run was killed)")
+                    elif not s.ready and now >= s.started + STARTUP_TIMEOUT_S:
+                        start_failed(i, f"not ready after {STARTUP_TIMEOUT_S:g} s")
         finally:
             for s in slots:
-                if s.proc.is_alive() and s.task is None:
+                if s.task is None and s.proc.is_alive():
                     try:
                         s.conn.send(None)
                     except (OSError, EOFError):
@@ -285,7 +319,8 @@ _EVENT_TOPIC = "cosim-batch-run-start"
 
 
 def dask_task(index: int, data: dict, source: str, run_fn: RunFn, token: str) -> tuple[int, str, Any]:
-    """One run inside a Dask worker (serialised with the process-wide lock)."""
+    """One run inside a Dask worker (serialised with the process-wide lock). Tells the client
+    when it starts (a worker event), so the client can time it out."""
     with _RUN_LOCK:
         try:
             from distributed import get_worker
@@ -293,13 +328,7 @@ def dask_task(index: int, data: dict, source: str, run_fn: RunFn, token: str) ->
             w.log_event(_EVENT_TOPIC, {"token": token, "run": index, "worker": w.address})
         except Exception:   # noqa: BLE001 - not in a worker (e.g. a test calls it directly)
             pass
-        try:
-            summary = run_fn(data, source)
-            if not isinstance(summary, dict):
-                raise TypeError(f"the run function returned {type(summary).__name__}, not a dict")
-            return index, "ok", summary
-        except Exception as e:   # noqa: BLE001
-            return index, "error", _error_message(e)
+        return _guarded(index, data, source, run_fn)
 
 
 class DaskEngine:
@@ -310,25 +339,42 @@ class DaskEngine:
         self.scheduler = scheduler
         self.run_fn = run_fn or run_scenario_data
         self.run_timeout = run_timeout if run_timeout and run_timeout > 0 else None
+        self.client: Any = None
+        self._own = isinstance(scheduler, str)
 
     def describe(self) -> dict:
         addr = self.scheduler if isinstance(self.scheduler, str) else getattr(self.scheduler, "scheduler", None)
         addr = getattr(addr, "address", addr)
         return {"engine": "dask", "scheduler": str(addr)}
 
+    def open(self) -> None:
+        """Connect to the scheduler (InputError if it cannot be reached)."""
+        if self.client is not None:
+            return
+        if not self._own:
+            self.client = self.scheduler
+            return
+        from distributed import Client
+        try:
+            self.client = Client(self.scheduler, timeout="15s")
+        except Exception as e:   # noqa: BLE001
+            raise InputError(f"--scheduler {self.scheduler}: cannot connect to the Dask scheduler: "
+                             f"{_error_message(e)}") from None
+
+    def close(self) -> None:
+        if self.client is not None and self._own:
+            self.client.close()
+        self.client = None
+
     def run(self, tasks: Iterable[Task], on_result: Callable[[int, str, Any], None]) -> None:
-        from distributed import Client, KilledWorker, wait
+        from distributed import KilledWorker, wait
         import uuid
 
         tasks = list(tasks)
         if not tasks:
             return
-        own = isinstance(self.scheduler, str)
-        try:
-            client = Client(self.scheduler, timeout="30s") if own else self.scheduler
-        except Exception as e:   # noqa: BLE001
-            raise InputError(f"--scheduler {self.scheduler}: cannot connect to the Dask scheduler: "
-                             f"{_error_message(e)}") from None
+        self.open()
+        client = self.client
         token = uuid.uuid4().hex[:8]
         started: dict[int, tuple[float, str]] = {}
         lock = threading.Lock()
@@ -393,8 +439,6 @@ class DaskEngine:
                     client.unsubscribe_topic(_EVENT_TOPIC)
                 except Exception:   # noqa: BLE001
                     pass
-            if own:
-                client.close()
 
 
 # ---------------------------------------------------------------------------------- the batch
@@ -513,14 +557,25 @@ def run_batch(batch: Batch | str | Path, out_dir: str | Path | None = None, *,
     if not isinstance(batch, Batch):
         batch = load_batch(batch, parse=parse) if parse else load_batch(batch)
     out = Path(out_dir) if out_dir is not None else Path("runs") / batch.path.stem
+    if scheduler is not None:
+        engine: Any = DaskEngine(scheduler, run_fn, run_timeout)
+        engine.open()            # an unreachable scheduler is reported before DIR is touched
+    else:
+        engine = LocalEngine(workers, run_fn, run_timeout, start_method)
+    try:
+        return _run_batch(batch, out, engine, resume, force, run_timeout, run_fn, parse,
+                          progress, stop_after)
+    finally:
+        if isinstance(engine, DaskEngine):
+            engine.close()
+
+
+def _run_batch(batch: Batch, out: Path, engine: Any, resume: bool, force: bool,
+               run_timeout: float | None, run_fn: RunFn | None, parse: Any,
+               progress: bool | None, stop_after: int | None) -> BatchResult:
     _prepare_dir(out, batch, resume, force)
     varied = list(batch.vary)
     scenario_name = str(batch.base.get("name", "")) if isinstance(batch.base, dict) else ""
-
-    if scheduler is not None:
-        engine: Any = DaskEngine(scheduler, run_fn, run_timeout)
-    else:
-        engine = LocalEngine(workers, run_fn, run_timeout, start_method)
 
     meta_path = out / "batch.json"
     old_meta: dict = {}
@@ -536,6 +591,7 @@ def run_batch(batch: Batch | str | Path, out_dir: str | Path | None = None, *,
         "batch_file": str(batch.path),
         "batch": batch.raw,
         "scenario_file": str(batch.scenario_path),
+        "base_scenario": batch.base,
         "fingerprint": batch.fingerprint(),
         "runs": batch.runs,
         "seed": batch.seed,

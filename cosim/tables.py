@@ -176,20 +176,47 @@ def _summary_of(g: pd.DataFrame) -> dict:
     return row
 
 
-def summarise(df: pd.DataFrame, by: Sequence[str] = ()) -> pd.DataFrame:
+MAX_GROUP_LEVELS = 12   # a numeric group column with more distinct values is binned
+GROUP_BINS = 8
+
+
+def bin_label(lo: float, hi: float) -> str:
+    return f"[{lo:.4g}, {hi:.4g}]"
+
+
+def binned(s: pd.Series, max_levels: int = MAX_GROUP_LEVELS, bins: int = GROUP_BINS) -> pd.Series:
+    """A numeric column with more than `max_levels` distinct values (e.g. a uniform draw) as an
+    ordered categorical of `bins` equal-width intervals labelled "[lo, hi]"; else unchanged."""
+    if not pd.api.types.is_numeric_dtype(s) or pd.api.types.is_bool_dtype(s) or s.nunique() <= max_levels:
+        return s
+    cut = pd.cut(s, bins=bins)
+    labels = [bin_label(max(iv.left, s.min()), iv.right) for iv in cut.cat.categories]
+    return cut.cat.rename_categories(labels)
+
+
+def summarise(df: pd.DataFrame, by: Sequence[str] = (), bin_continuous: bool = True) -> pd.DataFrame:
     """Per-group summary: the group columns, then SUMMARY_COLUMNS, then extras (errors, outcome
-    counts n_<outcome>, mean_min_gap_m, plan_ms_max, mean_wall_time_s). No `by`: one row."""
+    counts n_<outcome>, mean_min_gap_m, plan_ms_max, mean_wall_time_s). No `by`: one row.
+
+    With `bin_continuous`, a numeric group column with many distinct values is grouped by
+    equal-width intervals (see `binned`) instead of one group per value."""
     by = list(by)
     missing = [b for b in by if b not in df.columns]
     if missing:
         raise KeyError(missing)
+    if by and bin_continuous:
+        df = df.assign(**{b: binned(df[b]) for b in by})
     if not by:
         return pd.DataFrame([_summary_of(df)])
     rows = []
-    for key, g in df.groupby(by, dropna=False, sort=True):
+    for key, g in df.groupby(by, dropna=False, sort=True, observed=True):
         key = key if isinstance(key, tuple) else (key,)
         rows.append({**dict(zip(by, key)), **_summary_of(g)})
-    return pd.DataFrame(rows)
+    out = pd.DataFrame(rows)
+    for b in by:
+        if isinstance(df[b].dtype, pd.CategoricalDtype):
+            out[b] = out[b].astype(str)
+    return out
 
 
 # ---------------------------------------------------------------------------------- formats
@@ -215,11 +242,12 @@ def to_markdown(df: pd.DataFrame) -> str:
     return "\n".join([line(cols), sep] + [line(r) for r in cells]) + "\n"
 
 
+_TEX = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
+        "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\^{}"}
+
+
 def _tex(s: str) -> str:
-    for a, b in (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("$", r"\$"), ("#", r"\#"),
-                 ("_", r"\_"), ("{", r"\{"), ("}", r"\}"), ("~", r"\textasciitilde{}"), ("^", r"\^{}")):
-        s = s.replace(a, b) if a != "\\" else s.replace(a, "\0")
-    return s.replace("\0", r"\textbackslash{}")
+    return "".join(_TEX.get(ch, ch) for ch in s)
 
 
 def to_latex(df: pd.DataFrame) -> str:
