@@ -68,17 +68,28 @@ def far_scenario(n_far: int, duration: float):
     return parse_scenario(data, "<bench>")
 
 
-def bare_sumo(s, steps: int) -> float:
+def bare_sumo(s, steps: int, pushed: bool = False) -> float:
+    """SUMO stepping the same traffic. pushed=False: the ego is a plain SUMO car (bare SUMO);
+    pushed=True: the ego is pushed along a straight line with setSpeed + moveToXY and read with
+    the context subscription, the SUMO-side work of the co-simulation without any of our code."""
     net = build_network(RoadSpec(s.road.layout, s.road.length, s.road.lane_width, s.road.speed_limit))
     sim = SumoSim(str(net), s.road.layout, s.road.length, s.simulation.step, s.simulation.seed,
                   s.road.speed_limit)
     with sim:
         for sp in initial_spawns(s, 4.63):
             sim.add_vehicle(sp.id, sp.lane, sp.x, sp.speed, sp.length, sp.width, sp.driver, sp.depart)
-        sim.add_ego_sumo_driven(s.ego.x, s.ego.speed, s.ego.set_speed, 4.63, 1.87, 1.0)
+        if pushed:
+            sim.add_ego(s.ego.x, -1.75, 0.0, s.ego.speed, 4.63, 1.87, s.ego.sensor_range)
+        else:
+            sim.add_ego_sumo_driven(s.ego.x, s.ego.speed, s.ego.set_speed, 4.63, 1.87, 1.0)
         sim.step()
+        x, v, dt = s.ego.x, s.ego.speed, s.simulation.step
         t0 = time.perf_counter()
         for _ in range(steps):
+            if pushed:
+                x += v * dt
+                sim.push_ego(x, -1.75, 0.0, v)
+                sim.read_context()
             sim.step()
         return time.perf_counter() - t0
 
@@ -89,15 +100,17 @@ def closed_loop(s) -> tuple[float, dict]:
     return time.perf_counter() - t0, summary
 
 
-def measure(s, reps: int) -> tuple[float, float]:
-    """(bare, loop) wall seconds per step, medians of interleaved repetitions."""
+def measure(s, reps: int) -> tuple[float, float, float]:
+    """(bare, pushed, loop) wall seconds per step, medians of interleaved repetitions."""
     steps = s.steps
     closed_loop(s)                           # warm up: network build, imports
-    bare, loop = [], []
+    bare, pushed, loop = [], [], []
     for _ in range(reps):
         bare.append(bare_sumo(s, steps))
+        pushed.append(bare_sumo(s, steps, pushed=True))
         loop.append(closed_loop(s)[0])
-    return statistics.median(bare) / steps, statistics.median(loop) / steps
+    med = statistics.median
+    return med(bare) / steps, med(pushed) / steps, med(loop) / steps
 
 
 def main() -> None:
@@ -108,22 +121,31 @@ def main() -> None:
     a = ap.parse_args()
     dur = a.duration
     print(f"closed loop without planner, {dur:g} s simulated at 0.05 s, median of {a.reps}")
+    print("bare: SUMO stepping the same traffic, the ego a plain SUMO car; pushed: the same with the")
+    print("ego pushed (setSpeed + moveToXY) and read (context subscription) but none of our code;")
+    print("ours = loop - pushed: our own per-step work (snapshot, referee, driver, model, records)")
+    head = (f"{'vehicles':>8} {'RTF':>6} {'bare us':>8} {'pushed us':>10} {'loop us':>8} "
+            f"{'loop/bare':>9} {'ours us':>8}")
+
+    def row(n, b, pu, lo):
+        return (f"{n:>8} {0.05 / lo:>6.0f} {b * 1e6:>8.1f} {pu * 1e6:>10.1f} {lo * 1e6:>8.1f} "
+                f"{lo / b:>9.2f} {(lo - pu) * 1e6:>8.1f}")
+
     print("\nA. vehicles spread over a 10 km two-way road (sensor range 1000 m: about 10 % in range)")
-    head = f"{'vehicles':>8} {'RTF':>8} {'bare us/step':>13} {'loop us/step':>13} {'ratio':>7} {'ours us/step':>13}"
     print(head)
     for n in a.vehicles:
-        b, l = measure(scenario(n, dur), a.reps)
-        print(f"{n:>8} {0.05 / l:>8.0f} {b * 1e6:>13.1f} {l * 1e6:>13.1f} {l / b:>7.2f} {(l - b) * 1e6:>13.1f}")
+        print(row(n, *measure(scenario(n, dur), a.reps)))
     print("\nB. 5 vehicles near the ego plus N far beyond its sensor range (10 km one-way road)")
     print(head.replace("vehicles", "   far N"))
-    ours5 = None
+    fixed5 = None
     for n in sorted(set([0] + [v for v in a.vehicles if v > 5])):
-        b, l = measure(far_scenario(n, dur), a.reps)
+        b, pu, lo = measure(far_scenario(n, dur), a.reps)
+        print(row(n, b, pu, lo))
         if n == 0:
-            ours5 = l - b
-        print(f"{n:>8} {0.05 / l:>8.0f} {b * 1e6:>13.1f} {l * 1e6:>13.1f} {l / b:>7.2f} {(l - b) * 1e6:>13.1f}")
-        if n and ours5 is not None:
-            print(f"{'':>8} loop / (bare + our cost with 5 near) = {l / (b + ours5):.2f}   (target <= 1.5)")
+            fixed5 = lo - b                   # everything the co-simulation adds to bare SUMO
+        else:
+            print(f"{'':>8} loop / (bare + co-simulation cost with 0 far) = {lo / (b + fixed5):.2f}"
+                  "   (target <= 1.5)")
 
 
 if __name__ == "__main__":

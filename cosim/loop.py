@@ -21,7 +21,7 @@ from ego.vehicle import VehicleParams
 
 from . import frames
 from .referee import Referee
-from .sumo_sim import EGO_ID, VAR_ANGLE, VAR_POSITION, VAR_SPEED, SumoSim, context_to_arrays
+from .sumo_sim import EGO_ID, VAR_ANGLE, VAR_POSITION, VAR_SPEED, SumoSim, context_columns
 from .traffic import SpeedScript
 
 TRACE_COLUMNS = ["t", "x", "y", "psi", "vx", "vy", "yaw_rate", "accel_cmd", "steer_cmd",
@@ -97,11 +97,11 @@ class ClosedLoop:
             if ego_rec is None:
                 end_reason, error = "error", "the ego left the SUMO network"
                 break
-            ids, xs, ys, vxs, psis, ls, ws, lanes, speeds = context_to_arrays(res)
+            ids, xs, ys, vxs, psis, ls, ws, lanes, speeds = context_columns(res)
             snap = TrafficSnapshot(t, ids, xs, ys, vxs, psis, ls, ws)
             if self.record_traffic:
                 for i, vid in enumerate(ids):
-                    traffic_rows.append((t, vid, float(xs[i]), float(ys[i]), speeds[i],
+                    traffic_rows.append((t, vid, xs[i], ys[i], speeds[i],
                                          "left" if ys[i] > 0.0 else "ego", lanes[i]))
             # 2. driving stack: ours, or (baseline) SUMO's, whose result we read back
             if driver is None:

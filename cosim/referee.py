@@ -66,9 +66,8 @@ class Referee:
 
         touching = set()
         half_extents, hypot = geometry.half_extents, math.hypot
-        for vid, x, y, vx, psi, Lj, Wj in zip(traffic.ids, traffic.x.tolist(), traffic.y.tolist(),
-                                               traffic.vx.tolist(), traffic.psi.tolist(),
-                                               traffic.length.tolist(), traffic.width.tolist()):
+        for vid, x, y, vx, psi, Lj, Wj in zip(traffic.ids, traffic.x, traffic.y, traffic.vx,
+                                               traffic.psi, traffic.length, traffic.width):
             if psi == 0.0 or psi == math.pi or psi == -math.pi:
                 jhx, jhy = 0.5 * Lj, 0.5 * Wj
             else:

@@ -11,7 +11,6 @@ import math
 import threading
 
 import libsumo
-import numpy as np
 import traci.constants as tc
 
 from sumo_net import EGO_EDGE, LEFT_EDGE, LEFT_LANE_INDEX
@@ -236,12 +235,14 @@ class SumoSim:
         return libsumo.vehicle.getIDList()
 
 
-def context_to_arrays(res: dict):
-    """Split a context-subscription result into arrays of the surrounding vehicles.
+def context_columns(res: dict):
+    """Split a context-subscription result into columns (plain lists) of the surrounding vehicles.
 
     Returns (ids, x_centre, y_centre, vx, psi, length, width, sumo_lane, speed). Positions are
     converted from SUMO's front bumper to the footprint centre (frames.front_to_centre, inlined:
-    this runs every step for every vehicle in range).
+    this runs every step for every vehicle in range). Plain lists, not numpy: with a handful of
+    vehicles numpy's per-call overhead would dominate the step; the planner converts once per
+    replan.
     """
     ids, xs, ys, vxs, psis, ls, ws, lanes, speeds = [], [], [], [], [], [], [], [], []
     cos, sin, rad = math.cos, math.sin, math.radians
@@ -252,17 +253,15 @@ def context_to_arrays(res: dict):
         psi = rad(90.0 - v[_ANGLE])          # frames.sumo_angle_to_yaw; SUMO angles are [0, 360)
         if psi <= -math.pi:
             psi += 2.0 * math.pi
-        c, s_ = cos(psi), sin(psi)
+        c = cos(psi)
         half = 0.5 * length
         ids.append(vid)
         xs.append(xf - half * c)
-        ys.append(yf - half * s_)
+        ys.append(yf - half * sin(psi))
         vxs.append(sp * c)
         psis.append(psi)
         ls.append(length)
         ws.append(v[_WID])
         lanes.append(v[_LANE])
         speeds.append(sp)
-    f = np.array
-    return (tuple(ids), f(xs, float), f(ys, float), f(vxs, float), f(psis, float), f(ls, float),
-            f(ws, float), lanes, speeds)
+    return tuple(ids), xs, ys, vxs, psis, ls, ws, lanes, speeds

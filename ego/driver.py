@@ -64,8 +64,7 @@ def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
     best_gap = math.inf
     best_v = 0.0
     for i, (x, y, vx, psi, ln, wd) in enumerate(zip(
-            traffic.x.tolist(), traffic.y.tolist(), traffic.vx.tolist(),
-            traffic.psi.tolist(), traffic.length.tolist(), traffic.width.tolist())):
+            traffic.x, traffic.y, traffic.vx, traffic.psi, traffic.length, traffic.width)):
         if x <= state.x or vx < 0.0:
             continue
         c = math.cos(psi)

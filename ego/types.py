@@ -9,6 +9,7 @@ Units: m, s, m/s, rad. Nothing here knows about SUMO.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -42,27 +43,29 @@ class RoadGeometry:
         return 0.5 * self.lane_width
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)        # not frozen: built every step, and frozen __init__ is slow
 class TrafficSnapshot:
-    """The surrounding vehicles at one instant (the ego excluded), as parallel arrays.
+    """The surrounding vehicles at one instant (the ego excluded), as parallel columns.
 
     x, y: centre of the footprint (not SUMO's front bumper); vx: velocity along +x (negative for
     oncoming traffic); psi: heading (rad, 0 = +x); length, width: footprint (m).
+    The columns are plain sequences of floats (lists from the co-simulation, which builds one
+    every step; numpy arrays work too): per-step code iterates them, vectorised code converts
+    with np.asarray.
     """
 
     t: float
     ids: tuple[str, ...]
-    x: np.ndarray
-    y: np.ndarray
-    vx: np.ndarray
-    psi: np.ndarray
-    length: np.ndarray
-    width: np.ndarray
+    x: Sequence[float]
+    y: Sequence[float]
+    vx: Sequence[float]
+    psi: Sequence[float]
+    length: Sequence[float]
+    width: Sequence[float]
 
     @staticmethod
     def empty(t: float = 0.0) -> "TrafficSnapshot":
-        z = np.zeros(0)
-        return TrafficSnapshot(t, (), z, z, z, z, z, z)
+        return TrafficSnapshot(t, (), [], [], [], [], [], [])
 
     def __len__(self) -> int:
         return len(self.ids)
