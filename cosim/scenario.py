@@ -181,6 +181,7 @@ class Flow(_Strict):
     begin: NonNeg = 0.0
     end: NonNeg | None = None       # s; default: the run's duration
     driver: Literal["constant", "sumo"] = "sumo"
+    lane_changes: bool = True       # sumo driver: false keeps the stream in its lane
     length: Annotated[float, Field(gt=0, le=30)] = 4.6
     width: Annotated[float, Field(gt=0, le=3.5)] = 1.8
     prefill: bool = True            # at t = 0 the stream already fills the road at its density

@@ -84,7 +84,8 @@ def flow_spawns(s: Scenario, index: int, occupied: list[tuple[str, float, float]
             clear = MIN_GAP + 2.0 * v                           # m, keep 2 s from what is there
             if all(not (lane == f.lane and lo - clear < ohi and olo < hi + clear)
                    for lane, olo, ohi in occupied):
-                prefill.append(Spawn("", f.lane, x, v, f.length, f.width, f.driver, 0.0))
+                prefill.append(Spawn("", f.lane, x, v, f.length, f.width, f.driver, 0.0,
+                                     f.lane_changes))
         for sp in reversed(prefill):
             sp.id = f"{f.id}.{n}"
             out.append(sp)
@@ -102,7 +103,8 @@ def flow_spawns(s: Scenario, index: int, occupied: list[tuple[str, float, float]
             t = last_depart + min_headway
             if t >= end:
                 break
-        out.append(Spawn(f"{f.id}.{n}", f.lane, entry, v, f.length, f.width, f.driver, t))
+        out.append(Spawn(f"{f.id}.{n}", f.lane, entry, v, f.length, f.width, f.driver, t,
+                         f.lane_changes))
         n += 1
         last_depart = t
     return out
