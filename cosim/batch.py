@@ -28,7 +28,6 @@ import signal
 import sys
 import threading
 import time
-import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable
@@ -486,6 +485,18 @@ def read_journal(out_dir: Path, runs: int | None = None) -> dict[int, dict]:
     return rows
 
 
+def _json_default(v: Any) -> Any:
+    """numpy scalars and arrays as plain values; anything else as its str."""
+    if hasattr(v, "item") and callable(v.item):
+        try:
+            return v.item()
+        except (TypeError, ValueError):
+            pass
+    if hasattr(v, "tolist"):
+        return v.tolist()
+    return str(v)
+
+
 def _trim_journal(path: Path) -> None:
     """Cut a last line left unfinished by a crash, so appended rows start on a line of their own."""
     if not path.is_file():
@@ -609,7 +620,7 @@ def _run_batch(batch: Batch, out: Path, engine: Any, resume: bool, force: bool,
         "run_timeout_s": run_timeout,
         "sessions": list(old_meta.get("sessions", [])) + [session],
     }
-    write_text_atomic(meta_path, json.dumps(meta, indent=2, default=str) + "\n")
+    write_text_atomic(meta_path, json.dumps(meta, indent=2, default=_json_default) + "\n")
 
     plans = plan_runs(batch, out, parse=parse)
     rows = read_journal(out, batch.runs) if resume else {}
@@ -621,8 +632,9 @@ def _run_batch(batch: Batch, out: Path, engine: Any, resume: bool, force: bool,
     ran = [0]
 
     def record(row: dict) -> None:
-        rows[row["run"]] = row
-        journal.write(json.dumps(row, default=str) + "\n")
+        line = json.dumps(row, default=_json_default)
+        rows[row["run"]] = json.loads(line)    # as a resumed batch reads it back: same table
+        journal.write(line + "\n")
         journal.flush()
         os.fsync(journal.fileno())
         ran[0] += 1
@@ -661,10 +673,14 @@ def _run_batch(batch: Batch, out: Path, engine: Any, resume: bool, force: bool,
             bar.set_postfix(errors=errors[0], refresh=False)
 
     interrupted = False
+    failed = False
     try:
         engine.run(todo, on_result)
     except KeyboardInterrupt:
         interrupted = True
+    except BaseException:
+        failed = True
+        raise
     finally:
         bar.close()
         journal.close()
@@ -677,9 +693,9 @@ def _run_batch(batch: Batch, out: Path, engine: Any, resume: bool, force: bool,
             interrupted = True
         end = _now()
         session["end_time"] = end
-        meta.update(end_time=end, status="interrupted" if interrupted else "complete",
+        meta.update(end_time=end, status="failed" if failed else "interrupted" if interrupted else "complete",
                     runs_done=done, errors=int((table["outcome"] == "error").sum()) if done else 0)
-        write_text_atomic(meta_path, json.dumps(meta, indent=2, default=str) + "\n")
+        write_text_atomic(meta_path, json.dumps(meta, indent=2, default=_json_default) + "\n")
     return BatchResult(out, table, summary, batch.runs, done, interrupted, ran[0], meta)
 
 

@@ -1,0 +1,182 @@
+"""Batch throughput: runs per minute of the seed family with 1 and 2 local workers and a 2-worker
+Dask LocalCluster, and the scaling ratios.
+
+    python bench/bench_batch.py                 # 200 runs of scenarios/batch_seed_family.yaml
+    python bench/bench_batch.py --runs 50 --configs local1,local2
+    python bench/bench_batch.py --write         # also replace the "## Batch" section of bench/RESULTS.md
+
+Each configuration runs in a fresh interpreter. Wall time is measured around the whole batch
+(worker start-up, planning and writing the scenario files, journal and tables included); a Dask
+cluster is started before its clock starts.
+The tables of every configuration are checked to be identical (wall and planner times aside).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import re
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from cosim.batch import run_batch  # noqa: E402
+from cosim.batch_file import load_batch  # noqa: E402
+from cosim.tables import TIMING_COLUMNS  # noqa: E402
+
+
+def source_hash() -> str:
+    """A hash of the project's code: a run's results change when it changes."""
+    import hashlib
+    h = hashlib.sha256()
+    for pkg in ("cosim", "ego", "sumo_net"):
+        for f in sorted((ROOT / pkg).rglob("*.py")):
+            h.update(f.read_bytes())
+    return h.hexdigest()[:12]
+
+
+def bench(batch_path: Path, runs: int, config: str, root: Path):
+    batch = load_batch(batch_path)
+    batch.runs = runs
+    out = root / config
+    cluster = None
+    kw: dict = {}
+    if config.startswith("dask"):
+        from distributed import LocalCluster
+        n = int(config[4:] or 2)
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=":0", silence_logs=40)
+        kw["scheduler"] = cluster.scheduler_address
+    else:
+        kw["workers"] = int(config[5:] or 1)
+    try:
+        t0 = time.perf_counter()
+        res = run_batch(batch, out, progress=False, **kw)
+        wall = time.perf_counter() - t0
+    finally:
+        if cluster is not None:
+            cluster.close()
+    t = res.table
+    return {
+        "config": config,
+        "runs": len(t),
+        "wall_s": wall,
+        "runs_per_min": 60.0 * len(t) / wall,
+        "mean_run_s": float(t["wall_time_s"].mean()),
+        "errors": int((t["outcome"] == "error").sum()),
+        "success_rate": float(res.summary.iloc[0]["success_rate"]),
+        "table": t.drop(columns=[c for c in TIMING_COLUMNS if c in t.columns]),
+    }
+
+
+def bench_in_subprocess(batch_path: Path, runs: int, config: str, root: Path) -> dict:
+    """One configuration in a fresh interpreter, as `cosim batch` would run it (its own worker
+    start-up, the code as it is on disk now)."""
+    import pickle
+    import subprocess
+    out = root / f"{config}.pkl"
+    subprocess.run([sys.executable, __file__, "--one", config, "--runs", str(runs), "--batch", str(batch_path),
+                    "--result", str(out)], check=True)
+    with open(out, "rb") as f:
+        return pickle.load(f)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--batch", type=Path, default=ROOT / "scenarios" / "batch_seed_family.yaml")
+    ap.add_argument("--runs", type=int, default=200)
+    ap.add_argument("--configs", default="local1,local2,dask2",
+                    help="comma-separated: localN (N worker processes), daskN (LocalCluster of N)")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="run the configurations this many times (interleaved) and keep each one's fastest")
+    ap.add_argument("--write", action="store_true", help="replace the ## Batch section of bench/RESULTS.md")
+    ap.add_argument("--one", help=argparse.SUPPRESS)       # internal: run one configuration
+    ap.add_argument("--result", type=Path, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.one:
+        import pickle
+        with tempfile.TemporaryDirectory(prefix="bench_batch_") as tmp:
+            r = bench(args.batch, args.runs, args.one, Path(tmp))
+        with open(args.result, "wb") as f:
+            pickle.dump(r, f)
+        return 0
+
+    load = os.getloadavg()[0]
+    code_at_start = source_hash()
+    results = []
+    with tempfile.TemporaryDirectory(prefix="bench_batch_") as tmp:
+        configs = [c.strip() for c in args.configs.split(",")]
+        best: dict[str, dict] = {}
+        for rep in range(max(1, args.repeat)):
+            for config in configs:
+                r = bench_in_subprocess(args.batch, args.runs, config, Path(tmp))
+                print(f"{r['config']:8s} {r['runs']} runs in {r['wall_s']:.1f} s: {r['runs_per_min']:.1f} runs/min "
+                      f"(mean run {r['mean_run_s']:.3f} s, {r['errors']} errors, success {r['success_rate']:.3f})",
+                      flush=True)
+                r["code"] = source_hash()
+                r["load"] = os.getloadavg()[0]
+                if config not in best or r["wall_s"] < best[config]["wall_s"]:
+                    best[config] = r
+        results = [best[c] for c in configs]
+    ref = results[0]["table"]
+    differences = []
+    for r in results[1:]:
+        cols, runs = [], set()
+        for col in ref.columns:
+            x, y = ref[col], r["table"][col]
+            diff = ~((x == y) | (x.isna() & y.isna()))
+            if diff.any():
+                cols.append(col)
+                runs |= set(ref["run"][diff])
+        if cols:
+            differences.append(f"{r['config']}: {len(runs)} runs differ in {', '.join(cols)}")
+    identical = not differences
+    code_changed = any(r["code"] != code_at_start for r in results)
+    if code_changed:
+        print("WARNING: the project's code changed while the benchmark ran; the comparison is void")
+    for d in differences:
+        print("DIFFERENCE", d)
+    base = results[0]["runs_per_min"]
+    lines = [
+        "## Batch",
+        "",
+        f"Command: `python bench/bench_batch.py --runs {args.runs} --configs {args.configs}"
+        + (f" --repeat {args.repeat}` (the fastest of {args.repeat} interleaved repetitions)" if args.repeat > 1 else "`"),
+        f"(batch `{args.batch.relative_to(ROOT) if args.batch.is_relative_to(ROOT) else args.batch}`, "
+        f"{os.cpu_count()} cores, load average {load:.1f} at the start, Python {platform.python_version()}, "
+        f"{time.strftime('%Y-%m-%d', time.gmtime())}).",
+        "",
+        "| configuration | runs | wall (s) | runs/min | mean run (s) | errors | speed-up vs first | load after |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in results:
+        lines.append(f"| {r['config']} | {r['runs']} | {r['wall_s']:.1f} | {r['runs_per_min']:.1f} | "
+                     f"{r['mean_run_s']:.3f} | {r['errors']} | {r['runs_per_min'] / base:.2f} | {r['load']:.1f} |")
+    lines += ["", "Each configuration ran in a fresh interpreter; wall time covers the whole batch (worker "
+              "start-up, the scenario files, journal and tables). `mean run` is the wall time of one "
+              "run inside its worker: on this shared 2-core VM it rises when other jobs compete for the "
+              "cores, which caps the speed-up below 2. `load after` is the 1-minute load average when the "
+              "configuration finished (2.0 = both cores busy).",
+              "", f"Tables identical across configurations (wall and planner times aside): "
+                  f"{'yes' if identical else 'NO (' + '; '.join(differences) + ')'}. Success rate of the family: "
+                  f"{results[0]['success_rate']:.3f}."
+                  + (" (The project's code changed while the benchmark ran.)"
+                     if code_changed else ""), ""]
+    text = "\n".join(lines)
+    print(text)
+    if args.write:
+        path = ROOT / "bench" / "RESULTS.md"
+        old = path.read_text(encoding="utf-8") if path.is_file() else "# Benchmarks\n\n"
+        m = re.search(r"^## Batch\n.*?(?=^## |\Z)", old, flags=re.S | re.M)
+        new = old[:m.start()] + text + "\n" + old[m.end():] if m else old.rstrip("\n") + "\n\n" + text + "\n"
+        path.write_text(new, encoding="utf-8")
+        print(f"wrote {path}")
+    return 0 if identical else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,139 @@
+"""Batch-file validation: every bad batch file gives its own clear InputError."""
+import pytest
+
+from batch_helpers import BASE, write_base, write_batch
+from cosim.batch_file import get_path, load_batch, looks_like_batch, set_path, with_values
+from cosim.errors import InputError
+
+GOOD = {
+    "scenario": "base.yaml",
+    "runs": 8,
+    "seed": 42,
+    "sampling": "random",
+    "vary": {
+        "traffic.lead.speed": {"uniform": [12, 18]},
+        "traffic.oncoming_car.x": {"uniform": [800, 2500]},
+        "ego.set_speed": {"choice": [20, 22, 25]},
+        "flows.oncoming.rate": {"range": [0, 600, 100]},
+    },
+    "group_by": ["ego.set_speed"],
+}
+
+
+@pytest.fixture
+def base_dir(tmp_path):
+    write_base(tmp_path)
+    return tmp_path
+
+
+def problems_of(tmp_path, batch, name="batch.yaml"):
+    p = write_batch(tmp_path, batch, name) if isinstance(batch, dict) else None
+    if p is None:
+        p = tmp_path / name
+        p.write_text(batch, encoding="utf-8")
+    with pytest.raises(InputError) as e:
+        load_batch(p)
+    return e.value.problems
+
+
+def test_good_batch(base_dir):
+    b = load_batch(write_batch(base_dir, GOOD))
+    assert b.runs == 8 and b.seed == 42 and list(b.vary) == list(GOOD["vary"])
+    assert b.scenario_path == base_dir / "base.yaml"
+    assert b.group_by == ["ego.set_speed"]
+    assert looks_like_batch(b.raw) and not looks_like_batch(BASE)
+
+
+def test_paths():
+    d = with_values(BASE, {"traffic.lead.speed": 12.5, "flows.oncoming.speed.mean": 18,
+                           "ego.mass": 1500, "traffic.1.x": 900})
+    assert get_path(d, "traffic.lead.speed") == 12.5
+    assert d["flows"][0]["speed"]["mean"] == 18 and d["ego"]["mass"] == 1500
+    assert d["traffic"][1]["x"] == 900
+    assert BASE["traffic"][0]["speed"] == 15.0          # the base is not touched
+    with pytest.raises(KeyError):
+        set_path(d, "traffic.nobody.speed", 1)
+
+
+@pytest.mark.parametrize("change,expected", [
+    ({"vary": {"traffic.truck.speed": {"uniform": [1, 2]}}},
+     "vary[traffic.truck.speed]: addresses nothing in the base scenario"),
+    ({"vary": {"road.lane_widht": {"uniform": [3, 4]}}},
+     "vary[road.lane_widht]: addresses nothing in the base scenario"),
+    ({"vary": {"ego.set_speed.x": {"uniform": [3, 4]}}},
+     "vary[ego.set_speed.x]: addresses nothing"),
+    ({"vary": {"traffic.lead.speed": {"uniform": [18, 12]}}},
+     "vary[traffic.lead.speed].uniform: lo > hi (18 > 12)"),
+    ({"vary": {"flows.oncoming.rate": {"range": [600, 0, 100]}}},
+     "vary[flows.oncoming.rate].range: lo > hi (600 > 0)"),
+    ({"vary": {"flows.oncoming.rate": {"range": [0, 600, 0]}}},
+     "vary[flows.oncoming.rate].range: step must be > 0"),
+    ({"vary": {"ego.set_speed": {"choice": []}}}, "vary[ego.set_speed].choice: must be a non-empty list"),
+    ({"vary": {"ego.set_speed": {"gauss": [1, 2]}}}, "vary[ego.set_speed]: unknown distribution 'gauss'"),
+    ({"vary": {"ego.set_speed": [20, 22]}}, "vary[ego.set_speed]: must be a mapping with exactly one of"),
+    ({"vary": {"ego.set_speed": {"normal": {"mean": 20, "std": -1}}}}, "vary[ego.set_speed].normal.std: must be >= 0"),
+    ({"vary": {"ego.set_speed": {"uniform": [1, "x"]}}}, "vary[ego.set_speed].uniform: must be [lo, hi], two numbers"),
+    ({"vary": {"simulation.seed": {"int_uniform": [1, 9]}}}, "vary[simulation.seed]: cannot be varied"),
+    ({"runs": 0}, "runs: Input should be greater than or equal to 1"),
+    ({"runs": "many"}, "runs: Input should be a valid integer"),
+    ({"seed": -1}, "seed: Input should be greater than or equal to 0"),
+    ({"sampling": "sobol"}, "sampling: Input should be 'random', 'lhs' or 'grid'"),
+    ({"extra_key": 1}, "extra_key: unknown key"),
+    ({"group_by": ["road.length"]}, "group_by[0]: 'road.length' is not a varied path"),
+    ({"scenario": "missing.yaml"}, "scenario: file not found"),
+    ({"sampling": "grid"}, "vary[traffic.lead.speed]: uniform [12.0, 18.0] has no grid values"),
+])
+def test_bad_batch_files(base_dir, change, expected):
+    batch = {**GOOD, **change}
+    problems = problems_of(base_dir, batch)
+    assert any(p.startswith(f"{base_dir / 'batch.yaml'}: ") for p in problems), problems
+    assert any(expected in p for p in problems), problems
+
+
+def test_missing_keys_and_runs(base_dir):
+    problems = problems_of(base_dir, {"runs": 3})
+    assert any("scenario: required" in p for p in problems)
+    problems = problems_of(base_dir, {k: v for k, v in GOOD.items() if k != "runs"})
+    assert any("runs: required (with sampling: random)" in p for p in problems)
+
+
+def test_every_problem_is_listed(base_dir):
+    batch = {**GOOD, "vary": {"traffic.truck.speed": {"uniform": [1, 2]},
+                              "traffic.lead.speed": {"uniform": [18, 12]}}, "group_by": ["x"]}
+    problems = problems_of(base_dir, batch)
+    assert len(problems) == 3
+
+
+def test_not_yaml_and_not_mapping(base_dir):
+    assert "not valid YAML" in problems_of(base_dir, "runs: [1, 2\n", "b1.yaml")[0]
+    assert "must be a mapping" in problems_of(base_dir, "- 1\n- 2\n", "b2.yaml")[0]
+    with pytest.raises(InputError, match="batch file not found"):
+        load_batch(base_dir / "nope.yaml")
+
+
+def test_invalid_base_scenario(base_dir):
+    write_base(base_dir, {**BASE, "simulation": {"duration": -1}}, "bad.yaml")
+    problems = problems_of(base_dir, {**GOOD, "scenario": "bad.yaml"})
+    assert "the base scenario" in problems[0] and any("simulation.duration" in p for p in problems[1:])
+
+
+def test_optional_field_missing_from_base_is_accepted(base_dir):
+    b = load_batch(write_batch(base_dir, {**GOOD, "vary": {"ego.mass": {"uniform": [1400, 1900]}},
+                                          "group_by": []}))
+    assert list(b.vary) == ["ego.mass"]
+
+
+def test_grid_runs_default_to_cells(base_dir):
+    b = load_batch(write_batch(base_dir, {"scenario": "base.yaml", "sampling": "grid", "vary": {
+        "flows.oncoming.rate": {"range": [0, 600, 100]}, "ego.set_speed": {"choice": [20, 22]}}}))
+    assert b.runs == 14
+
+
+def test_bundled_batch_files_are_valid():
+    from pathlib import Path
+    root = Path(__file__).resolve().parent.parent / "scenarios"
+    files = sorted(root.glob("batch_*.yaml"))
+    assert len(files) >= 3
+    for f in files:
+        b = load_batch(f)
+        assert b.runs > 0 and b.vary

@@ -1,0 +1,67 @@
+import numpy as np
+import pytest
+
+from cosim.sampling import (Discrete, Normal, Uniform, grid_cells, lhs_unit, range_values, run_seed,
+                            sample)
+
+DISTS = {"a": Uniform(10.0, 20.0), "b": Discrete((1, 2, 3)), "c": Normal(5.0, 1.0)}
+
+
+@pytest.mark.parametrize("method", ["random", "lhs"])
+def test_sampling_is_deterministic(method):
+    a = sample(DISTS, method, 50, 42)
+    b = sample(DISTS, method, 50, 42)
+    c = sample(DISTS, method, 50, 43)
+    assert a == b
+    assert a != c
+    assert all(10 <= r["a"] <= 20 and r["b"] in (1, 2, 3) for r in a)
+    assert all(type(r["a"]) is float and type(r["b"]) is int for r in a)
+
+
+def test_random_run_values_do_not_depend_on_run_count():
+    assert sample(DISTS, "random", 10, 7) == sample(DISTS, "random", 30, 7)[:10]
+
+
+def test_run_seeds():
+    seeds = [run_seed(42, i) for i in range(1000)]
+    assert seeds == [run_seed(42, i) for i in range(1000)]
+    assert len(set(seeds)) == 1000
+    assert all(0 <= s < 2 ** 31 for s in seeds)
+    assert run_seed(43, 0) != run_seed(42, 0)
+
+
+@pytest.mark.parametrize("n", [1, 7, 100])
+def test_lhs_stratification(n):
+    u = lhs_unit(n, 3, 5)
+    for j in range(3):
+        strata = np.floor(u[:, j] * n).astype(int)
+        assert sorted(strata) == list(range(n))      # one point in each of the n strata
+    rows = sample({"x": Uniform(0.0, 100.0)}, "lhs", 20, 5)
+    assert sorted(int(r["x"] // 5) for r in rows) == list(range(20))
+    # a discrete dimension under LHS: the values come out as evenly as n allows
+    rows = sample({"k": Discrete((1, 2, 3, 4))}, "lhs", 40, 9)
+    assert [sum(r["k"] == v for r in rows) for v in (1, 2, 3, 4)] == [10, 10, 10, 10]
+
+
+def test_grid_cycles_full_factorial():
+    d = {"r": Discrete(tuple(range_values(0, 600, 100)), "range"), "c": Discrete((20, 22))}
+    cells = grid_cells(list(d.values()))
+    assert len(cells) == 14 and cells[0] == (0, 20) and cells[1] == (0, 22)
+    rows = sample(d, "grid", 28, 1)
+    assert [tuple(r.values()) for r in rows] == cells + cells
+
+
+def test_range_values():
+    assert range_values(0, 600, 100) == [0, 100, 200, 300, 400, 500, 600]
+    assert range_values(0.0, 1.0, 0.1)[-1] == 1.0 and len(range_values(0.0, 1.0, 0.1)) == 11
+    assert range_values(0.1, 0.3, 0.1) == [0.1, 0.2, 0.3]
+    assert range_values(1, 2, 5) == [1]
+
+
+def test_normal_clip_and_inverse_cdf():
+    n = Normal(10.0, 2.0, min=9.0)
+    assert n.from_unit(0.5) == pytest.approx(10.0)
+    assert n.from_unit(0.0) == 9.0
+    assert Normal(3.0, 0.0).from_unit(0.3) == 3.0
+    vals = [r["c"] for r in sample(DISTS, "random", 4000, 3)]
+    assert np.mean(vals) == pytest.approx(5.0, abs=0.1) and np.std(vals) == pytest.approx(1.0, abs=0.1)

@@ -1,0 +1,108 @@
+import math
+
+import pandas as pd
+import pytest
+
+from cosim.tables import (SUMMARY_COLUMNS, SUMMARY_KEYS, error_row, result_row, runs_table,
+                          summarise, to_latex, to_markdown, wilson_interval, read_runs, write_runs)
+
+
+@pytest.mark.parametrize("k,n,lo,hi", [
+    (0, 10, 0.0, 0.2775),       # z^2/(n+z^2)
+    (5, 10, 0.2366, 0.7634),
+    (10, 10, 0.7225, 1.0),
+    (81, 263, 0.2553, 0.3662),  # Newcombe (1998), Stat Med 17:857, table I
+    (15, 148, 0.0624, 0.1605),  # idem
+    (0, 20, 0.0, 0.1611),       # idem
+    (1, 29, 0.0061, 0.1718),    # idem
+])
+def test_wilson_known_values(k, n, lo, hi):
+    a, b = wilson_interval(k, n)
+    assert a == pytest.approx(lo, abs=6e-5)
+    assert b == pytest.approx(hi, abs=6e-5)
+
+
+def test_wilson_edges():
+    assert all(math.isnan(v) for v in wilson_interval(0, 0))
+    lo, hi = wilson_interval(3, 7)
+    assert 0 < lo < 3 / 7 < hi < 1
+    with pytest.raises(ValueError):
+        wilson_interval(8, 7)
+
+
+def _rows():
+    rows = []
+    outcomes = ["overtake", "overtake", "no_overtake", "collision", "overtake", "error"]
+    for i, o in enumerate(outcomes):
+        if o == "error":
+            rows.append(error_row(i, 100 + i, {"ego.set_speed": 22}, "boom", "s"))
+            continue
+        s = {k: 0 for k in SUMMARY_KEYS}
+        s.update(scenario="s", outcome=o, collisions=int(o == "collision"), min_ttc_s=(None if i == 0 else float(i)),
+                 time_in_left_lane_s=float(i), plan_ms_median=2.0 + i, seed=100 + i)
+        rows.append(result_row(i, 100 + i, {"ego.set_speed": 20 if i < 3 else 22}, s))
+    return rows
+
+
+def test_runs_table_columns_and_order():
+    rows = _rows()
+    df = runs_table(list(reversed(rows)), ["ego.set_speed"])
+    assert list(df["run"]) == list(range(6))
+    assert list(df.columns[:3]) == ["run", "seed", "ego.set_speed"]
+    assert df.columns[-1] == "error"
+    for k in SUMMARY_KEYS:
+        assert k in df.columns
+    assert df.loc[5, "error"] == "boom" and df.loc[0, "error"] == ""
+    assert df.loc[5, "outcome"] == "error"
+
+
+def test_summary_per_group():
+    df = runs_table(_rows(), ["ego.set_speed"])
+    s = summarise(df, ["ego.set_speed"])
+    assert list(s.columns[:1 + len(SUMMARY_COLUMNS)]) == ["ego.set_speed", *SUMMARY_COLUMNS]
+    g20 = s[s["ego.set_speed"] == 20].iloc[0]
+    g22 = s[s["ego.set_speed"] == 22].iloc[0]
+    assert g20["runs"] == 3 and g22["runs"] == 3
+    assert g20["success_rate"] == pytest.approx(2 / 3)
+    assert (g20["success_ci_low"], g20["success_ci_high"]) == pytest.approx(wilson_interval(2, 3))
+    assert g22["collision_rate"] == pytest.approx(1 / 3)
+    assert g22["errors"] == 1 and g22["n_error"] == 1 and g22["n_overtake"] == 1
+    assert g20["mean_time_in_left_lane_s"] == pytest.approx(1.0)
+    # min_ttc p05 of [1, 2] (run 0 had none)
+    assert g20["min_ttc_s_p05"] == pytest.approx(1.05)
+    assert g20["plan_ms_median"] == pytest.approx(3.0)
+    one = summarise(df)
+    assert len(one) == 1 and one.iloc[0]["runs"] == 6
+    assert one.iloc[0]["success_rate"] == pytest.approx(0.5)
+
+
+def test_formats_and_round_trip(tmp_path):
+    df = runs_table(_rows(), ["ego.set_speed"])
+    write_runs(df, tmp_path)
+    back = read_runs(tmp_path)
+    pd.testing.assert_frame_equal(back, df, check_dtype=False)
+    (tmp_path / "runs.parquet").unlink()
+    back = read_runs(tmp_path)   # from the csv
+    assert list(back["outcome"]) == list(df["outcome"]) and list(back["error"]) == list(df["error"])
+    s = summarise(df, ["ego.set_speed"])
+    md = to_markdown(s)
+    assert md.splitlines()[0].startswith("| ego.set_speed") and "success_rate" in md
+    assert len(md.splitlines()) == 4
+    tex = to_latex(s)
+    assert r"ego.set\_speed" in tex and r"\begin{tabular}" in tex
+
+
+def test_continuous_group_column_is_binned():
+    rows = []
+    for i in range(40):
+        s = {k: 0 for k in SUMMARY_KEYS}
+        s.update(scenario="s", outcome="overtake" if i < 20 else "no_overtake", seed=i)
+        rows.append(result_row(i, i, {"traffic.lead.speed": 12 + i * 0.15, "ego.set_speed": 20 + i % 2}, s))
+    df = runs_table(rows, ["traffic.lead.speed", "ego.set_speed"])
+    s = summarise(df, ["traffic.lead.speed"])
+    assert len(s) == 8 and s["runs"].sum() == 40
+    assert s["traffic.lead.speed"].iloc[0] == "[12, 12.73]"
+    assert s["success_rate"].iloc[0] == 1.0 and s["success_rate"].iloc[-1] == 0.0
+    # discrete columns stay one group per value
+    s2 = summarise(df, ["ego.set_speed"])
+    assert list(s2["ego.set_speed"]) == [20, 21]
