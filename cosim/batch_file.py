@@ -21,6 +21,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, ValidationError
 
 from .errors import InputError
+from .scenario import _pydantic_problems, read_yaml
 from .sampling import Discrete, Distribution, Normal, Uniform, grid_cells, int_values, range_values
 
 DIST_KINDS = ("uniform", "normal", "int_uniform", "choice", "range")
@@ -208,40 +209,6 @@ def parse_distribution(spec: Any, where: str) -> tuple[Distribution | None, list
     return None, [f"{where}: unknown distribution {kind!r} (one of {kinds})"]
 
 
-def _pydantic_problems(err: ValidationError, src: str) -> list[str]:
-    out = []
-    for e in err.errors():
-        loc = ""
-        for part in e["loc"]:
-            loc += f"[{part}]" if isinstance(part, int) else (f".{part}" if loc else str(part))
-        msg = e["msg"]
-        if e["type"] == "extra_forbidden":
-            msg = "unknown key"
-        elif e["type"] != "missing":
-            msg += f" (got {e.get('input')!r})"
-        else:
-            msg = "required"
-        out.append(f"{src}: {loc or '(file)'}: {msg}")
-    return out
-
-
-def read_yaml(path: Path, what: str = "file") -> Any:
-    """A YAML file's content (safe loader, UTF-8), InputError if unreadable or not YAML."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{path}: {what} not found") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"{path}: cannot read: {e}") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        raise InputError(f"{path}: {where}not valid YAML: {getattr(e, 'problem', None) or e}") from None
-
-
 def looks_like_batch(data: Any) -> bool:
     """True for the YAML of a batch file (vs a scenario file): a `scenario` path and no road."""
     return isinstance(data, dict) and isinstance(data.get("scenario"), str) and "road" not in data
@@ -260,13 +227,13 @@ def load_batch(path: str | Path,
         from .scenario import parse_scenario as parse
     path = Path(path)
     src = str(path)
-    raw = read_yaml(path, "batch file")
+    raw = read_yaml(path)
     if not isinstance(raw, dict):
         raise InputError(f"{src}: (file): must be a mapping of batch settings (got {type(raw).__name__})")
     try:
         m = _BatchModel.model_validate(raw)
     except ValidationError as e:
-        raise InputError(_pydantic_problems(e, src)) from None
+        raise InputError(_pydantic_problems(src, e)) from None
 
     problems: list[str] = []
     scenario_path = (path.parent / m.scenario)

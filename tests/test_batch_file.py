@@ -74,10 +74,10 @@ def test_paths():
     ({"vary": {"ego.set_speed": {"normal": {"mean": 20, "std": -1}}}}, "vary[ego.set_speed].normal.std: must be >= 0"),
     ({"vary": {"ego.set_speed": {"uniform": [1, "x"]}}}, "vary[ego.set_speed].uniform: must be [lo, hi], two numbers"),
     ({"vary": {"simulation.seed": {"int_uniform": [1, 9]}}}, "vary[simulation.seed]: cannot be varied"),
-    ({"runs": 0}, "runs: Input should be greater than or equal to 1"),
-    ({"runs": "many"}, "runs: Input should be a valid integer"),
-    ({"seed": -1}, "seed: Input should be greater than or equal to 0"),
-    ({"sampling": "sobol"}, "sampling: Input should be 'random', 'lhs' or 'grid'"),
+    ({"runs": 0}, "runs: must be >= 1 (got 0)"),
+    ({"runs": "many"}, "runs: must be an integer (got 'many')"),
+    ({"seed": -1}, "seed: must be >= 0 (got -1)"),
+    ({"sampling": "sobol"}, "sampling: must be one of 'random', 'lhs' or 'grid' (got 'sobol')"),
     ({"extra_key": 1}, "extra_key: unknown key"),
     ({"group_by": ["road.length"]}, "group_by[0]: 'road.length' is not a varied path"),
     ({"scenario": "missing.yaml"}, "scenario: file not found"),
@@ -105,9 +105,9 @@ def test_every_problem_is_listed(base_dir):
 
 
 def test_not_yaml_and_not_mapping(base_dir):
-    assert "not valid YAML" in problems_of(base_dir, "runs: [1, 2\n", "b1.yaml")[0]
+    assert "invalid YAML: line 2" in problems_of(base_dir, "runs: [1, 2\n", "b1.yaml")[0]
     assert "must be a mapping" in problems_of(base_dir, "- 1\n- 2\n", "b2.yaml")[0]
-    with pytest.raises(InputError, match="batch file not found"):
+    with pytest.raises(InputError, match="nope.yaml: file not found"):
         load_batch(base_dir / "nope.yaml")
 
 

@@ -17,17 +17,26 @@ def expected(path: Path) -> str:
     return first[len("# expect: "):]
 
 
+def is_batch_file(path: Path) -> bool:
+    return path.name.startswith("batch_")
+
+
 @pytest.mark.parametrize("path", BAD, ids=[p.stem for p in BAD])
-@pytest.mark.parametrize("command", ["validate", "run"])
+@pytest.mark.parametrize("command", ["validate", "run", "batch"])
 def test_bad_file_is_rejected_with_a_message_naming_file_and_field(path, command, capsys, tmp_path):
-    argv = [command, str(path)] + (["--out", str(tmp_path / "out")] if command == "run" else [])
+    out = tmp_path / "out"
+    argv = [command, str(path)] + (["--out", str(out)] if command != "validate" else [])
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err
     lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert any(ln.startswith(f"{path}: ") and expected(path) in ln for ln in lines), err
-    if command == "run":
-        assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+    assert lines and all(ln.startswith(f"{path}: ") for ln in lines), err
+    # the file's own kind of command reports exactly the expected problem; the other kind
+    # (`cosim run` on a batch file, `cosim batch` on a scenario file) still names file and field
+    own = command == "validate" or (command == "batch") == is_batch_file(path)
+    if own:
+        assert any(expected(path) in ln for ln in lines), err
+    assert not out.exists() or not any(out.iterdir())
 
 
 def test_corpus_is_large_and_each_message_distinct():
