@@ -146,6 +146,28 @@ def plot_distributions(df: pd.DataFrame, out: Path) -> Path:
     return _save(fig, Path(out) / "distributions.png")
 
 
+def plot_driver_comparison(df: pd.DataFrame, path: str, out: Path, driver: str = "ego.driver") -> Path:
+    """Success rate against `path`, one curve and Wilson band per driver (planner vs SUMO)."""
+    fig = Figure(figsize=(6.4, 4.0))
+    ax = fig.add_subplot()
+    numeric = _is_numeric(df[path])
+    _, _, all_labels = _levels(df[path], MAX_LEVELS)
+    for name, g in df.groupby(df[driver].astype(str), sort=True):
+        t = success_by(g, path)
+        x = t["x"].to_numpy(float) if numeric else np.array([all_labels.index(l) for l in t["label"]])
+        ax.fill_between(x, t["low"], t["high"], alpha=0.2)
+        ax.plot(x, t["rate"], "o-", label=f"{name} (n={len(g)})")
+    if not numeric:
+        ax.set_xticks(range(len(all_labels)), all_labels)
+    ax.set_xlabel(path)
+    ax.set_ylabel("success rate (overtake)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(title=driver, fontsize=8)
+    ax.set_title("planner against SUMO's driver, Wilson 95 % bands")
+    return _save(fig, Path(out) / f"compare_drivers_vs_{_safe(path)}.png")
+
+
 def make_plots(df: pd.DataFrame, varied: Sequence[str], out_dir: Path) -> list[Path]:
     """Every figure of a batch into out_dir; returns the files written."""
     out = Path(out_dir)
@@ -158,4 +180,8 @@ def make_plots(df: pd.DataFrame, varied: Sequence[str], out_dir: Path) -> list[P
     if len(numeric) >= 2:
         files.append(plot_success_map(df, numeric[0], numeric[1], out))
     files.append(plot_distributions(df, out))
+    if "ego.driver" in present and df["ego.driver"].nunique() > 1:
+        for p in present:
+            if p != "ego.driver":
+                files.append(plot_driver_comparison(df, p, out))
     return files

@@ -9,7 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from .errors import InputError
-from .tables import FORMATS, SUMMARY_KEYS, read_runs, runs_table, summarise
+from .tables import FORMATS, SUMMARY_KEYS, read_runs, runs_table, side_by_side, summarise
 
 
 def load_batch_dir(d: Path) -> tuple[pd.DataFrame, dict]:
@@ -65,6 +65,9 @@ def report_command(args) -> int:
     by = getattr(args, "by", None)
     summary = report(d, by)
     sys.stdout.write(FORMATS[fmt](summary))
+    comparison = side_by_side(summary)
+    if comparison is not None:      # grouped by ego.driver: the drivers side by side
+        sys.stdout.write("\n" + FORMATS[fmt](comparison))
     if getattr(args, "plot", False):
         from .batch_plots import make_plots
         df, meta = load_batch_dir(d)

@@ -171,6 +171,13 @@ def _summary_of(g: pd.DataFrame) -> dict:
     for o in OUTCOMES:
         row[f"n_{o}"] = int((outcome == o).sum())
     row["mean_min_gap_m"] = num("min_gap_m").mean()
+    # comparison columns (planner against SUMO's driver): TTC spread, how long the pass takes,
+    # comfort peaks (95th percentile over runs of each run's peak)
+    row["min_ttc_s_p50"] = float(ttc.quantile(0.5)) if len(ttc) else math.nan
+    row["mean_overtake_duration_s"] = num("overtake_duration_s").mean()
+    for c in ("max_abs_accel_mps2", "max_abs_lat_accel_mps2", "max_abs_steer_rad"):
+        v = num(c).dropna()
+        row[f"{c}_p95"] = float(v.quantile(0.95)) if len(v) else math.nan
     row["plan_ms_max"] = num("plan_ms_max").max()
     row["mean_wall_time_s"] = num("wall_time_s").mean()
     return row
@@ -268,7 +275,43 @@ def to_csv(df: pd.DataFrame) -> str:
 FORMATS = {"markdown": to_markdown, "csv": to_csv, "latex": to_latex}
 
 
+# ------------------------------------------------------------------------- driver comparison
+
+COMPARE_COLUMN = "ego.driver"     # planner against SUMO's own driver (the baseline)
+COMPARE_METRICS = ("runs", "success_rate", "success_ci_low", "success_ci_high", "collision_rate",
+                   "mean_time_in_left_lane_s", "min_ttc_s_p05", "min_ttc_s_p50",
+                   "mean_overtake_duration_s", "max_abs_accel_mps2_p95",
+                   "max_abs_lat_accel_mps2_p95")
+
+
+def side_by_side(summary: pd.DataFrame, column: str = COMPARE_COLUMN) -> pd.DataFrame | None:
+    """The summary pivoted so that each value of `column` (e.g. planner, sumo) has its own
+    columns `metric[value]` next to the other values', one row per group of the remaining group
+    columns. None when the summary is not grouped by `column` or it has a single value."""
+    if column not in summary.columns or summary[column].nunique() < 2:
+        return None
+    groups = list(summary.columns[:list(summary.columns).index("runs")])
+    others = [g for g in groups if g != column]
+    values = list(dict.fromkeys(summary[column].astype(str)))
+    metrics = [m for m in COMPARE_METRICS if m in summary.columns]
+    keyed = summary.assign(**{column: summary[column].astype(str)})
+    rows = []
+    for key, g in (keyed.groupby(others, sort=False, observed=True) if others else [((), keyed)]):
+        key = key if isinstance(key, tuple) else (key,)
+        row = dict(zip(others, key))
+        by_value = {v: r for v, r in zip(g[column], g.to_dict("records"))}
+        for m in metrics:
+            for v in values:
+                row[f"{m}[{v}]"] = by_value.get(v, {}).get(m, math.nan)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def write_summary(summary: pd.DataFrame, out_dir: Path) -> None:
     out_dir = Path(out_dir)
     write_text_atomic(out_dir / "summary.csv", to_csv(summary))
     write_text_atomic(out_dir / "summary.md", to_markdown(summary))
+    comparison = side_by_side(summary)
+    if comparison is not None:
+        write_text_atomic(out_dir / "comparison.csv", to_csv(comparison))
+        write_text_atomic(out_dir / "comparison.md", to_markdown(comparison))
