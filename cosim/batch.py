@@ -512,7 +512,9 @@ def _prepare_dir(out: Path, batch: Batch, resume: bool, force: bool) -> None:
         raise InputError(f"{out}: output path exists and is not a directory")
     nonempty = out.is_dir() and any(out.iterdir())
     if not nonempty:
-        out.mkdir(parents=True, exist_ok=True)
+        from .outputs import prepare_out_dir   # creates it, checks it is writable
+
+        prepare_out_dir(out, force=False)
         return
     if resume:
         meta_path = out / "batch.json"
@@ -683,11 +685,20 @@ def _run_batch(batch: Batch, out: Path, engine: Any, resume: bool, force: bool,
         raise
     finally:
         bar.close()
-        journal.close()
+        try:
+            journal.close()
+        except OSError:
+            pass
         table = runs_table(rows.values(), varied)
-        write_runs(table, out)
         summary = summarise(table, batch.group_by)
-        write_summary(summary, out)
+        try:
+            write_runs(table, out)
+            write_summary(summary, out)
+        except OSError:
+            if not failed:      # a storage error of its own: let it surface
+                raise
+            # else the original error (e.g. disk full while journalling) is the one to report;
+            # the journal keeps every row that was recorded before it
         done = len(table)
         if done < batch.runs:
             interrupted = True
@@ -695,7 +706,11 @@ def _run_batch(batch: Batch, out: Path, engine: Any, resume: bool, force: bool,
         session["end_time"] = end
         meta.update(end_time=end, status="failed" if failed else "interrupted" if interrupted else "complete",
                     runs_done=done, errors=int((table["outcome"] == "error").sum()) if done else 0)
-        write_text_atomic(meta_path, json.dumps(meta, indent=2, default=_json_default) + "\n")
+        try:
+            write_text_atomic(meta_path, json.dumps(meta, indent=2, default=_json_default) + "\n")
+        except OSError:
+            if not failed:
+                raise
     return BatchResult(out, table, summary, batch.runs, done, interrupted, ran[0], meta)
 
 
@@ -719,9 +734,17 @@ def batch_command(args) -> int:
     if getattr(args, "resume", False) and getattr(args, "force", False):
         raise InputError("--resume and --force: choose one")
     t0 = time.monotonic()
-    res = run_batch(batch, out, workers=workers, scheduler=getattr(args, "scheduler", None),
-                    resume=bool(getattr(args, "resume", False)), force=bool(getattr(args, "force", False)),
-                    run_timeout=timeout)
+    try:
+        res = run_batch(batch, out, workers=workers, scheduler=getattr(args, "scheduler", None),
+                        resume=bool(getattr(args, "resume", False)),
+                        force=bool(getattr(args, "force", False)), run_timeout=timeout)
+    except OSError as e:
+        # disk full, output directory removed or made read-only mid-batch: the rows journalled
+        # so far are intact; --resume runs the rest
+        print(f"{out}: cannot write the batch results ({e.strerror or e}); the finished runs are "
+              f"kept in {out / JOURNAL}: continue with `cosim batch {batch_path} --out {out} "
+              f"--resume`", file=sys.stderr)
+        return 1
     dt = time.monotonic() - t0
     errors = res.meta.get("errors", 0)
     print(f"{res.done} of {res.total} runs ({res.ran} run now, {errors} errors) in {dt:.1f} s -> {out}")

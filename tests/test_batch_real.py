@@ -133,3 +133,32 @@ def test_run_file_reproduces_the_run_alone(sequential):
     summary = run_scenario(load_scenario(sequential.out_dir / "scenarios" / "run_00003.yaml"))
     for k in ("outcome", "seed", "min_gap_m", "min_ttc_s", "time_in_left_lane_s", "plans", "max_abs_steer_rad"):
         assert summary[k] == row[k] or (summary[k] is None and pd.isna(row[k])), k
+
+
+def test_disk_full_mid_batch_keeps_finished_rows_and_resume_completes(family, sequential, tmp_path,
+                                                                      monkeypatch, capsys):
+    import errno
+    import os
+
+    import cosim.batch as B
+
+    out = tmp_path / "out"
+    real_fsync, calls = os.fsync, [0]
+
+    def full_after_three(fd):
+        calls[0] += 1
+        if calls[0] > 3:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_fsync(fd)
+
+    monkeypatch.setattr(B.os, "fsync", full_after_three)
+    args = argparse.Namespace(batch=str(family), out=str(out), workers=1, scheduler=None,
+                              resume=False, force=False, run_timeout=120.0)
+    assert B.batch_command(args) == 1
+    err = capsys.readouterr().err
+    assert "No space left on device" in err and "--resume" in err and "Traceback" not in err
+    monkeypatch.setattr(B.os, "fsync", real_fsync)
+    assert len(read_journal(out)) >= 3              # the rows written before the disk filled
+    res = run_batch(family, out, workers=1, resume=True)
+    assert not res.interrupted
+    pd.testing.assert_frame_equal(comparable(res.table), comparable(sequential.table))
