@@ -90,7 +90,9 @@ def _bare_solve(pl, cfg, cache):
 
 
 def fmt(a):
-    return f"{np.median(a):.2f} / {np.percentile(a, 95):.2f}"
+    # nan-aware: a bare solve is not timed on the replan where the QP size changed (set-up),
+    # e.g. once the far oncoming car's ramp is pruned after it has passed
+    return f"{np.nanmedian(a):.2f} / {np.nanpercentile(a, 95):.2f}"
 
 
 def main(argv=None):
@@ -119,7 +121,7 @@ def main(argv=None):
             r = pl.plan(0.0, C.seed_ego(), C.snapshot(0.0, cars), None)
             N = r.extra.get("N", 0)
             bs, bu = bare[:, 0], bare[:, 1]
-            ratio = np.median(rows[:, 0]) / np.median(bs)
+            ratio = np.median(rows[:, 0]) / np.nanmedian(bs)
             lines.append(
                 f"| {name} | {ds} | {N} | {len(rows)} | {fmt(rows[:, 0])} | {fmt(rows[:, 1])} | "
                 f"{fmt(rows[:, 2])} | {fmt(rows[:, 3])} | {fmt(rows[:, 4])} | "

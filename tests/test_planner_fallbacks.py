@@ -29,8 +29,14 @@ def test_qp_infeasible_on_purpose(fallback):
     # weak brakes (ax_min = -0.3 m/s2): the ego cannot slow down enough to let the oncoming car
     # 200 m ahead pass before it reaches the overtaking window, so the "O passes first" QP has
     # no solution (ego first is screened out before the QP)
-    pl = _planner(PlannerConfig(fallback_solver=fallback, ax_min=-0.3))
-    r = _seed(pl, cars=[C.leader(), C.oncoming(300.0)])
+    # the time screen (necessary condition) already rejects it without a solver call ...
+    cars = [C.leader(), C.oncoming(300.0)]
+    r = _seed(_planner(PlannerConfig(fallback_solver=fallback, ax_min=-0.3)), cars=cars)
+    assert not r.accepted and r.trajectory is None and r.status == "infeasible"
+    assert "O1/A0: no time window" in r.reason and r.iterations == 0
+    # ... and without the screen the QP itself is found infeasible
+    pl = _planner(PlannerConfig(fallback_solver=fallback, ax_min=-0.3, screen_orders=False))
+    r = _seed(pl, cars=cars)
     assert not r.accepted and r.trajectory is None
     assert r.status == "infeasible"
     assert "O1/A0: QP" in r.reason
@@ -85,7 +91,9 @@ def test_previous_plan_kept_while_it_verifies(monkeypatch):
     # (met at t ~ 9 s, while the plan is in the left lane)
     cars = C.propagate([C.leader()], t) + [C.oncoming(ego.x + 280.0)]
     r = pl.plan(t, ego, C.snapshot(t, cars), r0.trajectory)
-    assert r.status == "error" and not r.accepted
+    # "error" if a candidate reaches the (broken) solver, "infeasible" if the time screen
+    # rejects every order before any solver call
+    assert r.status in ("error", "infeasible") and not r.accepted
     assert r.extra["drop_previous"] and "previous plan rejected" in r.reason
 
 

@@ -126,6 +126,7 @@ def test_ego_first_screen_only_skips_infeasible_qps(monkeypatch):
             skipped.append(xo)
     assert skipped, "no distance screened: the test would not test anything"
     monkeypatch.setattr(OvertakePlanner, "_screen_ego_first", lambda *a: True)
+    monkeypatch.setattr(OvertakePlanner, "_screen_times", lambda *a: True)
     for xo in skipped:
         pl = OvertakePlanner(cfg, C.road(), C.EGO_LENGTH, C.EGO_WIDTH, C.SET_SPEED)
         r = pl.plan(0.0, C.seed_ego(), C.snapshot(0.0, [C.leader(), C.oncoming(xo)]), None)

@@ -29,6 +29,8 @@ class PlannerConfig:
     tau_rl: float = 5.0                   # s
     # cost weights (planner.md §2.4, the authors' physical weights)
     w_y: float = 0.1
+    w_y_crit: float = 1.0                 # w_y inside the critical zone (yref = lane-2 centre):
+                                          # the ego CG reaches ~1.65-1.72 m (centre 1.75 m)
     w_dy: float = 20.0
     w_ddy: float = 400.0
     w_v: float = 0.01
@@ -42,17 +44,34 @@ class PlannerConfig:
     v0_clip_tol: float = 1.0              # m/s: plan from vL+eps if vx >= vL+eps-tol, else skip
     accel_tighten: float = 0.97           # C3 band scale: covers the discretisation (planner.md §2.3)
     relin_passes: int = 1                 # extra C3 re-linearisation passes (planner.md §2.5 step 4)
+    relin_fallback_warm: bool = False     # also re-linearise fallback-solver (PIQP) solves
+                                          # linearised at the shifted previous solution
     relin_tol: float = 0.20               # skip the extra pass if max |z - zbar|/zbar <= this
     stale_tol: float = 0.15               # reuse the factorised zbar if within this of the new one
     fast_relin: bool = True               # if infeasible, retry linearised at full acceleration
     lat_accel_rows: bool = False          # C6 rows (planner.md §2.3, optional; cost Wddy ~ ay^2)
     max_candidates: int = 12              # order/gap candidates solved per plan (§2.6)
+    platoon_gap: float = 0.0             # m: overtake the next leader together with the first
+                                          # only if its window starts less than this after theirs
+    widen_slope: float = 0.25             # box widening at k = 0 (planner.md §4 case 8): the
+                                          # return slope, as a fraction of the heading limit
+    max_gaps: int = 3                     # oncoming gaps kept per platoon (and adjacent gap),
+                                          # nearest first, among those passing the time screen
+    unseen_oncoming: bool = True          # when every oncoming car seen passes first, one more
+                                          # (unseen, at detection_range) comes after the ego
+    screen_orders: bool = True            # necessary-condition time screen before each QP
+    prune_ramps: bool = True              # drop ramp rows that cannot bind (exact)
+    screen_slack: float = 0.05            # relative loosening of the time screen's limits
+    screen_slack_t: float = 0.2           # s, absolute loosening of the time screen
     max_slots: int = 16                   # cached solver objects (one per QP size and order)
     s_quantum: float = 10.0               # m, the s-horizon S is rounded up to a multiple
     osqp_max_iter: int = 4000             # planner.md §3 note: cap, non-"solved" = infeasible
     fallback_solver: str | None = "piqp"  # re-solve a candidate OSQP did not solve (planner.md §3:
                                           # OSQP stalls on low-speed "O first" QPs, PIQP does not)
-    fallback_after_iter: int = 1000       # OSQP cap when a fallback solver is set
+    o_first_fallback: bool = True         # "O first" candidates go straight to the fallback
+                                          # solver (OSQP needs > 300 iterations on most)
+    fallback_after_iter: int = 300        # OSQP cap when a fallback solver is set (OSQP stalls
+                                          # on "O first" QPs: hand over to PIQP early)
     osqp_eps_abs: float = 3e-3            # in the row units: m (Y, ramps), s (t), see row_tol
     osqp_eps_rel: float = 3e-3
     osqp_polish: bool = False             # polish every solve (the cold first solve always is)

@@ -47,6 +47,8 @@ class _Candidate:
     data: QPData
     s: np.ndarray
     needs_speed: bool = True   # some order makes the ego go first: may need up to v_max
+    platoon: tuple = ()        # ids of the leaders overtaken
+    o_first: bool = False      # some oncoming car passes first (a low-speed QP OSQP stalls on)
     sol: Solution | None = None
     traj: Trajectory | None = None
 
@@ -75,6 +77,7 @@ class OvertakePlanner:
         self._hard: set[tuple] = set()
         self._issued: tuple = (None, None)     # last trajectory returned and its horizon end
         self._S_last: dict[int, float] = {}    # s-horizon last used, per platoon size
+        self._overtaking: tuple = ()           # leader ids of the last accepted plan
 
     # ------------------------------------------------------------------ public
     def plan(self, t: float, ego: EgoState, traffic: TrafficSnapshot,
@@ -105,8 +108,20 @@ class OvertakePlanner:
         dx = cl.dx
         tx = traffic
         # leader candidates: own lane, not yet cleared by the overtaking window (planner.md §2.6)
+        # a leader of the accepted plan's platoon stays a leader candidate until its window is
+        # cleared, also once the ego is back in its own lane (the return is then planned with
+        # the same corridor, not forced by a box that has suddenly lost its window)
+        same = list(cl.same_lane)
+        if self._overtaking and not in_left:
+            ids = {str(v): i for i, v in enumerate(tx.ids)}
+            for vid in self._overtaking:
+                i = ids.get(vid)
+                if (i is not None and i not in same and -w < float(tx.y[i]) < 0.0
+                        and math.cos(float(tx.psi[i])) > 0.0):
+                    same.append(i)
+            same.sort(key=lambda i: dx[i])
         leaders = []
-        for i in cl.same_lane:
+        for i in same:
             dv_i = self.vref - float(tx.vx[i])
             half = 0.5 * (float(tx.length[i]) + self.lE) + cfg.m_lon
             if dx[i] > 0 or dx[i] + half + cfg.tau_rl * max(dv_i, 0.0) > 0:
@@ -160,13 +175,42 @@ class OvertakePlanner:
         z0, p0, q0 = self._initial(ctx, vL)
         zref = 1.0 / dv_ref
         S0 = cfg.horizon * dv_ref
+        # "O first" for every oncoming car seen: the ego must not rely on the road beyond the
+        # detection range being empty; a car just out of range (at the speed limit, or the
+        # fastest one seen) goes after the ego (planner.md §4 case 9, prediction limits)
+        unseen = None
+        if onc and cfg.unseen_oncoming:
+            v_u = max(self.road.speed_limit, max(-o.v for o in onc))
+            unseen = Vehicle(cfg.detection_range, -v_u, 1.5 * w, max(o.length for o in onc),
+                             max(o.width for o in onc))
         out, screened = [], []
+        n_ok: dict = {}           # (platoon, adjacent gap) -> oncoming gaps kept
         # platoons: leader 1 alone, or with the next leaders that are within the horizon
-        n_platoon = 1 + sum(1 for L in Ls[1:3] if L.s0 < S0)
+        # the next leader joins the platoon only while the windows overlap: with room between
+        # them the ego returns to its lane in between (two overtakes, report Fig. 25) instead
+        # of staying in lane 2 from the first to the last
+        n_platoon = 1
+        for L in Ls[1:3]:
+            if L.s0 >= S0:
+                break
+            z_pl = leader_zones(Ls[:n_platoon], vL, dv_ref, self.lE, self.wE, cfg)
+            z_nx = leader_zones([L], vL, dv_ref, self.lE, self.wE, cfg)
+            if z_nx.win_lo - z_pl.win_hi > cfg.platoon_gap:
+                break
+            n_platoon += 1
         for j in range(n_platoon):
             zones = leader_zones(Ls[: j + 1], vL, dv_ref, self.lE, self.wE, cfg)
             S_hard = zones.win_hi + 30.0                           # planner.md §4 case 5
             S = max(S0, S_hard)
+            S_cap = np.inf
+            if j + 1 < len(Ls) and Ls[j + 1].v - vL <= 1e-6:
+                # the next leader stays ahead (not overtaken) and does not drift away in s: the
+                # grid, which the ego traverses, must end behind it (add_stay_behind)
+                nx = Ls[j + 1]
+                S_cap = nx.s0 - (0.5 * (nx.length + self.lE) + cfg.m_lon + cfg.tau_f * dv_ref)
+                if S_cap < S_hard:
+                    screened.append(f"L{j + 1}: no room to return before leader {j + 2}")
+                    continue
             # fewer distinct QP sizes: keep the last S while it covers S_hard, is within half a
             # quantum of the nominal T_h*dv_ref and at most a quantum longer than needed
             q_ = cfg.s_quantum
@@ -174,16 +218,25 @@ class OvertakePlanner:
             if S_last is None or not (S_last >= S_hard and S - 0.5 * q_ <= S_last <= S + q_):
                 S_last = self._S_last[j] = q_ * math.ceil(S / q_)
             S = S_last
+            if S > S_cap:
+                S = max(cfg.s_quantum * math.floor(S_cap / cfg.s_quantum), S_hard)
             N = int(math.ceil(S / cfg.ds - 1e-9)) + 1
             s = np.arange(N) * cfg.ds
-            slope = 0.5 * math.tan(math.radians(cfg.heading_max_deg)) * (1.0 + vL * z0)
+            slope = cfg.widen_slope * math.tan(math.radians(cfg.heading_max_deg)) * (1.0 + vL * z0)
             base = build_corridor(s, w, zones, Y0, self.wE, slope, cfg)
+            # beside the leader(s) the plan is pulled to the lane-2 centre (yref = 1.5 wl,
+            # planner.md §2.6) with w_y_crit: with the authors' w_y alone the smoothness terms
+            # win over the short critical zone and the ego only just clears the leader
+            wy = np.where(base.crit, cfg.w_y_crit, cfg.w_y)
             if j + 1 < len(Ls):
                 add_stay_behind(base, Ls[j + 1], vL, self.lE, dv_ref, cfg)
             for io, ia in itertools.product(range(len(onc) + 1), range(len(adj) + 1)):
                 cor = base.with_ramps()
                 ok = True
-                for k, o in enumerate(onc):
+                onc_k = onc
+                if io == len(onc) > 0 and unseen is not None:
+                    onc_k = onc + [unseen]    # every seen car passes first: the unseen one next
+                for k, o in enumerate(onc_k):
                     g0 = 0.5 * (o.length + self.lE)
                     clos = self.vref - o.v                          # closing speed vref + vO
                     if k < io:   # O passes first
@@ -207,11 +260,23 @@ class OvertakePlanner:
                 if any(dr[0] < Y0 - 1e-6 for dr in cor.ramp_d):
                     screened.append(f"{cname}: the current position already violates the order")
                     continue
+                if cfg.screen_orders and not self._screen_times(cor, z0, vL):
+                    screened.append(f"{cname}: no time window for the order")
+                    continue
+                if cfg.prune_ramps:
+                    self._prune_ramps(cor, z0, vL)
+                n_gap = n_ok.get((j, ia), 0)
+                if n_gap >= cfg.max_gaps:
+                    screened.append(f"{cname}: beyond max_gaps")
+                    continue
+                n_ok[(j, ia)] = n_gap + 1
                 data = QPData(cfg.ds, vL, zref, 1.0 / (self.v_max - vL), 1.0 / cfg.eps_speed,
                               Y0, z0, p0, q0, 0.5 * w, cor.ymin, cor.ymax, cor.yref, cor.t_lo,
-                              cor.t_hi, cor.ramp_c, cor.ramp_d, 10.0 * dv_ref)
+                              cor.t_hi, cor.ramp_c, cor.ramp_d, 10.0 * dv_ref, wy)
                 needs_speed = io < len(onc) or ia > 0 or not (onc or adj)
-                out.append(_Candidate(cname, data, s, needs_speed))
+                out.append(_Candidate(cname, data, s, needs_speed,
+                                      platoon=tuple(str(tx.ids[i]) for i in leaders[: j + 1]),
+                                      o_first=io > 0))
         self._timers["constraints"] += time.perf_counter() - tc
         if len(out) > cfg.max_candidates:
             screened.append(f"{len(out) - cfg.max_candidates} candidates beyond max_candidates")
@@ -228,6 +293,88 @@ class OvertakePlanner:
         T_min = s_e / (self.v_max - vL)
         gap = o.s0 + (o.v - vL) * T_min - s_e
         return gap >= g0 - (0.5 * w - cor.ymin[k[-1]]) * (L - g0) / w
+
+    def _kin_bounds(self, s, z0, vL):
+        """Bounds on the arrival time t_k at s_k from the kinematics alone: no earlier than at
+        full acceleration to v_max, no later than at full braking to vL + eps (loosened by
+        screen_slack, so that the discretisation of the QP never makes them too strict)."""
+        cfg = self.cfg
+        key = (len(s), s[1] - s[0], z0, vL)
+        if getattr(self, "_kin_key", None) == key:
+            return self._kin
+        ds = s[1] - s[0]
+        sl = 1.0 + cfg.screen_slack
+        dv0 = 1.0 / z0
+        dv_top = max(self.v_max - vL, dv0)
+        dvf = np.minimum(np.sqrt(dv0 ** 2 + 2.0 * cfg.ax_max * sl * s), dv_top)
+        dvs = np.maximum(np.sqrt(np.maximum(dv0 ** 2 + 2.0 * cfg.ax_min * sl * s, 0.0)),
+                         cfg.eps_speed)
+        cum = lambda iz: np.concatenate([[0.0], np.cumsum(0.5 * ds * (iz[:-1] + iz[1:]))])  # noqa: E731
+        lo = cum(1.0 / dvf) / sl - cfg.screen_slack_t
+        hi = cum(1.0 / dvs) * sl + cfg.screen_slack_t
+        self._kin_key, self._kin = key, (lo, hi, 1.0 / dv_top / sl)
+        return self._kin
+
+    def _screen_times(self, cor, z0, vL) -> bool:
+        """Necessary condition for a candidate order (planner.md §4 case 1 rough screen, made
+        exact and generalised to every ramp): with Y_k >= ymin_k, each ramp row
+        Y_k + c t_k <= d_k bounds t_k from one side (c > 0: "ego first" / "ego behind", an upper
+        bound; c < 0: "O first" / "ego ahead", a lower bound); the next-leader rows bound t_k
+        too, and so do the kinematics (_kin_bounds). Arrival times increase with
+        dt/ds >= z_lo, so the earliest feasible arrival is L_k = max_j<=k (lo_j + (s_k - s_j)
+        z_lo). The order is impossible (its QP infeasible) if L_k > hi_k anywhere. The limits
+        are loosened by screen_slack(_t)."""
+        cfg = self.cfg
+        s = cor.s
+        sl = 1.0 + cfg.screen_slack
+        st = cfg.screen_slack_t
+        lo, hi, z_lo = self._kin_bounds(s, z0, vL)
+        lo = np.maximum(lo, cor.t_lo - st)
+        hi = np.minimum(hi, cor.t_hi + st)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            for c, d in zip(cor.ramp_c, cor.ramp_d):
+                room = d - cor.ymin                    # c * t_k <= room
+                fin = np.isfinite(room)
+                if c > 1e-12:
+                    hi = np.where(fin, np.minimum(hi, room / c * sl + st), hi)
+                elif c < -1e-12:
+                    lo = np.where(fin, np.maximum(lo, room / c / sl - st), lo)
+                elif np.any(fin & (room < -1e-6)):
+                    return False
+        L = s * z_lo + np.maximum.accumulate(lo - s * z_lo)
+        return bool(np.all(L <= hi))
+
+    def _prune_ramps(self, cor, z0, vL) -> int:
+        """Drop ramp rows that cannot bind (fewer QP rows, and a QP size that does not change
+        with every far car): a ramp never below ymax over the kinematically possible arrival
+        times [lo_k, hi_k], or everywhere at least as loose as another ramp kept (both affine
+        in t_k: compared at lo_k and hi_k). Exact: the feasible set is unchanged."""
+        lo, hi, _ = self._kin_bounds(cor.s, z0, vL)
+        R = len(cor.ramp_c)
+        if R == 0:
+            return 0
+        win = cor.win
+        lo_w, hi_w = lo[win], hi[win]
+        # bound of each ramp at both ends of the time range, on the window samples
+        b_lo = np.array([d[win] - c * lo_w for c, d in zip(cor.ramp_c, cor.ramp_d)])
+        b_hi = np.array([d[win] - c * hi_w for c, d in zip(cor.ramp_c, cor.ramp_d)])
+        ymax = cor.ymax[win]
+        drop = np.all(np.minimum(b_lo, b_hi) >= ymax[None, :] + 1e-6, axis=1)
+        for r in range(R):
+            if drop[r]:
+                continue
+            for i in range(R):
+                if i == r or drop[i]:
+                    continue
+                tight = np.all(b_lo[i] <= b_lo[r] + 1e-9) and np.all(b_hi[i] <= b_hi[r] + 1e-9)
+                if tight and (i < r or not (np.all(b_lo[r] <= b_lo[i] + 1e-9)
+                                            and np.all(b_hi[r] <= b_hi[i] + 1e-9))):
+                    drop[r] = True
+                    break
+        keep = np.flatnonzero(~drop)
+        cor.ramp_c = [cor.ramp_c[i] for i in keep]
+        cor.ramp_d = [cor.ramp_d[i] for i in keep]
+        return int(drop.sum())
 
     def _initial(self, ctx, vL):
         """z0, p0, q0 from the measured state, clipped into C2-C5 (planner.md §2.2)."""
@@ -328,7 +475,14 @@ class OvertakePlanner:
             # zbar near 1/(v_max - vL): one more try linearised on a full-acceleration profile
             zbar = self._fast_profile(d, qp.N)
             sol = self._solve_one(qp, d, zbar, None, None, slot, backend)
-        for _ in range(cfg.relin_passes if sol.status == "solved" else 0):
+        passes = cfg.relin_passes if sol.status == "solved" else 0
+        if backend is not None and x0 is not None and zbar is zdes and not cfg.relin_fallback_warm:
+            # interior-point solve linearised at the shifted previous solution: the tangent
+            # band is an inner approximation at any zbar (planner.md §2.3), so the plan is
+            # valid; the next replan re-linearises at this solution (the receding horizon
+            # does the SQP pass), and the extra interior-point solve is saved
+            passes = 0
+        for _ in range(passes):
             znew = np.clip(sol.z, d.z_lo, d.z_hi)
             if np.max(np.abs(znew - zbar) / zbar) <= cfg.relin_tol:
                 break
@@ -351,6 +505,8 @@ class OvertakePlanner:
             if len(self._qps) > cfg.max_slots:
                 del self._qps[next(iter(self._qps))]
             slot = (key, cand.name)
+            if cand.o_first and cfg.o_first_fallback and self.fallback_backend is not None:
+                self._hard.add(slot)          # straight to the interior-point solver
             zdes, x0, y0 = self._zbar_and_warm(ctx, cand, vL, leader_id, slot)
             try:
                 sol = self._solve_passes(qp, cand.data, zdes, x0, y0, slot, cand.needs_speed)
@@ -381,6 +537,7 @@ class OvertakePlanner:
                 raise _SolverError("; ".join(errors))
             return None, reasons
         self._last = self._slots[best_slot]
+        self._overtaking = best.platoon
         self._issued = (best.traj, best_hor)
         return best, reasons
 

@@ -43,6 +43,7 @@ class QPData:
     ramp_c: list
     ramp_d: list
     s_cost: float        # Scost = 10*dv_ref (§2.4)
+    wy: np.ndarray | None = None   # per-node weight of (Y - yref)^2 (None: cfg.w_y everywhere)
 
     def key(self, lat_rows: bool) -> tuple:
         has_tb = bool(np.isfinite(self.t_lo).any() or np.isfinite(self.t_hi).any())
@@ -185,9 +186,13 @@ class LethargyQP:
             put("C6", r6, -2 * r6, r6)
             lu("C6", -cfg.ay_max * k_ay, cfg.ay_max * k_ay)
         for r in range(self.R):
+            # C7 rows Y_k + c t_k <= d_k, scaled to unit norm: eps_abs then means a distance
+            # to the row's half-space (about sqrt(1 + c^2) x eps_abs in Y), and OSQP needs
+            # 2-3x fewer iterations than with the large t coefficients (bench)
             c = d.ramp_c[r]
-            put(f"R{r}", np.ones(N), np.full(N, c if c != 0.0 else 1e-12))
-            lu(f"R{r}", -INF, d.ramp_d[r])
+            rn = 1.0 / np.sqrt(1.0 + c * c)
+            put(f"R{r}", np.full(N, rn), np.full(N, c * rn if c != 0.0 else 1e-12))
+            lu(f"R{r}", -INF, d.ramp_d[r] * rn)
         # boxes, with the fixed initial and terminal samples
         ymin, ymax = d.ymin.copy(), d.ymax.copy()
         Y1 = d.Y0 + ds * d.p0
@@ -210,10 +215,12 @@ class LethargyQP:
 
         # cost (planner.md §2.4): factor f = ds/Scost, z weights mapped with vbar = 1/zbar
         f = ds / d.s_cost
-        if self._PY is None or self._PY[0] != (ds, d.s_cost):
-            pY = _banded(np.full(N, cfg.w_y), np.full(N - 1, cfg.w_dy / ds ** 2),
+        wy = np.full(N, cfg.w_y) if d.wy is None else d.wy
+        if (self._PY is None or self._PY[0] != (ds, d.s_cost)
+                or not np.array_equal(self._PY[2], wy)):
+            pY = _banded(wy, np.full(N - 1, cfg.w_dy / ds ** 2),
                          np.full(N - 2, cfg.w_ddy / ds ** 4))
-            self._PY = ((ds, d.s_cost), 2 * f * pY)
+            self._PY = ((ds, d.s_cost), 2 * f * pY, wy.copy())
         vb4 = zbar ** -4
         vbm4 = zm ** -4
         Wz = cfg.w_v * vb4
@@ -222,7 +229,7 @@ class LethargyQP:
         nY = len(self._PY[1])
         Pv[:nY] = self._PY[1]
         Pv[nY:] = 2 * f * pZ
-        qv = np.concatenate([-2 * f * cfg.w_y * d.yref, -2 * f * Wz * d.zref, np.zeros(N)])
+        qv = np.concatenate([-2 * f * wy * d.yref, -2 * f * Wz * d.zref, np.zeros(N)])
         return Pv[self.P_perm], qv, V[self.A_perm], l.copy(), u.copy()
 
     def unpack(self, x: np.ndarray, ds: float):
