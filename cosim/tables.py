@@ -2,13 +2,14 @@
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Iterable, Sequence
 
 import numpy as np
 import pandas as pd
+
+from .outputs import atomic_write as _atomic
+from .outputs import atomic_write_text as write_text_atomic
 
 # the contract's summary.json keys, in its order
 SUMMARY_KEYS = (
@@ -103,25 +104,6 @@ def _tidy_object_column(s: pd.Series) -> pd.Series:
     if all(isinstance(v, str) for v in vals):
         return s
     return s.map(lambda v: None if v is None else str(v))
-
-
-def _atomic(path: Path, write: Callable[[Path], Any]) -> None:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    _atomic(path, lambda p: p.write_text(text, encoding="utf-8"))
 
 
 def write_runs(df: pd.DataFrame, out_dir: Path) -> None:
