@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test test-fast bench clean
+.PHONY: setup demo test bench soak clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -25,6 +25,11 @@ test: $(STAMP)
 ## bench: every benchmark; rewrites bench/RESULTS.md
 bench: $(STAMP)
 	$(BIN)/python bench/run_all.py
+
+## soak: the long robustness checks: 300 random scenarios, a 1 h run, 1000 runs in one process
+soak: $(STAMP)
+	COSIM_HYPOTHESIS_EXAMPLES=300 $(BIN)/python -m pytest -q tests/test_properties.py
+	$(BIN)/python bench/bench_soak.py --hours 1 --runs 1000
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache
