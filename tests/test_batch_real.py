@@ -146,7 +146,9 @@ def test_disk_full_mid_batch_keeps_finished_rows_and_resume_completes(family, se
     real_fsync, calls = os.fsync, [0]
 
     def full_after_three(fd):
-        calls[0] += 1
+        # the disk fills up after three rows of the journal: every later write fails
+        if os.readlink(f"/proc/self/fd/{fd}").endswith("runs.jsonl"):
+            calls[0] += 1
         if calls[0] > 3:
             raise OSError(errno.ENOSPC, "No space left on device")
         return real_fsync(fd)
