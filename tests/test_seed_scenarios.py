@@ -68,3 +68,25 @@ def test_oncoming_car_far_enough_lets_the_ego_go_first(tmp_path):
     s = run_scenario(oncoming_case(1500.0), tmp_path)
     assert s["outcome"] == "overtake" and s["collisions"] == 0
     assert s["min_ttc_s"] is None or s["min_ttc_s"] > 2.0
+
+
+def test_planner_runs_are_bit_for_bit_reproducible(tmp_path):
+    # the planner in the loop, an oncoming car and an oncoming SUMO stream
+    data = {
+        "name": "determinism",
+        "road": {"layout": "two_way", "length": 4000, "lane_width": 3.5, "speed_limit": 25.0},
+        "simulation": {"duration": 30, "step": 0.05, "seed": 5},
+        "ego": {"x": 100, "speed": 19.44, "set_speed": 22.0},
+        "traffic": [{"id": "lead", "lane": "ego", "x": 160, "speed": 15.0},
+                    {"id": "onc", "lane": "left", "x": 1400, "speed": 20.0}],
+        "flows": [{"id": "stream", "lane": "left", "rate": 120, "speed": {"mean": 21, "std": 1.5},
+                   "begin": 10}],
+    }
+    for name in ("a", "b"):
+        (tmp_path / name).mkdir()
+        run_scenario(parse_scenario(data, "<test>"), tmp_path / name)
+    for f in ("trace.csv", "traffic.csv"):
+        assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes(), f
+    pa, pb = (pd.read_csv(tmp_path / n / "plans.csv").drop(columns="solve_ms") for n in "ab")
+    pd.testing.assert_frame_equal(pa, pb)
+    assert pa.accepted.any()
