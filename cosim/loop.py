@@ -95,7 +95,10 @@ class ClosedLoop:
             res = sim.read_context()
             ego_rec = res.get(EGO_ID)
             if ego_rec is None:
-                end_reason, error = "error", "the ego left the SUMO network"
+                if ref.off_road:    # it drove off the road first: that is the outcome
+                    end_reason = "off_road"
+                else:
+                    end_reason, error = "error", "the ego left the SUMO network"
                 break
             ids, xs, ys, vxs, psis, ls, ws, lanes, speeds = context_columns(res)
             snap = TrafficSnapshot(t, ids, xs, ys, vxs, psis, ls, ws)

@@ -53,3 +53,27 @@ def test_an_exception_inside_the_run_becomes_an_error_summary(monkeypatch, tmp_p
     s = run_scenario(scn(), tmp_path)
     assert s["outcome"] == "error" and "SUMO went away" in s["error"]
     assert (tmp_path / "summary.json").exists()
+
+
+def test_ego_pushed_off_the_road_and_the_network_ends_the_run_off_road(monkeypatch, tmp_path):
+    real = loop_mod.bicycle.step
+
+    def sideways(state, accel, steer, dt, p):
+        new = real(state, accel, steer, dt, p)
+        if new.x > 150:   # a lateral jump of 0.5 m per step towards the left, off the network
+            return EgoState(new.x, new.y + 0.5, new.psi, new.vx, new.vy, new.yaw_rate)
+        return new
+
+    monkeypatch.setattr(loop_mod.bicycle, "step", sideways)
+    s = run_scenario(scn(), tmp_path)
+    assert s["outcome"] == "off_road" and s["end_reason"] in ("off_road", "error")
+    assert s["sim_time_s"] < 5.0          # decided at about 2.7 s, stopped 1 s later at most
+
+
+def test_flow_inserting_on_top_of_the_ego_is_held_back_by_sumo(tmp_path):
+    # the ego sits at the very start of the road where an ego-lane flow enters
+    s = run_scenario(scn(ego={"x": 3.0, "speed": 5.0, "set_speed": 5.0},
+                         flows=[{"id": "behind", "lane": "ego", "rate": 3600, "speed": 20.0,
+                                 "driver": "sumo", "prefill": False, "lane_changes": False}]), tmp_path)
+    assert s["error"] == "" and s["outcome"] in ("no_overtake", "collision")
+    assert s["collisions"] == 0 or s["min_gap_m"] == 0.0

@@ -85,6 +85,19 @@ def test_seed_every_constraint_holds(seed):
     assert v.ok, v.reason
 
 
+def test_seed_corridor_is_reported_in_the_road_frame_and_holds(seed):
+    _, r = seed
+    cor = r.extra["corridor"]
+    x, ymin, ymax, yref = (np.asarray(cor[k]) for k in ("x", "ymin", "ymax", "yref"))
+    assert np.all(np.diff(x) > 0) and x[0] == pytest.approx(100.0, abs=1e-3)
+    # beside the leader the corridor lies in the left lane, elsewhere in the ego lane (Fig. 10)
+    beside = np.abs(x - (LEAD_X + LEAD_V * np.interp(x, r.trajectory.x, r.trajectory.t))) < 2.0
+    assert beside.any() and np.all(ymin[beside] > 0.0) and np.all(yref[beside] == pytest.approx(W / 2))
+    assert ymax.max() <= W and ymin.min() >= -W
+    y_plan = np.interp(x, r.trajectory.x, r.trajectory.y)
+    assert np.all(y_plan >= ymin - 1e-2) and np.all(y_plan <= ymax + 1e-2)
+
+
 def test_seed_timings_recorded(seed):
     _, r = seed
     for k in ("constraints_ms", "qp_ms", "extract_ms", "verify_ms"):

@@ -154,9 +154,15 @@ class OvertakePlanner:
             return self._fallback(ctx, "error", str(exc))
         if best is None:
             return self._fallback(ctx, "infeasible", "; ".join(reasons)[:500])
+        # the corridor of the chosen order (report §2.2, Fig. 10) along the planned path, in the
+        # road frame: X_k = X_E(0) + s_k + vL t_k (planner.md §2.7), y = Y - w
+        w = self.road.lane_width
+        corridor = {"x": ego.x + best.s + vL * best.sol.t, "ymin": best.data.ymin - w,
+                    "ymax": best.data.ymax - w, "yref": best.data.yref - w}
         return PlanResult(t, "solved", True, 0.0, 0, reason="", trajectory=best.traj,
                           extra={"order": best.name, "N": len(best.s), "obj": best.sol.obj,
-                                 "candidates": len(cands), "rejected": reasons})
+                                 "candidates": len(cands), "rejected": reasons,
+                                 "corridor": corridor})
 
     def _candidates(self, ctx, leaders, vL, dv_ref):
         """Candidate orders (planner.md §2.6): leader platoons x oncoming gaps x adjacent gaps."""
