@@ -75,5 +75,6 @@ def test_flow_inserting_on_top_of_the_ego_is_held_back_by_sumo(tmp_path):
     s = run_scenario(scn(ego={"x": 3.0, "speed": 5.0, "set_speed": 5.0},
                          flows=[{"id": "behind", "lane": "ego", "rate": 3600, "speed": 20.0,
                                  "driver": "sumo", "prefill": False, "lane_changes": False}]), tmp_path)
-    assert s["error"] == "" and s["outcome"] in ("no_overtake", "collision")
-    assert s["collisions"] == 0 or s["min_gap_m"] == 0.0
+    # SUMO delays each insertion until the entry is clear: no vehicle appears inside the ego
+    assert s["error"] == "" and s["outcome"] == "no_overtake"
+    assert s["collisions"] == 0 and s["sumo_collisions"] == 0 and s["min_gap_m"] > 1.0
