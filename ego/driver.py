@@ -23,6 +23,8 @@ import logging
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from .controllers import ControlConfig, CruiseControl, LateralController, SpacingControl, course_reference
 from .planner_protocol import Planner
 from .types import Command, EgoState, PlanResult, RoadGeometry, TrafficSnapshot, Trajectory
@@ -91,12 +93,12 @@ class _Reference:
 
     def __init__(self, traj: Trajectory) -> None:
         self.traj = traj
-        self.t = [float(v) for v in traj.t]
-        self.x = [float(v) for v in traj.x]
-        self.y = [float(v) for v in traj.y]
-        self.vx = [float(v) for v in traj.vx]
-        self.vy = [float(v) for v in traj.vy]
-        self.ax = [float(v) for v in traj.ax]
+        self.t = np.asarray(traj.t, float).tolist()     # floats, fast to index one by one
+        self.x = np.asarray(traj.x, float).tolist()
+        self.y = np.asarray(traj.y, float).tolist()
+        self.vx = np.asarray(traj.vx, float).tolist()
+        self.vy = np.asarray(traj.vy, float).tolist()
+        self.ax = np.asarray(traj.ax, float).tolist()
         n = len(self.t)
         if n == 0 or not all(len(a) == n for a in (self.x, self.y, self.vx, self.vy, self.ax)):
             raise ValueError("trajectory arrays must be non-empty and of equal length")
