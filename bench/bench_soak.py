@@ -35,10 +35,11 @@ def long_scenario(duration: float):
         "road": {"layout": "two_way", "length": 100_000.0, "lane_width": 3.5, "speed_limit": 25.0},
         "simulation": {"duration": duration, "step": 0.05, "seed": 1},
         "ego": {"x": 100.0, "speed": 20.0, "set_speed": 22.0},
-        # the leader is faster than the ego can overtake in the stream, so the ego follows it
+        # a leader to overtake, then a free ego lane; the oncoming stream is prefilled, so the
+        # number of vehicles on the 100 km road stays about constant (~rate / 3600 / v per m)
         "traffic": [{"id": "lead", "lane": "ego", "x": 180.0, "speed": 18.0}],
-        "flows": [{"id": "onc", "lane": "left", "rate": 600, "speed": {"mean": 22, "std": 1.5},
-                   "driver": "sumo", "prefill": False}],
+        "flows": [{"id": "onc", "lane": "left", "rate": 200, "speed": {"mean": 22, "std": 1.5},
+                   "driver": "sumo", "prefill": True}],
     }, "<soak>")
 
 
@@ -64,25 +65,29 @@ def main() -> None:
     per_window = int(round(a.window_s / s.simulation.step))
     marks = []
 
+    import libsumo
+
     def on_step(k: int) -> None:
         if (k + 1) % per_window == 0:
-            marks.append((k + 1, time.perf_counter(), rss_mb()))
+            marks.append((k + 1, time.perf_counter(), rss_mb(), libsumo.vehicle.getIDCount()))
 
     t0, m0 = time.perf_counter(), rss_mb()
-    summary, _, plans = Run(s, record_traffic=False, on_step=on_step).execute()
+    summary, _, plans = Run(s, record_traffic=False, on_step=on_step,
+                            keep_plan_trajectories=False).execute()
     print(f"long run: {a.hours:g} h simulated, outcome {summary['outcome']}, {len(plans)} planner calls, "
           f"wall {time.perf_counter() - t0:.1f} s")
-    print(f"{'sim time (min)':>15} {'us/step':>9} {'RSS (MB)':>9}")
+    print(f"{'sim time (min)':>15} {'us/step':>9} {'RSS (MB)':>9} {'SUMO vehicles':>14}")
     prev_k, prev_t = 0, t0
     costs = []
-    for k, t, m in marks:
+    for k, t, m, nveh in marks:
         cost = (t - prev_t) / (k - prev_k) * 1e6
         costs.append(cost)
-        print(f"{k * s.simulation.step / 60:>15.0f} {cost:>9.1f} {m:>9.1f}")
+        print(f"{k * s.simulation.step / 60:>15.0f} {cost:>9.1f} {m:>9.1f} {nveh:>14}")
         prev_k, prev_t = k, t
     if costs:
         print(f"per-step cost, last window / first window: {costs[-1] / costs[0]:.2f}; "
-              f"RSS growth {marks[-1][2] - m0:+.1f} MB")
+              f"RSS {m0:.1f} MB before the run, growth from the first window to the last "
+              f"{marks[-1][2] - marks[0][2]:+.1f} MB")
 
     print(f"\n{a.runs} consecutive 10 s runs in one process")
     print(f"{'runs':>6} {'RSS (MB)':>9}")

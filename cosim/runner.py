@@ -50,8 +50,9 @@ class Run:
     """A prepared run; `execute()` runs it and returns (summary, record, plans)."""
 
     def __init__(self, s: Scenario, driver: str | None = None, record_traffic: bool = True,
-                 on_step=None):
+                 on_step=None, keep_plan_trajectories: bool = True):
         self.s = s
+        self.keep_plan_trajectories = keep_plan_trajectories
         self.record_traffic = record_traffic
         self.on_step = on_step
         self.driver_kind = driver or s.ego.driver
@@ -71,7 +72,8 @@ class Run:
         driver = None
         if self.driver_kind == "planner":
             driver = EgoDriver(p, road_geometry(s), control, s.ego.set_speed, dt,
-                               planner=planner, replan_period=replan)
+                               planner=planner, replan_period=replan,
+                               keep_plan_trajectories=self.keep_plan_trajectories)
         state = EgoState(x=s.ego.x, y=-0.5 * s.road.lane_width, psi=0.0, vx=s.ego.speed,
                          vy=0.0, yaw_rate=0.0)
         referee = Referee(s.road.lane_width, p.length, p.width, dt)
@@ -174,7 +176,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = F
     A failure inside the run (SUMO, solver, numerics) gives outcome "error" with its message,
     never an exception; invalid input raises InputError before SUMO starts.
     """
-    run = Run(scenario, driver)
+    run = Run(scenario, driver, keep_plan_trajectories=plot)   # only plots draw the plans
     try:
         summary, rec, plans = run.execute()
     except Exception as e:   # noqa: BLE001 - a run that fails is a result, not a crash

@@ -152,7 +152,8 @@ class EgoDriver:
 
     def __init__(self, params: VehicleParams, road: RoadGeometry, cfg: ControlConfig | None,
                  set_speed: float, dt: float, planner: Planner | None = None,
-                 replan_period: float | None = 2.0, *, catch_planner_errors: bool = True) -> None:
+                 replan_period: float | None = 2.0, *, catch_planner_errors: bool = True,
+                 keep_plan_trajectories: bool = True) -> None:
         if dt <= 0.0:
             raise ValueError("dt must be > 0")
         if replan_period is not None and replan_period <= 0.0:
@@ -167,6 +168,10 @@ class EgoDriver:
         self.planner = planner
         self.replan_period = replan_period
         self.catch_planner_errors = catch_planner_errors
+        # False: plans[] keeps each call's status and timing but not its trajectory and
+        # corridor (they are only needed for plots; a long run would otherwise grow by ~50 kB
+        # per replan)
+        self.keep_plan_trajectories = keep_plan_trajectories
 
         self.cruise = CruiseControl(self.cfg)
         self.spacing = SpacingControl(self.cfg)
@@ -218,6 +223,9 @@ class EgoDriver:
             # the planner re-checked the reference being tracked and found it unsafe now:
             # stop tracking it (back to lane keeping and ACC behind the leader)
             self._ref = None
+        if not self.keep_plan_trajectories:
+            res.trajectory = None
+            res.extra.pop("corridor", None)
         # schedule the next call on the grid t0 + k*period (no drift, robust to skipped steps)
         if self.replan_period is None:
             self._next_plan = math.inf
