@@ -193,12 +193,6 @@ class SumoSim:
     def step(self) -> None:
         libsumo.simulationStep()
 
-    def time(self) -> float:
-        return libsumo.simulation.getTime()
-
-    def ego_present(self) -> bool:
-        return EGO_ID in libsumo.vehicle.getContextSubscriptionResults(EGO_ID)
-
     def read_context(self) -> dict:
         """{vehID: {var: value}} of the vehicles within the sensor range, the ego included."""
         return libsumo.vehicle.getContextSubscriptionResults(EGO_ID)
@@ -218,11 +212,6 @@ class SumoSim:
                 out.append((c.collider, c.type))
         return out
 
-    def vehicle_state(self, vid: str) -> tuple[float, float, float, float]:
-        """(x_front, y_front, angle_deg, speed) of any vehicle."""
-        x, y = libsumo.vehicle.getPosition(vid)
-        return x, y, libsumo.vehicle.getAngle(vid), libsumo.vehicle.getSpeed(vid)
-
     def drop_not_inserted(self, ids: set[str]) -> list[str]:
         """Remove the vehicles of `ids` SUMO has not managed to insert (they would appear later
         at stale positions); returns their ids."""
@@ -230,9 +219,6 @@ class SumoSim:
         for v in stuck:
             libsumo.vehicle.remove(v)
         return stuck
-
-    def vehicle_ids(self) -> tuple[str, ...]:
-        return libsumo.vehicle.getIDList()
 
 
 def context_columns(res: dict):
