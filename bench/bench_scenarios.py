@@ -1,0 +1,47 @@
+"""Whole closed-loop runs of the bundled scenarios, planner included: real-time factor.
+
+    .venv/bin/python bench/bench_scenarios.py [--reps 5] [NAME ...]
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from cosim.runner import run_scenario      # noqa: E402
+from cosim.scenario import load_scenario   # noqa: E402
+
+DEFAULT = ["seed_single_reoptimisation", "seed_multiple_reoptimisation", "seed_infinite_time",
+           "oncoming_wait", "oncoming_stream", "one_way_adjacent"]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("names", nargs="*", default=DEFAULT)
+    ap.add_argument("--reps", type=int, default=5)
+    a = ap.parse_args()
+    print(f"whole runs (network cached, SUMO start, planner, controllers, referee), median of {a.reps}")
+    print(f"{'scenario':32s} {'sim s':>6} {'wall s':>7} {'x real time':>11} {'plans':>6} "
+          f"{'plan ms median':>15} {'planner share':>13} {'outcome':>12}")
+    for name in a.names:
+        s = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
+        run_scenario(s)                       # warm up: imports, network build
+        walls, summ = [], None
+        for _ in range(a.reps):
+            t0 = time.perf_counter()
+            summ = run_scenario(s)
+            walls.append(time.perf_counter() - t0)
+        wall = statistics.median(walls)
+        plan_total = (summ["plan_ms_median"] or 0.0) * summ["plans"] / 1e3
+        print(f"{name:32s} {summ['sim_time_s']:>6.0f} {wall:>7.3f} {summ['sim_time_s'] / wall:>11.0f} "
+              f"{summ['plans']:>6} {summ['plan_ms_median'] or 0:>15.2f} {plan_total / wall:>13.2f} "
+              f"{summ['outcome']:>12}")
+
+
+if __name__ == "__main__":
+    main()
