@@ -186,23 +186,10 @@ def _timed(name, prob, runs, timeout):
 
 
 def _problem(qp, Px, q, Ax, l, u):
-    """The planner's OSQP-form QP as a qpsolvers Problem (same conversion as
-    ego.planner.solvers.QpsolversBackend)."""
-    import qpsolvers
-    import scipy.sparse as sp
+    """The planner's OSQP-form QP as a qpsolvers Problem (the planner's own conversion)."""
+    from ego.planner.solvers import to_qpsolvers_problem
 
-    Pu = qp.P.copy()
-    Pu.data = Px
-    P = (Pu + sp.triu(Pu, 1).T).tocsc()
-    A = qp.A.copy()
-    A.data = Ax
-    A = A.tocsr()
-    eq = np.isfinite(l) & np.isfinite(u) & (l == u)
-    up = np.isfinite(u) & ~eq
-    lo = np.isfinite(l) & ~eq
-    G = sp.vstack([A[up], -A[lo]]).tocsc()
-    h = np.concatenate([u[up], -l[lo]])
-    return qpsolvers.Problem(P, q, G, h, A[eq].tocsc(), l[eq]), Pu
+    return to_qpsolvers_problem(qp, Px, q, Ax, l, u)
 
 
 def section_b(runs, timeout):

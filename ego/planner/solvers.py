@@ -83,18 +83,7 @@ class QpsolversBackend:
     def solve(self, qp: LethargyQP, Px, q, Ax, l, u, x0=None, y0=None, slot=None) -> Solution:
         import qpsolvers
 
-        Pu = qp.P.copy()
-        Pu.data = Px
-        P = (Pu + sp.triu(Pu, 1).T).tocsc()
-        A = qp.A.copy()
-        A.data = Ax
-        A = A.tocsr()
-        eq = np.isfinite(l) & np.isfinite(u) & (l == u)
-        up = np.isfinite(u) & ~eq
-        lo = np.isfinite(l) & ~eq
-        G = sp.vstack([A[up], -A[lo]]).tocsc()
-        h = np.concatenate([u[up], -l[lo]])
-        prob = qpsolvers.Problem(P, q, G, h, A[eq].tocsc(), l[eq])
+        prob, Pu = to_qpsolvers_problem(qp, Px, q, Ax, l, u)
         with warnings.catch_warnings():          # infeasible is a normal outcome here
             warnings.simplefilter("ignore")
             sol = qpsolvers.solve_problem(prob, solver=self.name, initvals=x0)
@@ -136,3 +125,23 @@ def make_backend(cfg, name: str | None = None):
     drops the rows without finite bounds)."""
     name = cfg.solver if name is None else name
     return OsqpBackend(cfg) if name == "osqp" else QpsolversBackend(cfg, name)
+
+
+def to_qpsolvers_problem(qp: LethargyQP, Px, q, Ax, l, u):
+    """The OSQP form l <= A x <= u (P upper triangle) as a qpsolvers Problem: full symmetric P,
+    equalities A x = b where l == u, inequalities G x <= h from the finite one-sided bounds.
+    Returns (problem, upper-triangular P with the given values)."""
+    import qpsolvers
+
+    Pu = qp.P.copy()
+    Pu.data = Px
+    P = (Pu + sp.triu(Pu, 1).T).tocsc()
+    A = qp.A.copy()
+    A.data = Ax
+    A = A.tocsr()
+    eq = np.isfinite(l) & np.isfinite(u) & (l == u)
+    up = np.isfinite(u) & ~eq
+    lo = np.isfinite(l) & ~eq
+    G = sp.vstack([A[up], -A[lo]]).tocsc()
+    h = np.concatenate([u[up], -l[lo]])
+    return qpsolvers.Problem(P, q, G, h, A[eq].tocsc(), l[eq]), Pu
