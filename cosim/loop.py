@@ -47,7 +47,7 @@ class RunRecord:
 
 class ClosedLoop:
     def __init__(self, sim: SumoSim, driver: EgoDriver | None, params: VehicleParams,
-                 referee: Referee, lane_width: float, road_length: float, dt: float, steps: int,
+                 referee: Referee, road_length: float, dt: float, steps: int,
                  scripts: dict[str, tuple[SpeedScript, Callable[[str, float], bool]]],
                  stop_after_collision: float, record_traffic: bool = True,
                  on_step: Callable[[int], None] | None = None):
@@ -55,7 +55,6 @@ class ClosedLoop:
         self.driver = driver          # None: SUMO drives the ego (baseline)
         self.p = params
         self.referee = referee
-        self.w = lane_width
         self.road_length = road_length
         self.dt = dt
         self.steps = steps

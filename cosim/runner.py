@@ -103,7 +103,7 @@ class Run:
                             s.ego.sensor_range)
             sim.step()   # insertion step: SUMO places every t = 0 vehicle; our t = 0 starts here
             dropped = sim.drop_not_inserted({sp.id for sp in spawns if sp.depart == 0.0})
-            loop = ClosedLoop(sim, driver, p, referee, s.road.lane_width, s.road.length, dt,
+            loop = ClosedLoop(sim, driver, p, referee, s.road.length, dt,
                               s.steps, scripts, s.simulation.stop_after_collision_s,
                               record_traffic=self.record_traffic, on_step=self.on_step)
             record = loop.run(state)
