@@ -38,6 +38,7 @@ class Referee:
         self.first_off_road_t: float | None = None
         self.first_left_t: float | None = None      # first step with the ego in the left lane
         self.first_overtake_t: float | None = None  # when the first overtake was completed
+        self.in_left_now = False                    # at the last step
         self.collided_with: list[str] = []
         self._touching: set[str] = set()        # vehicles overlapping the ego at the last step
         self._sumo_touching: set[str] = set()
@@ -53,6 +54,7 @@ class Referee:
         hx, hy = geometry.half_extents(epsi, L, W)
         e_lo, e_hi = ey - hy, ey + hy                      # lateral extent of the ego
         in_left = e_hi > 0.0
+        self.in_left_now = in_left
         if in_left:
             self.time_in_left += self.dt
             if self.first_left_t is None:
@@ -138,9 +140,9 @@ class Referee:
             return "off_road"
         if self.overtakes > 0:
             return "overtake"
-        if self.time_in_left > 0:
-            return "aborted"
-        return "no_overtake"
+        if self.time_in_left > 0 and not self.in_left_now:
+            return "aborted"          # entered the left lane and came back behind
+        return "no_overtake"          # stayed behind, or the run ended mid-pass (see summary)
 
     def summary(self) -> dict:
         return {
@@ -156,4 +158,6 @@ class Referee:
             "overtake_duration_s": None if self.first_overtake_t is None or self.first_left_t is None
             else round(self.first_overtake_t - self.first_left_t, 6),
             "first_overtake_t_s": self.first_overtake_t,
+            # the run ended with the ego in the left lane and no overtake completed
+            "unfinished_overtake": bool(self.in_left_now and self.overtakes == 0),
         }
