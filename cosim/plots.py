@@ -53,34 +53,14 @@ def plot_run(out: Path, scenario, trace: pd.DataFrame, plans, traffic: pd.DataFr
     written.append(out / "trajectory.png")
     _save(fig, written[-1])
 
-    # 2. inputs (Fig. 18/19, 23/24)
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    a1.plot(trace.t, trace.accel_cmd, color="tab:blue")
-    a1.set_ylabel("Acceleration (m/s²)")
-    a1.set_title("Longitudinal acceleration (input)")
-    a2.plot(trace.t, trace.steer_cmd, color="tab:blue")
-    a2.set_ylabel("Steering (rad)")
-    a2.set_xlabel("time (s)")
-    a2.set_title("Steering (input)")
-    for a in (a1, a2):
-        _shade_modes(a, trace)
-    written.append(out / "inputs.png")
-    _save(fig, written[-1])
-
-    # 3. speeds (Fig. 20/21): inertial velocity
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    # 2. inputs (Fig. 18/19, 23/24) and 3. inertial speeds (Fig. 20/21)
     c, s = np.cos(trace.psi), np.sin(trace.psi)
-    a1.plot(trace.t, trace.vx * c - trace.vy * s, color="tab:blue")
-    a1.set_ylabel("Vx speed (m/s)")
-    a1.set_title("Longitudinal speed")
-    a2.plot(trace.t, trace.vx * s + trace.vy * c, color="tab:blue")
-    a2.set_ylabel("Vy speed (m/s)")
-    a2.set_xlabel("time (s)")
-    a2.set_title("Lateral speed")
-    for a in (a1, a2):
-        _shade_modes(a, trace)
-    written.append(out / "speeds.png")
-    _save(fig, written[-1])
+    written.append(_two_panels(out / "inputs.png", trace,
+                               (trace.accel_cmd, "Acceleration (m/s²)", "Longitudinal acceleration (input)"),
+                               (trace.steer_cmd, "Steering (rad)", "Steering (input)")))
+    written.append(_two_panels(out / "speeds.png", trace,
+                               (trace.vx * c - trace.vy * s, "Vx speed (m/s)", "Longitudinal speed"),
+                               (trace.vx * s + trace.vy * c, "Vy speed (m/s)", "Lateral speed")))
 
     # 4. lateral position over time (Fig. 25) with the other vehicles' longitudinal gaps
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
@@ -101,6 +81,19 @@ def plot_run(out: Path, scenario, trace: pd.DataFrame, plans, traffic: pd.DataFr
     written.append(out / "timeline.png")
     _save(fig, written[-1])
     return written
+
+
+def _two_panels(path: Path, trace: pd.DataFrame, top, bottom) -> Path:
+    """Two signals against time, one above the other; each is (values, y label, title)."""
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    for ax, (values, ylabel, title) in zip(axes, (top, bottom)):
+        ax.plot(trace.t, values, color="tab:blue")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title)
+        _shade_modes(ax, trace)
+    axes[1].set_xlabel("time (s)")
+    _save(fig, path)
+    return path
 
 
 def _shade_modes(ax, trace: pd.DataFrame) -> None:

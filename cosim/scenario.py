@@ -394,7 +394,7 @@ def semantic_problems(s: Scenario) -> list[tuple[str, str]]:
                         f"within [0, {road.length:g}] m"))
     for a in range(len(spans)):
         for b in range(a + 1, len(spans)):
-            fa, ia, la, loa, hia = spans[a]
+            _, ia, la, loa, hia = spans[a]
             fb, ib, lb, lob, hib = spans[b]
             if la == lb and loa < hib and lob < hia:
                 out.append((fb, f"{ib} overlaps {ia} at t = 0 (footprints [{lob:g}, {hib:g}] and "

@@ -37,7 +37,6 @@ class SumoSim:
                  speed_limit: float, extra_args: list[str] | None = None):
         self.layout = layout
         self.road_length = road_length
-        self.step_length = step
         self.speed_limit = speed_limit
         self.args = [
             "sumo", "-n", str(net_path),
