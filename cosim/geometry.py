@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 
+
 Rect = tuple[float, float, float, float, float]   # (x centre, y centre, psi, length, width)
 
 
@@ -11,12 +12,6 @@ def corners(x: float, y: float, psi: float, length: float, width: float) -> list
     hl, hw = 0.5 * length, 0.5 * width
     return [(x + c * dx - s * dy, y + s * dx + c * dy)
             for dx, dy in ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))]
-
-
-def half_extents(psi: float, length: float, width: float) -> tuple[float, float]:
-    """Half sizes along x and y of the axis-aligned box around a rotated rectangle."""
-    c, s = abs(math.cos(psi)), abs(math.sin(psi))
-    return 0.5 * (length * c + width * s), 0.5 * (length * s + width * c)
 
 
 def _axes(psi: float) -> tuple[tuple[float, float], tuple[float, float]]:

@@ -99,8 +99,8 @@ class ClosedLoop:
                 else:
                     end_reason, error = "error", "the ego left the SUMO network"
                 break
-            ids, xs, ys, vxs, psis, ls, ws, lanes, speeds = context_columns(res)
-            snap = TrafficSnapshot(t, ids, xs, ys, vxs, psis, ls, ws)
+            ids, xs, ys, vxs, psis, ls, ws, lanes, speeds, accs = context_columns(res)
+            snap = TrafficSnapshot(t, ids, xs, ys, vxs, psis, ls, ws, accs)
             if self.record_traffic:
                 for i, vid in enumerate(ids):
                     traffic_rows.append((t, vid, xs[i], ys[i], speeds[i],

@@ -38,7 +38,7 @@ def plot_run(out: Path, scenario, trace: pd.DataFrame, plans, traffic: pd.DataFr
         tr = pl.trajectory
         ax.plot(tr.x, tr.y, color="tab:orange", lw=0.8, alpha=0.5,
                 label="planned trajectories" if i == 0 else None)
-        cor = (pl.extra or {}).get("corridor")
+        cor = pl.corridor
         if cor is not None:
             ax.fill_between(cor["x"], cor["ymin"], cor["ymax"], color="tab:green", alpha=0.08,
                             label="corridor [ymin, ymax]" if i == 0 else None)

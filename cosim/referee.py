@@ -1,24 +1,35 @@
-"""The project's own safety referee, every step, on oriented rectangles.
+"""The project's own safety referee, every step, on oriented rectangles (docs/formats.md
+"Summary keys" defines every key it reports).
 
 It counts collisions (overlap episodes per vehicle), the minimum footprint gap, the minimum time
 to collision with vehicles the ego closes on in a shared lane (oncoming included), time with any
-part of the ego in the left lane, off-road, and overtakes. SUMO's own collision reports are
-tallied beside it as a second opinion (sumo_collisions).
+part of the ego in the left lane, off-road, overtakes, and the safety metrics a reader of a
+study needs: headway to the vehicle ahead, the time gap left to an overtaken vehicle at the
+return, the return margin to oncoming traffic, side-by-side clearance, the longest stay in the
+left lane and the highest speed. SUMO's own collision reports are tallied beside it as a second
+opinion (sumo_collisions).
 
-Definitions (contract summary keys):
+Definitions (ego.lanes has the lane ones):
 - shared lane: the lateral extents of the two footprints overlap, i.e. they would collide if
-  both kept their lateral positions (a car the ego passes beside it, in the next lane, is not
-  on a collision course); TTC = bumper gap along x / closing speed along x, for closing > 0.
+  both kept their lateral positions; TTC = bumper gap along x / closing speed along x.
 - overtake: a vehicle that was ahead of the ego in the ego lane and is later wholly behind the
   ego's rear bumper while the ego is wholly back in its own lane.
+- return: the step at which the ego's footprint leaves the left lane again.
 """
 from __future__ import annotations
 
 import math
 
+from ego.lanes import half_extents
 from ego.types import EgoState, TrafficSnapshot
 
 from . import geometry
+
+CUT_IN_WINDOW = 3.0   # s after a return during which the time gap to an overtaken car is watched
+
+
+def _none_if_inf(v: float, nd: int = 6):
+    return None if math.isinf(v) else round(v, nd)
 
 
 class Referee:
@@ -40,6 +51,16 @@ class Referee:
         self.first_overtake_t: float | None = None  # when the first overtake was completed
         self.in_left_now = False                    # at the last step
         self.collided_with: list[str] = []
+        # safety metrics (docs/formats.md "Summary keys")
+        self.min_headway = math.inf                 # m, bumper gap to the vehicle ahead, shared lane
+        self.min_time_headway = math.inf            # s, that gap / ego speed
+        self.min_cut_in_gap = math.inf              # s, gap / speed of an overtaken car behind
+        self.min_return_margin = math.inf           # s, to the nearest oncoming car at a return
+        self.min_lateral_clearance = math.inf       # m, side by side (footprints overlap in x)
+        self.max_time_in_left = 0.0                 # s, longest continuous stay
+        self.max_speed = 0.0                        # m/s
+        self._left_run = 0.0
+        self._returned_t: float | None = None       # last return (cut-in window)
         self._touching: set[str] = set()        # vehicles overlapping the ego at the last step
         self._sumo_touching: set[str] = set()
         self._ahead: set[str] = set()           # were ahead of the ego in the ego lane
@@ -51,14 +72,26 @@ class Referee:
         ex, ey, epsi = ego.x, ego.y, ego.psi
         c, s = math.cos(epsi), math.sin(epsi)
         evx = ego.vx * c - ego.vy * s                       # inertial, report §1.2
-        hx, hy = geometry.half_extents(epsi, L, W)
+        speed = math.hypot(ego.vx, ego.vy)
+        if speed > self.max_speed:
+            self.max_speed = speed
+        hx, hy = half_extents(epsi, L, W)
         e_lo, e_hi = ey - hy, ey + hy                      # lateral extent of the ego
         in_left = e_hi > 0.0
+        returning = self.in_left_now and not in_left       # this step it leaves the left lane
         self.in_left_now = in_left
         if in_left:
             self.time_in_left += self.dt
+            self._left_run += self.dt
+            self.max_time_in_left = max(self.max_time_in_left, self._left_run)
             if self.first_left_t is None:
                 self.first_left_t = t
+        else:
+            self._left_run = 0.0
+        if returning:
+            self._returned_t = t
+        watch_cut_in = in_left or (self._returned_t is not None
+                                   and t - self._returned_t <= CUT_IN_WINDOW + 1e-9)
         if (e_lo < -w or e_hi > w) and not self.off_road:
             self.off_road = True
             self.first_off_road_t = t
@@ -67,7 +100,8 @@ class Referee:
         ego_rect = (ex, ey, epsi, L, W)
 
         touching = set()
-        half_extents, hypot = geometry.half_extents, math.hypot
+        hypot = math.hypot
+        return_margin = math.inf
         for vid, x, y, vx, psi, Lj, Wj in zip(traffic.ids, traffic.x, traffic.y, traffic.vx,
                                                traffic.psi, traffic.length, traffic.width):
             if psi == 0.0 or psi == math.pi or psi == -math.pi:
@@ -93,13 +127,28 @@ class Referee:
                         self.min_gap = 0.0
                     elif box < self.min_gap:
                         self.min_gap = min(self.min_gap, geometry.distance(ego_rect, rect))
-            # TTC in a shared lane (lateral extents overlap, dy < 0)
-            if dy < 0.0 and dx > 0.0:
-                closing = (evx - vx) if x > ex else (vx - evx)
+            if dx < 0.0 and dy < self.min_lateral_clearance:
+                self.min_lateral_clearance = max(dy, 0.0)
+            if dy < 0.0 and dx > 0.0:                      # shared lane
+                ahead = x > ex
+                closing = (evx - vx) if ahead else (vx - evx)
                 if closing > 0.0:
                     ttc = dx / closing
                     if ttc < self.min_ttc:
                         self.min_ttc = ttc
+                if ahead and vx > 0.0:
+                    if dx < self.min_headway:
+                        self.min_headway = dx
+                    if evx > 0.1 and dx / evx < self.min_time_headway:
+                        self.min_time_headway = dx / evx
+                elif (not ahead and watch_cut_in and vx > 0.5
+                      and (vid in self._overtaken or vid in self._ahead)):
+                    if dx / vx < self.min_cut_in_gap:
+                        self.min_cut_in_gap = dx / vx
+            if returning and vx < 0.0 and x > ex and dx > 0.0:
+                closing = evx - vx
+                if closing > 0.0:
+                    return_margin = min(return_margin, dx / closing)
             # overtakes
             if vx > 0.0:
                 if vid not in self._overtaken and -w < y < 0.0 and x > ex:
@@ -110,6 +159,8 @@ class Referee:
                     self.overtakes += 1
                     if self.first_overtake_t is None:
                         self.first_overtake_t = t
+        if return_margin < self.min_return_margin:
+            self.min_return_margin = return_margin
 
         new = touching - self._touching
         if new:
@@ -150,9 +201,16 @@ class Referee:
             "overtakes": self.overtakes,
             "collisions": self.collisions,
             "sumo_collisions": self.sumo_collisions,
-            "min_gap_m": None if math.isinf(self.min_gap) else round(self.min_gap, 6),
-            "min_ttc_s": None if math.isinf(self.min_ttc) else round(self.min_ttc, 6),
+            "min_gap_m": _none_if_inf(self.min_gap),
+            "min_ttc_s": _none_if_inf(self.min_ttc),
             "time_in_left_lane_s": round(self.time_in_left, 6),
+            "min_headway_m": _none_if_inf(self.min_headway),
+            "min_time_headway_s": _none_if_inf(self.min_time_headway),
+            "min_cut_in_time_gap_s": _none_if_inf(self.min_cut_in_gap),
+            "min_return_margin_s": _none_if_inf(self.min_return_margin),
+            "min_lateral_clearance_m": _none_if_inf(self.min_lateral_clearance),
+            "max_time_in_left_lane_s": round(self.max_time_in_left, 6),
+            "max_speed_mps": round(self.max_speed, 6),
             # from first entering the left lane to being wholly back ahead of the first
             # overtaken vehicle
             "overtake_duration_s": None if self.first_overtake_t is None or self.first_left_t is None

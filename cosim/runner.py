@@ -15,17 +15,12 @@ from ego.vehicle import VehicleParams, vehicle_params
 from sumo_net import RoadSpec, build_network
 
 from . import outputs
+from .keys import SAFETY_KEYS, SUMMARY_KEYS
 from .loop import TRACE_COLUMNS, ClosedLoop, RunRecord
 from .referee import Referee
 from .scenario import Scenario, control_settings
 from .sumo_sim import SumoSim
 from .traffic import SpeedScript, initial_spawns
-
-SUMMARY_KEYS = ["scenario", "outcome", "overtakes", "collisions", "sumo_collisions", "min_gap_m",
-                "min_ttc_s", "time_in_left_lane_s", "max_abs_steer_rad", "max_abs_accel_mps2",
-                "max_abs_lat_accel_mps2", "rms_tracking_error_m", "plans", "plan_failures",
-                "plan_ms_median", "plan_ms_max", "sim_time_s", "wall_time_s", "seed"]
-
 
 def road_geometry(s: Scenario) -> RoadGeometry:
     r = s.road
@@ -131,6 +126,9 @@ class Run:
             "plan_failures": sum(1 for pl in plans if not pl.accepted),
             "plan_ms_median": _round(float(np.median(ms)), 3) if ms else None,
             "plan_ms_max": _round(float(np.max(ms)), 3) if ms else None,
+            "plan_ms_p99": _round(float(np.percentile(ms, 99)), 3) if ms else None,
+            "no_overtake_reason": no_overtake_reason(plans) if ref.outcome() == "no_overtake" else None,
+            "event_replans": sum(1 for pl in plans if pl.trigger != "periodic"),
             "sim_time_s": _round(float(tr[-1, 0]) if len(tr) else 0.0),
             "wall_time_s": round(wall, 4),
             "seed": s.simulation.seed,
@@ -142,8 +140,21 @@ class Run:
         })
         if rec.error:
             summary["outcome"] = "error"
-        # the contract's keys first, in the contract's order, then the extras
-        return {**{k: summary[k] for k in SUMMARY_KEYS}, **summary}
+        # the contract's keys first, in the contract's order, then its additions, the extras
+        keys = SUMMARY_KEYS + SAFETY_KEYS
+        return {**{k: summary[k] for k in keys}, **summary}
+
+
+def no_overtake_reason(plans) -> str | None:
+    """The most frequent reason code of the planner calls that gave no plan (ties: the
+    earliest), None without such calls (docs/planner.md "Reason codes")."""
+    codes = [pl.code for pl in plans if not pl.accepted and pl.code]
+    if not codes:
+        return None
+    counts: dict[str, int] = {}
+    for c in codes:
+        counts[c] = counts.get(c, 0) + 1
+    return max(counts, key=lambda c: (counts[c], -codes.index(c)))
 
 
 def trace_frame(rec: RunRecord) -> pd.DataFrame:
@@ -152,10 +163,14 @@ def trace_frame(rec: RunRecord) -> pd.DataFrame:
     return df
 
 
+PLAN_COLUMNS = ["t", "status", "accepted", "solve_ms", "iterations", "reason", "code",
+                "trigger", "order", "solver_calls"]
+
+
 def plans_frame(plans) -> pd.DataFrame:
     return pd.DataFrame(
-        [(p.t, p.status, p.accepted, p.solve_ms, p.iterations, p.reason) for p in plans],
-        columns=["t", "status", "accepted", "solve_ms", "iterations", "reason"])
+        [(p.t, p.status, p.accepted, p.solve_ms, p.iterations, p.reason, p.code, p.trigger,
+          p.order, p.solver_calls) for p in plans], columns=PLAN_COLUMNS)
 
 
 def traffic_frame(rec: RunRecord) -> pd.DataFrame:
@@ -180,7 +195,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = F
     try:
         summary, rec, plans = run.execute()
     except Exception as e:   # noqa: BLE001 - a run that fails is a result, not a crash
-        summary = {k: None for k in SUMMARY_KEYS}
+        summary = {k: None for k in SUMMARY_KEYS + SAFETY_KEYS}
         summary.update({"scenario": scenario.name, "outcome": "error", "seed": scenario.simulation.seed,
                         "driver": run.driver_kind, "end_reason": "error",
                         "error": f"{type(e).__name__}: {e}"})

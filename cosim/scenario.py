@@ -70,7 +70,6 @@ class _PlannerBase(_Strict):
     horizon: Pos | None = None
     replan_period: Pos | None = None     # null = optimise once at t = 0
     solver: str | None = None
-    ds: Pos | None = None
     v_max: Pos | None = None
     eps_speed: Pos | None = None
     ax_min: Annotated[float, Field(lt=0)] | None = None
@@ -82,9 +81,6 @@ class _PlannerBase(_Strict):
     m_road: NonNeg | None = None
     m_lon: NonNeg | None = None
     tau_f: NonNeg | None = None
-    tau_r: NonNeg | None = None
-    tau_fl: NonNeg | None = None
-    tau_rl: NonNeg | None = None
     w_y: NonNeg | None = None
     w_dy: NonNeg | None = None
     w_ddy: NonNeg | None = None
@@ -129,9 +125,12 @@ Planner = _planner_model()
 
 def _control_model() -> type[BaseModel]:
     """The `control:` block mirrors ego.controllers.ControlConfig, every field optional."""
+    import typing
+
     from ego.controllers import ControlConfig
 
-    fields = {f.name: (float | None, None) for f in dataclasses.fields(ControlConfig)}
+    hints = typing.get_type_hints(ControlConfig)
+    fields = {f.name: (hints[f.name] | None, None) for f in dataclasses.fields(ControlConfig)}
     return create_model("Control", __base__=_Strict, **fields)
 
 

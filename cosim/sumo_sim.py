@@ -19,8 +19,9 @@ from . import frames
 
 _RUN_LOCK = threading.Lock()   # libsumo is one simulation per process: never two at once
 
-VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LENGTH, tc.VAR_WIDTH]
-_POS, _SPEED, _ANGLE, _LANE, _LEN, _WID = VARS
+VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LENGTH, tc.VAR_WIDTH,
+        tc.VAR_ACCELERATION]
+_POS, _SPEED, _ANGLE, _LANE, _LEN, _WID, _ACC = VARS
 VAR_POSITION, VAR_SPEED, VAR_ANGLE = _POS, _SPEED, _ANGLE
 
 EGO_ID = "ego"
@@ -223,13 +224,14 @@ class SumoSim:
 def context_columns(res: dict):
     """Split a context-subscription result into columns (plain lists) of the surrounding vehicles.
 
-    Returns (ids, x_centre, y_centre, vx, psi, length, width, sumo_lane, speed). Positions are
+    Returns (ids, x_centre, y_centre, vx, psi, length, width, sumo_lane, speed, accel); accel is
+    SUMO's acceleration along the heading (m/s^2). Positions are
     converted from SUMO's front bumper to the footprint centre (frames.front_to_centre, inlined:
     this runs every step for every vehicle in range). Plain lists, not numpy: with a handful of
     vehicles numpy's per-call overhead would dominate the step; the planner converts once per
     replan.
     """
-    ids, xs, ys, vxs, psis, ls, ws, lanes, speeds = [], [], [], [], [], [], [], [], []
+    ids, xs, ys, vxs, psis, ls, ws, lanes, speeds, accs = [], [], [], [], [], [], [], [], [], []
     cos, sin, rad = math.cos, math.sin, math.radians
     for vid, v in res.items():
         if vid == EGO_ID:
@@ -249,4 +251,5 @@ def context_columns(res: dict):
         ws.append(v[_WID])
         lanes.append(v[_LANE])
         speeds.append(sp)
-    return tuple(ids), xs, ys, vxs, psis, ls, ws, lanes, speeds
+        accs.append(v[_ACC])
+    return tuple(ids), xs, ys, vxs, psis, ls, ws, lanes, speeds, accs

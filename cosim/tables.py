@@ -8,19 +8,13 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 import pandas as pd
 
+from .keys import SUMMARY_KEYS
 from .outputs import atomic_write as _atomic
 from .outputs import atomic_write_text as write_text_atomic
 
-# the contract's summary.json keys, in its order
-SUMMARY_KEYS = (
-    "scenario", "outcome", "overtakes", "collisions", "sumo_collisions", "min_gap_m", "min_ttc_s",
-    "time_in_left_lane_s", "max_abs_steer_rad", "max_abs_accel_mps2", "max_abs_lat_accel_mps2",
-    "rms_tracking_error_m", "plans", "plan_failures", "plan_ms_median", "plan_ms_max",
-    "sim_time_s", "wall_time_s", "seed",
-)
 OUTCOMES = ("overtake", "no_overtake", "aborted", "collision", "off_road", "error")
 # columns that measure the machine, not the simulation: they differ between identical runs
-TIMING_COLUMNS = ("wall_time_s", "plan_ms_median", "plan_ms_max")
+TIMING_COLUMNS = ("wall_time_s", "plan_ms_median", "plan_ms_max", "plan_ms_p99")
 SUMMARY_COLUMNS = ("runs", "success_rate", "success_ci_low", "success_ci_high", "collision_rate",
                    "mean_time_in_left_lane_s", "min_ttc_s_p05", "plan_ms_median")
 Z95 = 1.959963984540054

@@ -46,7 +46,6 @@ __all__ = [
     "step",
     "beta",
     "course_angle",
-    "velocity_course_angle",
     "inertial_velocity",
     "to_vehicle_frame",
     "steering_drag",
@@ -151,17 +150,6 @@ def beta(steer: float, p: VehicleParams) -> float:
 def course_angle(psi: float, steer: float, p: VehicleParams) -> float:
     """Report eq. 16: gamma = psi + beta (rad), with beta of §1.3.2."""
     return psi + beta(steer, p)
-
-
-def velocity_course_angle(state: EgoState) -> float:
-    """Direction of the CoG velocity from the dynamic states, psi + atan2(vy, vx) (rad).
-
-    The physical course angle of the dynamic model (for logging/diagnostics; the controller uses
-    eq. 16 with the kinematic beta, as the report does). psi if the car is at rest.
-    """
-    if state.vx == 0.0 and state.vy == 0.0:
-        return state.psi
-    return state.psi + math.atan2(state.vy, state.vx)
 
 
 def inertial_velocity(state: EgoState) -> tuple[float, float]:

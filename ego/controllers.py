@@ -63,16 +63,37 @@ class ControlConfig:
     heading_corr_max: float = 0.15  # rad, cap of the position-correction course angle
     v_lat_min: float = 3.0       # m/s, floor on vx in the look-ahead distance vx*T_la
 
+    # --- per-step safety layer (ego/safety.py) ---
+    guard: bool = True           # False: no longitudinal guard (to study the stack without it)
+    guard_gap: float = 2.0       # m, bumper gap the guard keeps to a vehicle ahead in the path
+    guard_engage: float = 3.0    # m/s^2, it brakes once keeping that gap needs more than this
+    guard_release: float = 1.0   # m/s^2, ... until it needs less than this
+    guard_brake_max: float = 8.0  # m/s^2, hardest braking it commands (emergency braking)
+    guard_lat_margin: float = 0.3  # m, lateral margin of "in the ego's path"
+    guard_look: float = 1.0      # s, the reference's lateral position this far ahead is in the path
+    replan_dev_speed: float = 1.0  # m/s, replan when a vehicle's speed leaves its prediction by this
+    replan_dev_pos: float = 1.5  # m, ... or its position
+    replan_dev_accel: float = 2.0  # m/s^2, ... or its acceleration (a leader starting to brake)
+    replan_min_interval: float = 0.5  # s, event replans at most this often
+    speed_limit_gain: float = 2.0  # 1/s, governor: accel <= gain (speed limit - margin - vx)
+    speed_limit_margin: float = 0.05  # m/s
+
     def __post_init__(self) -> None:
         if not self.a_min < 0.0 < self.a_max:
             raise ValueError("need a_min < 0 < a_max")
+        if not self.guard_release < self.guard_engage <= self.guard_brake_max:
+            raise ValueError("need guard_release < guard_engage <= guard_brake_max")
         for name in ("jerk_max", "cc_i_band", "time_gap", "k_gap", "detect_range", "steer_max",
-                     "steer_rate_max", "lookahead_time", "v_lat_min", "heading_corr_max"):
+                     "steer_rate_max", "lookahead_time", "v_lat_min", "heading_corr_max",
+                     "guard_gap", "guard_brake_max", "replan_dev_speed", "replan_dev_pos",
+                     "replan_dev_accel",
+                     "speed_limit_gain"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"ControlConfig.{name} must be > 0")
         for name in ("standstill_gap", "ff_preview", "cc_kp", "cc_ki", "cc_kd", "lat_kp",
-                     "lat_ki", "k_x", "x_corr_max"):
-            if getattr(self, name) < 0.0:
+                     "lat_ki", "k_x", "x_corr_max", "guard_release", "guard_lat_margin",
+                     "guard_look", "replan_min_interval", "speed_limit_margin"):
+            if not getattr(self, name) >= 0.0:
                 raise ValueError(f"ControlConfig.{name} must be >= 0")
 
 
@@ -158,9 +179,12 @@ class CruiseControl:
         self.pid.reset()
         self._prev = None
 
-    @property
-    def last_accel(self) -> float:
-        return 0.0 if self._prev is None else self._prev
+    def applied(self, accel: float) -> None:
+        """The command actually applied differed (the safety layer overrode it): the jerk limit
+        continues from it, and the integral does not keep what the override cancelled."""
+        if self._prev is not None and accel < self._prev:
+            self.pid.integral = min(self.pid.integral, 0.0)
+        self._prev = accel
 
     def update(self, v_des: float, vx: float, dt: float, a_ff: float = 0.0) -> float:
         """Acc (m/s^2) to track v_des (m/s) from the speed vx (m/s); a_ff: feed-forward."""

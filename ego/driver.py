@@ -1,20 +1,23 @@
-"""The ego's driving stack of one step: planner scheduling, mode logic and controllers.
+"""The ego's driving stack of one step: planner scheduling, mode logic, controllers and the
+safety layer (docs/architecture.md "Driving stack").
 
 Modes (``Command.mode``):
 * "overtake": a reference trajectory is active (t < its end) and its remaining part enters
-  the left lane (y > 0 anywhere from now on). Lateral: track the reference. Longitudinal: the
-  speed loop follows the plan's speed |(Xdot_ref, Ydot_ref)| plus a small position feedback
-  k_x (x_ref - x), with the plan's ax as feed-forward.
+  the left lane. Lateral: track the reference. Longitudinal: the speed loop follows the plan's
+  speed |(Xdot_ref, Ydot_ref)| plus a small position feedback k_x (x_ref - x), with the plan's
+  ax as feed-forward.
 * "follow": no overtake under way and a leader is detected in the ego lane ahead within
   ``ControlConfig.detect_range``: ACC (report §3.1.2), spacing control -> cruise control.
 * "cruise": otherwise, cruise control at ``set_speed`` (report §3.1.1).
 
-Lateral reference in follow/cruise: if a reference trajectory is still active (e.g. the last
-part of an overtake, back in the ego lane) it is tracked; otherwise lane keeping at the ego
-lane centre y = -w/2. The lateral loop is report §3.2 (course-angle PI, eqs. 16-17) with the
-look-ahead position correction of ``controllers.course_reference``.
+Lateral reference in follow/cruise: an active reference (e.g. the last part of an overtake,
+back in the ego lane) is tracked; otherwise lane keeping at the ego lane centre y = -w/2. The
+lateral loop is report §3.2 (course-angle PI, eqs. 16-17) with the look-ahead position
+correction of ``controllers.course_reference``.
 
-Leader detection uses only x, y, heading and footprint (never lane ids).
+Every step, whatever the mode, the safety layer (ego/safety.py) may brake (the longitudinal
+guard), call the planner beside its period (replan triggers), and caps the acceleration at the
+speed limit.
 """
 from __future__ import annotations
 
@@ -26,7 +29,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .controllers import ControlConfig, CruiseControl, LateralController, SpacingControl, course_reference
+from .lanes import half_extents, same_direction
 from .planner_protocol import Planner
+from .safety import SafetyMonitor, reference_clear_time
 from .types import Command, EgoState, PlanResult, RoadGeometry, TrafficSnapshot, Trajectory
 from .vehicle import VehicleParams
 
@@ -49,38 +54,26 @@ def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
                 p: VehicleParams, detect_range: float) -> Leader | None:
     """The nearest vehicle ahead in the ego lane, or None.
 
-    A vehicle qualifies if its footprint (rectangle of length x width rotated by its heading psi)
-    overlaps the ego lane, y in (-w, 0), laterally; it heads along +x (cos psi > 0) and does not
-    move backwards (vx >= 0; stopped cars count: they are obstacles to stop behind); its centre
-    is ahead of the ego CoG; and the bumper-to-bumper gap is <= detect_range.
-    """
-    n = len(traffic.ids)
-    if n == 0:
+    A vehicle qualifies if its footprint overlaps the ego lane, y in (-w, 0), laterally
+    (ego.lanes); it heads along +x and does not move backwards (stopped cars count: they are
+    obstacles to stop behind); its centre is ahead of the ego CoG; and the bumper-to-bumper gap
+    is <= detect_range."""
+    if len(traffic.ids) == 0:
         return None
     w = road.lane_width
-    lane_lo = -w
-    lane_hi = 0.0
-    cpe = math.cos(state.psi)
-    ego_front = state.x + p.front_offset * cpe + 0.5 * p.width * abs(math.sin(state.psi))
-    best_i = -1
-    best_gap = math.inf
-    best_v = 0.0
+    ego_hx, _ = half_extents(state.psi, p.length, p.width)
+    ego_front = state.x + ego_hx
+    best_i, best_gap, best_v = -1, math.inf, 0.0
     for i, (x, y, vx, psi, ln, wd) in enumerate(zip(
             traffic.x, traffic.y, traffic.vx, traffic.psi, traffic.length, traffic.width)):
-        if x <= state.x or vx < 0.0:
+        if x <= state.x or vx < 0.0 or not same_direction(psi):
             continue
-        c = math.cos(psi)
-        if c <= 0.0:
+        hx, hy = half_extents(psi, ln, wd)
+        if y - hy >= 0.0 or y + hy <= -w:
             continue
-        s = abs(math.sin(psi))
-        hy = 0.5 * (s * ln + c * wd)
-        if y - hy >= lane_hi or y + hy <= lane_lo:
-            continue
-        gap = x - 0.5 * (c * ln + s * wd) - ego_front
+        gap = x - hx - ego_front
         if gap < best_gap:
-            best_gap = gap
-            best_i = i
-            best_v = vx
+            best_i, best_gap, best_v = i, gap, vx
     if best_i < 0 or best_gap > detect_range:
         return None
     return Leader(best_i, traffic.ids[best_i], best_gap, best_v)
@@ -91,7 +84,7 @@ class _Reference:
 
     __slots__ = ("traj", "t", "x", "y", "vx", "vy", "ax", "t_end", "left_until")
 
-    def __init__(self, traj: Trajectory) -> None:
+    def __init__(self, traj: Trajectory, ego_half_width: float) -> None:
         self.traj = traj
         self.t = np.asarray(traj.t, float).tolist()     # floats, fast to index one by one
         self.x = np.asarray(traj.x, float).tolist()
@@ -103,16 +96,13 @@ class _Reference:
         if n == 0 or not all(len(a) == n for a in (self.x, self.y, self.vx, self.vy, self.ax)):
             raise ValueError("trajectory arrays must be non-empty and of equal length")
         self.t_end = self.t[-1]
-        # The reference "enters the left lane from t on" iff t < left_until: left_until is the
-        # end of the last sample interval touching y > 0 (the interpolated y may be > 0 there).
-        last = -1
-        for i in range(n - 1, -1, -1):
-            if self.y[i] > 0.0:
-                last = i
-                break
-        if last < 0:
+        # the reference "enters the left lane from t on" iff t < left_until: the end of the
+        # last sample interval with some part of the footprint in the left lane
+        left = np.flatnonzero(np.asarray(traj.y, float) + ego_half_width > 0.0)
+        if len(left) == 0:
             self.left_until = -math.inf
         else:
+            last = int(left[-1])
             self.left_until = self.t[last + 1] if last + 1 < n else self.t[last]
 
     def _locate(self, t: float) -> tuple[int, float]:
@@ -137,6 +127,10 @@ class _Reference:
         lp = self._lerp
         return lp(self.x, i, w), lp(self.y, i, w), lp(self.vx, i, w), lp(self.vy, i, w), lp(self.ax, i, w)
 
+    def y_at(self, t: float) -> float:
+        i, w = self._locate(t)
+        return self._lerp(self.y, i, w)
+
     def velocity_at(self, t: float) -> tuple[float, float]:
         i, w = self._locate(t)
         return self._lerp(self.vx, i, w), self._lerp(self.vy, i, w)
@@ -147,7 +141,8 @@ class EgoDriver:
 
     Attributes for logging after each step: ``mode``, ``beta`` (rad, §1.3.2 of the commanded
     steer), ``gamma`` (rad, eq. 16: psi + beta of the commanded steer), ``leader`` (Leader|None),
-    ``plans`` (every PlanResult, in call order), ``reference`` (the tracked Trajectory or None).
+    ``guard`` (True while the safety guard brakes), ``plans`` (every PlanResult, in call order),
+    ``reference`` (the tracked Trajectory or None).
     """
 
     def __init__(self, params: VehicleParams, road: RoadGeometry, cfg: ControlConfig | None,
@@ -168,23 +163,24 @@ class EgoDriver:
         self.planner = planner
         self.replan_period = replan_period
         self.catch_planner_errors = catch_planner_errors
-        # False: plans[] keeps each call's status and timing but not its trajectory and
-        # corridor (they are only needed for plots; a long run would otherwise grow by ~50 kB
-        # per replan)
+        # False: plans[] keeps each call's status and timing but not its trajectory, corridor
+        # and prediction (only plots need them; a long run would grow by ~50 kB per replan)
         self.keep_plan_trajectories = keep_plan_trajectories
 
         self.cruise = CruiseControl(self.cfg)
         self.spacing = SpacingControl(self.cfg)
         self.lateral = LateralController(self.cfg, params)
+        self.safety = SafetyMonitor(self.cfg, params.length, params.width, self.dt)
 
         self.plans: list[PlanResult] = []
         self._ref: _Reference | None = None
+        self._prediction = None               # what the tracked plan was verified against
         self._next_plan: float | None = None  # None: plan at the first step
         self.mode = "cruise"
         self.beta = 0.0
         self.gamma = 0.0
+        self.guard = False
         self.leader: Leader | None = None
-        self.last_command: Command | None = None
 
     # ------------------------------------------------------------------ reference handling
     @property
@@ -195,15 +191,17 @@ class EgoDriver:
     def reference_active(self, t: float) -> bool:
         return self._ref is not None and t < self._ref.t_end
 
-    def set_reference(self, traj: Trajectory | None) -> None:
-        """Replace the reference trajectory (None clears it)."""
-        self._ref = None if traj is None else _Reference(traj)
-
     def _maybe_plan(self, t: float, state: EgoState, traffic: TrafficSnapshot) -> None:
         if self.planner is None:
             return
+        trigger = "periodic"
         if self._next_plan is not None and t < self._next_plan - _T_EPS:
-            return
+            active = self.reference_active(t)
+            uses_left = active and t < self._ref.left_until
+            trigger = self.safety.trigger(t, traffic, self._prediction if active else None,
+                                          uses_left, state.x, self.road.lane_width)
+            if not trigger:
+                return
         previous = self._ref.traj if self.reference_active(t) else None
         try:
             res = self.planner.plan(t, state, traffic, previous)
@@ -212,28 +210,33 @@ class EgoDriver:
                 raise
             log.exception("planner raised at t=%.3f", t)
             res = PlanResult(t=t, status="error", accepted=False, solve_ms=float("nan"),
-                             iterations=0, reason=f"{type(exc).__name__}: {exc}")
+                             iterations=0, reason=f"{type(exc).__name__}: {exc}", code="error")
+        res.trigger = trigger
         self.plans.append(res)
         if res.accepted:
             if res.trajectory is None:
                 log.warning("planner accepted a plan without trajectory at t=%.3f; ignored", t)
             else:
-                self._ref = _Reference(res.trajectory)
-        elif res.extra.get("drop_previous"):
+                self._ref = _Reference(res.trajectory, 0.5 * self.params.width)
+                self._prediction = res.prediction
+        elif res.drop_previous:
             # the planner re-checked the reference being tracked and found it unsafe now:
             # stop tracking it (back to lane keeping and ACC behind the leader)
             self._ref = None
+            self._prediction = None
         if not self.keep_plan_trajectories:
             res.trajectory = None
-            res.extra.pop("corridor", None)
-        # schedule the next call on the grid t0 + k*period (no drift, robust to skipped steps)
-        if self.replan_period is None:
-            self._next_plan = math.inf
-        else:
-            nxt = t if self._next_plan is None else self._next_plan
-            while nxt <= t + _T_EPS:
-                nxt += self.replan_period
-            self._next_plan = nxt
+            res.corridor = None
+            res.prediction = None
+        # the periodic calls stay on the grid t0 + k*period (no drift, robust to events)
+        if trigger == "periodic":
+            if self.replan_period is None:
+                self._next_plan = math.inf
+            else:
+                nxt = t if self._next_plan is None else self._next_plan
+                while nxt <= t + _T_EPS:
+                    nxt += self.replan_period
+                self._next_plan = nxt
 
     # ------------------------------------------------------------------ the step
     def step(self, t: float, state: EgoState, traffic: TrafficSnapshot) -> Command:
@@ -283,9 +286,19 @@ class EgoDriver:
                 v_des = self.set_speed
             accel = self.cruise.update(v_des, state.vx, dt)
 
+        # ---- safety layer: guard and speed governor (ego/safety.py) ----
+        y_ahead = ref.y_at(t + cfg.guard_look) if active else None
+        clear = reference_clear_time(ref.traj, t, 0.5 * self.params.width) if active else None
+        verdict = self.safety.guard(t, state.x, state.y, state.psi, state.vx, traffic, y_ahead, clear)
+        accel = self.safety.limit(accel, verdict)
+        self.guard = self.safety.engaged
+        v_lim = self.road.speed_limit - cfg.speed_limit_margin
+        accel = min(accel, max(cfg.speed_limit_gain * (v_lim - state.vx), cfg.a_min))
+        if accel < -cfg.guard_brake_max:
+            accel = -cfg.guard_brake_max
+        self.cruise.applied(accel)
+
         self.mode = mode
         self.beta = self.lateral.beta               # §1.3.2 of the commanded steer
         self.gamma = state.psi + self.beta          # eq. 16
-        cmd = Command(accel, steer, mode, y_ref, gamma_ref)
-        self.last_command = cmd
-        return cmd
+        return Command(accel, steer, mode, y_ref, gamma_ref)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -48,7 +49,8 @@ class TrafficSnapshot:
     """The surrounding vehicles at one instant (the ego excluded), as parallel columns.
 
     x, y: centre of the footprint (not SUMO's front bumper); vx: velocity along +x (negative for
-    oncoming traffic); psi: heading (rad, 0 = +x); length, width: footprint (m).
+    oncoming traffic); psi: heading (rad, 0 = +x); length, width: footprint (m); ax: measured
+    acceleration along the heading (m/s^2, negative when braking; None: not measured).
     The columns are plain sequences of floats (lists from the co-simulation, which builds one
     every step; numpy arrays work too): per-step code iterates them, vectorised code converts
     with np.asarray.
@@ -62,10 +64,11 @@ class TrafficSnapshot:
     psi: Sequence[float]
     length: Sequence[float]
     width: Sequence[float]
+    ax: Sequence[float] | None = None
 
     @staticmethod
     def empty(t: float = 0.0) -> "TrafficSnapshot":
-        return TrafficSnapshot(t, (), [], [], [], [], [], [])
+        return TrafficSnapshot(t, (), [], [], [], [], [], [], [])
 
     def __len__(self) -> int:
         return len(self.ids)
@@ -98,16 +101,29 @@ class Trajectory:
 
 @dataclass(slots=True)
 class PlanResult:
-    """One planner call: a row of plans.csv, and the trajectory if one was accepted."""
+    """One planner call: a row of plans.csv, and the trajectory if one was accepted.
+
+    status: "solved", "kept_previous", "abort" (accepted) or "infeasible", "skipped",
+    "no_leader", "error" (not accepted). code: the reason code of a call that gave no new
+    overtaking plan (docs/planner.md "Reason codes"), "" for a solved call.
+    """
 
     t: float
-    status: str              # e.g. "solved", "infeasible", "skipped", "fallback_keep", "error"
+    status: str
     accepted: bool
     solve_ms: float
     iterations: int
-    reason: str = ""
+    reason: str = ""                    # human-readable detail
+    code: str = ""
     trajectory: Trajectory | None = None
-    extra: dict = field(default_factory=dict)
+    order: str = ""                     # order of the accepted plan, e.g. "L1/O0/A0"
+    trigger: str = "periodic"           # why the planner was called (periodic or an event)
+    drop_previous: bool = False         # the tracked reference no longer verifies: drop it
+    prediction: Any = None              # ego.prediction.Prediction the plan was verified against
+    corridor: dict | None = None        # corridor of the accepted order (plots)
+    solver_calls: int = 0
+    candidates: int = 0
+    timings: dict = field(default_factory=dict)   # ms per planner stage (diagnostics)
 
 
 @dataclass(slots=True)

@@ -30,7 +30,8 @@ def test_run_writes_the_contract_files_and_plots(tmp_path, capsys):
     assert list(tr.columns) == TRACE and len(tr) == 801
     assert set(tr["mode"]) <= {"cruise", "follow", "overtake"}
     plans = pd.read_csv(out / "plans.csv")
-    assert list(plans.columns) == ["t", "status", "accepted", "solve_ms", "iterations", "reason"]
+    assert list(plans.columns)[:6] == ["t", "status", "accepted", "solve_ms", "iterations", "reason"]
+    assert {"code", "trigger", "order", "solver_calls"} <= set(plans.columns)
     assert len(plans) == summary["plans"] == 21
     traffic = pd.read_csv(out / "traffic.csv")
     assert list(traffic.columns)[:6] == ["t", "id", "x", "y", "speed", "lane"]

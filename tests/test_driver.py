@@ -82,8 +82,8 @@ def drive(driver: EgoDriver, s: EgoState, t_end: float, cars=(), t0: float = 0.0
     return log, s
 
 
-def make_driver(planner=None, replan_period=2.0, set_speed=20.0, cfg=None) -> EgoDriver:
-    return EgoDriver(P, ROAD, cfg or ControlConfig(), set_speed, DT, planner, replan_period)
+def make_driver(planner=None, replan_period=2.0, set_speed=20.0, cfg=None, road=ROAD) -> EgoDriver:
+    return EgoDriver(P, road, cfg or ControlConfig(), set_speed, DT, planner, replan_period)
 
 
 # ------------------------------------------------------------------------- planner scheduling
@@ -144,7 +144,7 @@ def test_reference_the_planner_judges_unsafe_is_dropped():
     assert d.reference is traj
     fp.accept = False
     fp.plan = lambda t, ego, tr, prev: PlanResult(t, "infeasible", False, 1.0, 5, reason="unsafe now",
-                                                   extra={"drop_previous": True})
+                                                   drop_previous=True)
     cmd = d.step(2.0, s, traffic(2.0))
     assert d.reference is None
     assert cmd.y_ref == EGO_Y and cmd.mode == "cruise"        # lane keeping again
@@ -189,10 +189,10 @@ def test_find_leader_geometry():
 
 # ------------------------------------------------------------------------- modes
 def test_cruise_on_free_road():
-    d = make_driver(None, set_speed=25.0)
+    d = make_driver(None, set_speed=24.0)
     log, s = drive(d, EgoState(0, EGO_Y, 0, 20, 0, 0), 20.0, cars=[("onc", 400.0, LEFT_Y, -20.0, math.pi)])
     assert {c.mode for _, _, c in log} == {"cruise"}
-    assert s.vx == pytest.approx(25.0, abs=0.05)
+    assert s.vx == pytest.approx(24.0, abs=0.05)
     assert all(c.y_ref == EGO_Y for _, _, c in log)
     assert abs(s.y - EGO_Y) < 1e-6
 
@@ -228,9 +228,12 @@ def test_overtake_modes_and_no_collision():
     log, s = drive(d, EgoState(0, EGO_Y, 0, v_ego, 0, 0), 40.0, cars=cars)
     t = np.array([r[0] for r in log])
     modes = np.array([r[2].mode for r in log])
-    assert set(modes[t < 17.4]) == {"overtake"}
-    # y of the remaining reference <= 0 from 17.5 s on (leader now behind): cruise
-    assert set(modes[(t > 17.6) & (t < 30.0)]) == {"cruise"}
+    # the reference's footprint is wholly back in the ego lane from t_back on (ego.lanes)
+    t_back = traj.t[np.flatnonzero((traj.t > 15.0) & (traj.y + 0.5 * P.width <= 0.0))[0]]
+    assert 17.5 < t_back < 20.0
+    assert set(modes[t < t_back - 0.1]) == {"overtake"}
+    # from then on (leader now behind): cruise
+    assert set(modes[(t > t_back + 0.1) & (t < 30.0)]) == {"cruise"}
     # after the reference has ended: lane keeping on the ego lane
     assert all(r[2].y_ref == EGO_Y for r in log if r[0] >= 30.0)
     assert abs(s.y - EGO_Y) < 0.05
@@ -255,7 +258,8 @@ def test_overtake_position_feedback_catches_up_with_the_plan():
 @pytest.mark.parametrize("v", [20.0, 10.0, 30.0])
 def test_tracks_cosine_lane_change(v):
     traj = lane_change(2.0, 5.0, v, EGO_Y, LEFT_Y, 20.0)
-    d = make_driver(FakePlanner(traj), replan_period=None, set_speed=v)
+    road = RoadGeometry("two_way", 3000.0, 3.5, max(25.0, v + 5.0))   # room above v
+    d = make_driver(FakePlanner(traj), replan_period=None, set_speed=v, road=road)
     log, _ = drive(d, EgoState(0, EGO_Y, 0, v, 0, 0), 20.0)
     err = np.array([st.y - traj.at(tt)[1] for tt, st, _ in log])
     assert np.sqrt(np.mean(err ** 2)) <= 0.10

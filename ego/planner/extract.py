@@ -1,50 +1,74 @@
-"""QP solution -> Trajectory on a uniform absolute-time grid (planner.md §2.7)."""
+"""QP solution -> node values -> Trajectory on a uniform absolute-time grid (docs/planner.md
+"Output").
+
+Node values from the decision variables (planner frame, s-grid):
+  t_k   exact travel time of the piecewise-linear z, t_{k+1} = t_k + h_k (z_k + z_{k+1})/2
+        (not the solver's t, whose equality rows hold only to its tolerance)
+  X_k = X_E(0) + s_k + vL t_k,  vx_k = vL + 1/z_k,  y_k = Y_k - w
+  vy_k = p/z_k with p the slope dY/ds at the node (node_slope)
+  ax_k = -q/z_k^3 with q the slope dz/ds at the node
+The trajectory interpolates them linearly in time; after the horizon a lane-keeping tail holds
+y = -w/2 and the final speed.
+"""
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from ego.types import Trajectory
 
 
-def extract(s: np.ndarray, Y: np.ndarray, z: np.ndarray, p: np.ndarray, q: np.ndarray,
-            t_abs: float, x0: float, vL: float, lane_width: float, dt: float,
-            tail_time: float) -> Trajectory:
-    """Trajectory in the road frame (y = Y - w), absolute time, inertial vx, vy, ax.
+@dataclass(frozen=True, slots=True)
+class Nodes:
+    t: np.ndarray     # s, relative to the plan time
+    x: np.ndarray     # m, road frame
+    y: np.ndarray
+    vx: np.ndarray    # m/s
+    vy: np.ndarray
+    ax: np.ndarray    # m/s^2
 
-    Node values: X_k = X_E(0) + s_k + vL t_k, vx = vL + 1/z, vy = p/z, ax = -q/z^3 (p, q are
-    per interval; the node takes the mean of its two intervals). After the horizon end a
-    lane-keeping tail holds y = -w/2 and the final speed for tail_time seconds.
-    """
-    # exact time of the piecewise-linear lethargy (planner.md §2.7), not the solver's t, whose
-    # equality rows hold only to the solver tolerance
-    ds = s[1] - s[0]
-    t = np.concatenate([[0.0], np.cumsum(0.5 * ds * (z[:-1] + z[1:]))])
-    X = x0 + s + vL * t
-    vx = vL + 1.0 / z
-    pn = np.empty_like(z)
-    pn[0], pn[-1] = p[0], p[-1]
-    pn[1:-1] = 0.5 * (p[:-1] + p[1:])
-    qn = np.empty_like(z)
-    qn[0], qn[-1] = q[0], q[-1]
-    qn[1:-1] = 0.5 * (q[:-1] + q[1:])
-    vy = pn / z
-    ax = -qn / z ** 3
-    T = t[-1]
-    n = int(np.floor(T / dt)) + 1
-    tg = np.arange(n) * dt
-    xg = np.interp(tg, t, X)
-    yg = np.interp(tg, t, Y) - lane_width
-    vxg = np.interp(tg, t, vx)
-    vyg = np.interp(tg, t, vy)
-    axg = np.interp(tg, t, ax)
-    # lane-keeping tail (after the horizon end): y = -w/2, constant speed
+
+def travel_time(s: np.ndarray, z: np.ndarray) -> np.ndarray:
+    h = np.diff(s)
+    return np.concatenate([[0.0], np.cumsum(0.5 * h * (z[:-1] + z[1:]))])
+
+
+def node_slope(per_interval: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Slope at the nodes from the slopes of the intervals around them: the derivative of the
+    quadratic through three nodes, (h_k m_{k-1} + h_{k-1} m_k) / (h_{k-1} + h_k), which is the
+    plain mean on a uniform grid and stays smooth where the grid coarsens."""
+    out = np.empty(len(per_interval) + 1)
+    out[0], out[-1] = per_interval[0], per_interval[-1]
+    h0, h1 = h[:-1], h[1:]
+    out[1:-1] = (h1 * per_interval[:-1] + h0 * per_interval[1:]) / (h0 + h1)
+    return out
+
+
+def nodes(s: np.ndarray, Y: np.ndarray, z: np.ndarray, x0: float, vL: float,
+          lane_width: float) -> Nodes:
+    h = np.diff(s)
+    t = travel_time(s, z)
+    p = node_slope(np.diff(Y) / h, h)
+    q = node_slope(np.diff(z) / h, h)
+    return Nodes(t, x0 + s + vL * t, Y - lane_width, vL + 1.0 / z, p / z, -q / z ** 3)
+
+
+def trajectory(n: Nodes, t_abs: float, lane_width: float, dt: float, tail_time: float) -> Trajectory:
+    T = n.t[-1]
+    m = int(np.floor(T / dt + 1e-9)) + 1
+    tg = np.arange(m) * dt
+    xg = np.interp(tg, n.t, n.x)
+    yg = np.interp(tg, n.t, n.y)
+    vxg = np.interp(tg, n.t, n.vx)
+    vyg = np.interp(tg, n.t, n.vy)
+    axg = np.interp(tg, n.t, n.ax)
     nt = max(1, int(round(tail_time / dt)))
     tt = tg[-1] + dt * np.arange(1, nt + 1)
     v_end = vxg[-1]
-    xt = xg[-1] + v_end * (tt - tg[-1])
     return Trajectory(
         t=t_abs + np.concatenate([tg, tt]),
-        x=np.concatenate([xg, xt]),
+        x=np.concatenate([xg, xg[-1] + v_end * (tt - tg[-1])]),
         y=np.concatenate([yg, np.full(nt, -0.5 * lane_width)]),
         vx=np.concatenate([vxg, np.full(nt, v_end)]),
         vy=np.concatenate([vyg, np.zeros(nt)]),

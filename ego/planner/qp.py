@@ -1,15 +1,25 @@
-"""The lethargy QP (planner.md §2.1-2.4) in OSQP form  min 1/2 x'Px + q'x,  l <= Ax <= u.
+"""The lethargy QP in OSQP form  min 1/2 x'Px + q'x,  l <= Ax <= u  (docs/planner.md "The QP").
 
-planner.md's decision vector is [Y, z, t, p, q] with the dynamics Y_{k+1} = Y_k + ds p_k and
-z_{k+1} = z_k + ds q_k. Those two equalities are eliminated here (p_k = (Y_{k+1} - Y_k)/ds,
-q_k = (z_{k+1} - z_k)/ds), which is the same QP with a 33 % smaller KKT system:
+Decision vector x = [Y(N), z(N), t(N)] on the nodes s_0 = 0 < s_1 < ... < s_{N-1} of the grid
+(planner frame: Y = y + w m, z = 1/(vx - vL) s/m, t s). The intervals h_k = s_{k+1} - s_k need
+not be equal (fine next to the ego, coarse far out: grid.py). The derivatives are eliminated
+through the dynamics, p_k = (Y_{k+1} - Y_k)/h_k = dY/ds and q_k = (z_{k+1} - z_k)/h_k = dz/ds,
+which is the same QP as with p and q as variables but with a smaller KKT system.
 
-    x = [Y(N), z(N), t(N)]      Y m (planner frame), z = 1/(vx - vL) s/m, t s
-
-p_0, q_0 (measured derivatives) and p_{N-2} = 0 become fixed Y_1, z_1 and Y_{N-2} = Y_{N-1}.
-The sparsity depends only on the key (N, R ramps, t bounds present, C6 rows present); it is
-built once per key with index arrays mapping per-block values straight into CSC order, so a new
-problem only fills numeric arrays (Px, Ax, q, l, u).
+Rows (each scaled to a physical unit, then so that OSQP's eps_abs means cfg.row_tol of it):
+  Dt   t_{k+1} - t_k = h_k (z_k + z_{k+1})/2          exact travel time of a piecewise-linear z
+  BY   ymin_k <= Y_k <= ymax_k                          C1 corridor, fixed Y_0, Y_1, Y_end
+  Bz   z_lo_k <= z_k <= z_hi_k                          C2 speed (exact), fixed z_0, z_1
+  Bt   t_0 = 0 (and t_lo_k <= t_k <= t_hi_k)            next leader stays ahead
+  C3   ax_min T(zm) <= -q <= ax_max T(zm)               long. accel, T = tangent of z^3 at zbar
+  C4   |p| <= tan(alpha) (1 + vL zm)                    heading (exact in zm)
+  C5   |p| <= vy_max zm                                 lateral speed (exact in zm)
+  C6   |p' + p ax_bar zbar^2| <= ay_max (2 zbar z - zbar^2)   lateral acceleration, inner
+  C7   |p''| <= jy_max (3 zbar^2 zm - 2 zbar^3)         lateral jerk (jy ~ p''/z^3), inner
+  R_r  Y_k + c_r t_k <= d_rk                            other vehicles (ramps, corridor.py)
+  Occ  sum_k h_k (z_k + z_{k+1})/2 over [ka, kb] <= T   time in the left lane
+The sparsity depends only on the key (N, ramps, t bounds present, occupancy row present): it is
+built once per key, with index arrays that map per-block values straight into CSC order.
 """
 from __future__ import annotations
 
@@ -23,18 +33,19 @@ INF = np.inf
 
 @dataclass(slots=True)
 class QPData:
-    """The numbers of one problem (planner.md frame)."""
+    """The numbers of one problem (planner frame)."""
 
-    ds: float
+    s: np.ndarray        # m, grid nodes (s_0 = 0)
     vL: float            # m/s, leader speed = frame speed
     zref: float          # s/m, 1/(vref - vL)
-    z_lo: float          # s/m, 1/(vmax - vL)   (C2)
-    z_hi: float          # s/m, 1/eps           (C2)
+    z_lo: np.ndarray     # s/m per node, 1/(v_max - vL) or the approach bound (C2)
+    z_hi: float          # s/m, 1/eps (C2)
     Y0: float
     z0: float
     p0: float            # dY/ds at s = 0 (measured vy * z0)
     q0: float            # dz/ds at s = 0 (-ax * z0^3)
-    Y_end: float         # m, wl/2: back in own lane at the end (§2.2)
+    ay0: float           # m/s^2, measured lateral acceleration (the plan starts from it)
+    Y_end: float         # m, back in the own lane at the end of the horizon
     ymin: np.ndarray
     ymax: np.ndarray
     yref: np.ndarray
@@ -42,12 +53,15 @@ class QPData:
     t_hi: np.ndarray
     ramp_c: list
     ramp_d: list
-    s_cost: float        # Scost = 10*dv_ref (§2.4)
-    wy: np.ndarray | None = None   # per-node weight of (Y - yref)^2 (None: cfg.w_y everywhere)
+    s_cost: float        # cost scale, 10 (vref - vL)
+    wy: np.ndarray       # per-node weight of (Y - yref)^2
+    occ: tuple | None = None   # (ka, kb, T): time between nodes ka and kb at most T s
+    tight: dict | None = None  # per-row scale (<= 1) of the C3 ("ax"), C6 ("ay"), C7 ("jy")
+                               # limits, set where the exact check found them broken
 
-    def key(self, lat_rows: bool) -> tuple:
+    def key(self) -> tuple:
         has_tb = bool(np.isfinite(self.t_lo).any() or np.isfinite(self.t_hi).any())
-        return (len(self.ymin), len(self.ramp_c), has_tb, bool(lat_rows))
+        return (len(self.s), len(self.ramp_c), has_tb, self.occ is not None)
 
 
 @dataclass(slots=True)
@@ -55,27 +69,55 @@ class Solution:
     Y: np.ndarray
     z: np.ndarray
     t: np.ndarray
-    p: np.ndarray
-    q: np.ndarray
     x: np.ndarray
-    y: np.ndarray | None     # duals (warm start)
     obj: float
     iters: int
     status: str
 
 
+def lateral_operators(h: np.ndarray):
+    """Coefficients of p'(s) at the inner nodes and of p''(s) on the inner intervals, as
+    banded rows on Y: a_k = sum_j A[k, j] Y_{k+j} (j = 0..2) is dp/ds at node k+1, and
+    j_k = sum_j J[k, j] Y_{k+j} (j = 0..3) is d2p/ds2 between nodes k+1 and k+2."""
+    h0, h1 = h[:-1], h[1:]
+    hm = 0.5 * (h0 + h1)
+    A = np.stack([1.0 / (h0 * hm), -(1.0 / h0 + 1.0 / h1) / hm, 1.0 / (h1 * hm)], 1)
+    inv = 1.0 / h[1:-1]
+    J = np.stack([-A[:-1, 0], A[1:, 0] - A[:-1, 1], A[1:, 1] - A[:-1, 2], A[1:, 2]], 1) * inv[:, None]
+    return A, J
+
+
+def _banded_hessian(w0, h, w1, w2):
+    """Upper diagonals (0, +1, +2) of the Hessian of
+        sum_k w0_k x_k^2 + sum_k w1_k ((x_{k+1} - x_k)/h_k)^2 + sum_k w2_k (a_k)^2
+    with a_k the second-derivative operator of lateral_operators (on x instead of Y)."""
+    N = len(w0)
+    A, _ = lateral_operators(h)
+    d0 = np.asarray(w0, float).copy()
+    g = w1 / h ** 2
+    d0[:-1] += g
+    d0[1:] += g
+    d1 = -g.copy()
+    d2 = np.zeros(N - 2)
+    for i in range(3):
+        d0[i:N - 2 + i] += w2 * A[:, i] ** 2
+    for i, j in ((0, 1), (1, 2)):
+        d1[i:N - 2 + i] += w2 * A[:, i] * A[:, j]
+    d2 += w2 * A[:, 0] * A[:, 2]
+    return np.concatenate([d0, d1, d2])
+
+
 class LethargyQP:
     """Sparsity structure and numeric assembly of the QP for one key."""
 
-    def __init__(self, key: tuple, ds: float) -> None:
-        N, R, has_tb, lat_rows = key
-        self.ds = ds
-        assert N >= 6
+    def __init__(self, key: tuple) -> None:
+        N, R, has_tb, has_occ = key
+        if N < 8:
+            raise ValueError(f"the grid needs at least 8 nodes (got {N})")
         self.key = key
-        self.N, self.R, self.has_tb, self.lat_rows = N, R, has_tb, lat_rows
+        self.N, self.R, self.has_tb, self.has_occ = N, R, has_tb, has_occ
         self.n = 3 * N
-        k1 = np.arange(N - 1)
-        kN = np.arange(N)
+        k1, kN = np.arange(N - 1), np.arange(N)
 
         def Y(k): return k
         def z(k): return N + k
@@ -83,28 +125,34 @@ class LethargyQP:
 
         zz = np.stack([z(k1), z(k1 + 1)], 1)
         YYzz = np.stack([Y(k1), Y(k1 + 1), z(k1), z(k1 + 1)], 1)
+        k2, k3 = np.arange(N - 2), np.arange(N - 3)
         blocks = [
-            ("Dt", np.stack([t(k1 + 1), t(k1), z(k1), z(k1 + 1)], 1)),  # trapezoid time (§2.2)
-            ("BY", Y(kN)[:, None]),                                  # C1, Y_0, Y_1, Y_end
-            ("Bz", z(kN)[:, None]),                                  # C2, z_0, z_1
-            ("Bt", t(kN if has_tb else kN[:1])[:, None]),            # t_0 = 0 (+ next leader)
-            ("C3a", zz), ("C3b", zz),                                # long. accel (tangent)
-            ("C4a", YYzz), ("C4b", YYzz),                            # heading
-            ("C5a", YYzz), ("C5b", YYzz),                            # lateral speed
+            ("Dt", np.stack([t(k1 + 1), t(k1), z(k1), z(k1 + 1)], 1)),
+            ("BY", Y(kN)[:, None]),
+            ("Bz", z(kN)[:, None]),
+            ("Bt", t(kN if has_tb else kN[:1])[:, None]),
+            ("C3a", zz), ("C3b", zz),
+            ("C4a", YYzz), ("C4b", YYzz),
+            ("C5a", YYzz), ("C5b", YYzz),
+            ("C6a", np.stack([Y(k2), Y(k2 + 1), Y(k2 + 2), z(k2 + 1)], 1)),
+            ("C6b", np.stack([Y(k2), Y(k2 + 1), Y(k2 + 2), z(k2 + 1)], 1)),
+            ("C7a", np.stack([Y(k3), Y(k3 + 1), Y(k3 + 2), Y(k3 + 3), z(k3 + 1), z(k3 + 2)], 1)),
+            ("C7b", np.stack([Y(k3), Y(k3 + 1), Y(k3 + 2), Y(k3 + 3), z(k3 + 1), z(k3 + 2)], 1)),
         ]
-        if lat_rows:                                                 # C6 (optional)
-            k2 = np.arange(N - 2)
-            blocks.append(("C6", np.stack([Y(k2), Y(k2 + 1), Y(k2 + 2)], 1)))
         for r in range(R):
-            blocks.append((f"R{r}", np.stack([Y(kN), t(kN)], 1)))    # C7 ramps
+            blocks.append((f"R{r}", np.stack([Y(kN), t(kN)], 1)))
+        if has_occ:
+            blocks.append(("Occ", z(kN)[None, :]))
         self.rows_of: dict[str, slice] = {}
         self.vals_of: dict[str, slice] = {}
+        self.width: dict[str, int] = {}          # entries per row of each block
         rows, cols = [], []
         r0 = v0 = 0
         for name, c in blocks:
             nr, ne = c.shape
             self.rows_of[name] = slice(r0, r0 + nr)
             self.vals_of[name] = slice(v0, v0 + nr * ne)
+            self.width[name] = ne
             rows.append(np.repeat(np.arange(r0, r0 + nr), ne))
             cols.append(c.ravel())
             r0 += nr
@@ -121,16 +169,18 @@ class LethargyQP:
         self._Pv = np.empty(len(prow))
         self._l = np.empty(self.m)
         self._u = np.empty(self.m)
-        self._PY = None          # constant Y block of P, per (ds, weights)
+        self._PY = None          # Y block of P and what it was built from (grid, weights)
+        self.shift = np.zeros(self.n)   # [Y_end, zbar, tbar] of the last assembled problem
 
     # ------------------------------------------------------------------ numeric assembly
     def assemble(self, d: QPData, zbar: np.ndarray, cfg):
-        """(Px, q, Ax, l, u) for linearisation point zbar (planner.md §2.3-2.5)."""
-        N, ds = self.N, d.ds
+        """(Px, q, Ax, l, u) for the linearisation point zbar (node values)."""
+        N = self.N
         V, l, u = self._V, self._l, self._u
+        h = np.diff(d.s)
+        inv = 1.0 / h
         zm = 0.5 * (zbar[:-1] + zbar[1:])            # interval midpoints of zbar
         one = np.ones(N - 1)
-        inv = 1.0 / ds
 
         def put(name, *cols_vals):
             V[self.vals_of[name]] = np.column_stack(cols_vals).ravel()
@@ -140,35 +190,34 @@ class LethargyQP:
             l[sl] = lo
             u[sl] = hi
 
-        # Dt: t_{k+1} - t_k - ds/2 (z_k + z_{k+1}) = 0
-        put("Dt", one, -one, -0.5 * ds * one, -0.5 * ds * one)
+        put("Dt", one, -one, -0.5 * h, -0.5 * h)
         lu("Dt", 0.0, 0.0)
-        # Rows are scaled to physical units (m/s2, rad, m/s) and then so that OSQP's absolute
-        # tolerance eps_abs equals cfg.row_tol of that unit (unscaled, z^3 ~ 1e-3 would make
-        # eps_abs = 1e-3 a 30 % slack on C3; in m/s2 it would be needlessly tight).
         ea = cfg.osqp_eps_abs
-        k_ax, k_hd, k_vy, k_ay = (ea / tol for tol in cfg.row_tol)
-        sz = 1.0 / d.zref
-        V[self.vals_of["BY"]] = 1.0
+        k_ax, k_hd, k_vy, k_ay, k_jy = (ea / tol for tol in cfg.row_tol)
+        sy = 0.5 / d.Y_end                           # Y in lane widths (Y_end = w/2)
+        sz = 1.0 / zbar                              # z relative to its linearisation point
+        V[self.vals_of["BY"]] = sy
         V[self.vals_of["Bz"]] = sz
         V[self.vals_of["Bt"]] = 1.0
-        # C3 with q_k = (z_{k+1} - z_k)/ds, T = 3 zbar^2 zm - 2 zbar^3 (tangent of z^3):
-        #   -q - ax_max*T <= 0   and   -q - ax_min*T >= 0      (rows divided by zbar_m^3)
-        amax = cfg.ax_max * cfg.accel_tighten
-        amin = cfg.ax_min * cfg.accel_tighten
+        # C3: -q - ax_max T(zm) <= 0 and -q - ax_min T(zm) >= 0, T = 3 zbar^2 zm - 2 zbar^3
+        # (the tangent of z^3 lies below it: an inner approximation of |ax| limits), rows
+        # divided by zbar_m^3 (m/s^2)
+        tight = d.tight or {}
+        ka_ = cfg.accel_tighten * tight.get("ax", 1.0)
+        amax = cfg.ax_max * ka_
+        amin = cfg.ax_min * ka_
         r3 = k_ax / zm ** 3
         c2 = 1.5 * zm ** 2
         put("C3a", (inv - amax * c2) * r3, (-inv - amax * c2) * r3)
         put("C3b", (inv - amin * c2) * r3, (-inv - amin * c2) * r3)
         lu("C3a", -INF, -2.0 * amax * k_ax)
         lu("C3b", -2.0 * amin * k_ax, INF)
-        # C4 |p| <= tan(alpha)(1 + vL zm)  (rows / (1 + vL zbar_m): heading units)
-        # C5 |p| <= vy_max zm               (rows / zbar_m: m/s)
-        ta = np.tan(np.radians(cfg.heading_max_deg))
+        # C4 |p| <= tan(alpha)(1 + vL zm) in heading units; C5 |p| <= vy_max zm in m/s
+        ta = cfg.tan_heading
         r4 = k_hd / (1.0 + d.vL * zm)
-        h = 0.5 * ta * d.vL * r4
-        put("C4a", -inv * r4, inv * r4, -h, -h)
-        put("C4b", -inv * r4, inv * r4, h, h)
+        hh = 0.5 * ta * d.vL * r4
+        put("C4a", -inv * r4, inv * r4, -hh, -hh)
+        put("C4b", -inv * r4, inv * r4, hh, hh)
         lu("C4a", -INF, ta * r4)
         lu("C4b", -ta * r4, INF)
         r5 = k_vy / zm
@@ -177,32 +226,74 @@ class LethargyQP:
         put("C5b", -inv * r5, inv * r5, hv, hv)
         lu("C5a", -INF, 0.0)
         lu("C5b", 0.0, INF)
-        # interval 0 is fixed by the (clipped) measured state: its rows are free
+        # C6 lateral acceleration at the inner nodes, ay = d(p/z)/dt = p'/z^2 + p ax, with
+        # p = dY/ds at the node (the mean of its intervals) and ax = -z'/z^3 frozen at zbar;
+        # |ay| <= ay_max uses the tangent of z^2 at zbar, 2 zbar z - zbar^2 <= z^2, an inner
+        # approximation that loosens as the ego slows down (more lateral motion per metre).
+        # C7 lateral jerk, jy ~ p''/z^3 <= jy_max with the tangent of z^3 (as C3).
+        # Rows divided by zbar^2 (m/s^2) and zbar_m^3 (m/s^3); checked exactly (check.py)
+        A, J = lateral_operators(h)
+        zi = zbar[1:-1]
+        ax_bar = -(zbar[2:] - zbar[:-2]) / (h[:-1] + h[1:]) / zi ** 3
+        pa0, pa1 = -0.5 * ax_bar / h[:-1], 0.5 * ax_bar / h[1:]
+        r6 = k_ay / zi ** 2
+        ay_lim = cfg.ay_max * cfg.lat_tighten * tight.get("ay", 1.0)
+        cY = (A[:, 0] * r6 + pa0 * k_ay, A[:, 1] * r6 - (pa0 + pa1) * k_ay, A[:, 2] * r6 + pa1 * k_ay)
+        cz = 2.0 * ay_lim * zi * r6                  #  ay_row <= ay_lim (2 zbar z - zbar^2)/zbar^2
+        put("C6a", *cY, -cz)
+        put("C6b", *cY, cz)
+        lu("C6a", -INF, -ay_lim * k_ay)
+        lu("C6b", ay_lim * k_ay, INF)
+        zj = 0.5 * (zbar[1:-2] + zbar[2:-1])
+        r7 = k_jy / zj ** 3
+        jy_lim = cfg.jy_max * cfg.lat_tighten * tight.get("jy", 1.0)
+        cJ = tuple(J[:, i] * r7 for i in range(4))
+        cz7 = 1.5 * jy_lim * zj ** 2 * r7            # tangent 3 zbar^2 zm - 2 zbar^3, zm = (z1+z2)/2
+        put("C7a", *cJ, -cz7, -cz7)
+        put("C7b", *cJ, cz7, cz7)
+        lu("C7a", -INF, -2.0 * jy_lim * k_jy)
+        lu("C7b", 2.0 * jy_lim * k_jy, INF)
+        # the first interval is fixed by the (clipped) measured state: its rows are free; the
+        # lateral acceleration at node 1 stays within a jerk step of the measured one, so that
+        # a new plan does not jump in course angle
         for name in ("C3a", "C3b", "C4a", "C4b", "C5a", "C5b"):
             i = self.rows_of[name].start
             l[i], u[i] = -INF, INF
-        if self.lat_rows:   # C6: |p_{k+1} - p_k| <= ds ay_max zbar^2   (rows / (ds zbar^2))
-            r6 = k_ay * inv / (ds * zbar[:-2] ** 2)
-            put("C6", r6, -2 * r6, r6)
-            lu("C6", -cfg.ay_max * k_ay, cfg.ay_max * k_ay)
+            v0 = self.vals_of[name].start          # no coefficients either: a free row still
+            V[v0:v0 + self.width[name]] = 0.0      # counts in OSQP's largest row value
+        step = cfg.jy_max * cfg.lat_tighten * h[0] * zbar[0]
+        a1 = float(np.atleast_1d(ay_lim)[0])
+        lo6, hi6 = max(-a1, d.ay0 - step), min(a1, d.ay0 + step)
+        lo6, hi6 = min(lo6, hi6), max(lo6, hi6)
+        # node 1: the row without the tangent terms is the plain estimate; bound it directly
+        for name in ("C6a", "C6b"):
+            i = self.rows_of[name].start
+            V[self.vals_of[name].start + 3] = 0.0
+            l[i], u[i] = lo6 * k_ay, hi6 * k_ay
         for r in range(self.R):
-            # C7 rows Y_k + c t_k <= d_k, scaled to unit norm: eps_abs then means a distance
-            # to the row's half-space (about sqrt(1 + c^2) x eps_abs in Y), and OSQP needs
-            # 2-3x fewer iterations than with the large t coefficients (bench)
+            # ramps scaled to unit norm: eps_abs is then a distance to the row's half-space
             c = d.ramp_c[r]
             rn = 1.0 / np.sqrt(1.0 + c * c)
             put(f"R{r}", np.full(N, rn), np.full(N, c * rn if c != 0.0 else 1e-12))
             lu(f"R{r}", -INF, d.ramp_d[r] * rn)
+        if self.has_occ:
+            ka, kb, T = d.occ
+            w = np.zeros(N)
+            hk = h[ka:kb]
+            w[ka:kb] += 0.5 * hk
+            w[ka + 1:kb + 1] += 0.5 * hk
+            V[self.vals_of["Occ"]] = w / max(T, 1.0)
+            lu("Occ", -INF, T / max(T, 1.0))
         # boxes, with the fixed initial and terminal samples
         ymin, ymax = d.ymin.copy(), d.ymax.copy()
-        Y1 = d.Y0 + ds * d.p0
+        Y1 = d.Y0 + h[0] * d.p0
         ymin[0] = ymax[0] = d.Y0
         ymin[1] = ymax[1] = Y1
         ymin[-2:] = ymax[-2:] = d.Y_end
-        lu("BY", ymin, ymax)
-        zl = np.full(N, d.z_lo)
+        lu("BY", ymin * sy, ymax * sy)
+        zl = np.array(d.z_lo, float, copy=True)
         zh = np.full(N, d.z_hi)
-        z1 = min(max(d.z0 + ds * d.q0, d.z_lo), d.z_hi)
+        z1 = min(max(d.z0 + h[0] * d.q0, zl[1]), d.z_hi)
         zl[0] = zh[0] = d.z0
         zl[1] = zh[1] = z1
         lu("Bz", zl * sz, zh * sz)
@@ -213,63 +304,80 @@ class LethargyQP:
         else:
             lu("Bt", 0.0, 0.0)
 
-        # cost (planner.md §2.4): factor f = ds/Scost, z weights mapped with vbar = 1/zbar
-        f = ds / d.s_cost
-        wy = np.full(N, cfg.w_y) if d.wy is None else d.wy
-        if (self._PY is None or self._PY[0] != (ds, d.s_cost)
-                or not np.array_equal(self._PY[2], wy)):
-            pY = _banded(wy, np.full(N - 1, cfg.w_dy / ds ** 2),
-                         np.full(N - 2, cfg.w_ddy / ds ** 4))
-            self._PY = ((ds, d.s_cost), 2 * f * pY, wy.copy())
+        # cost: the authors' terms integrated over s (trapezoid node weights), scaled by
+        # 1/Scost; speed terms mapped to z with vbar = 1/zbar (docs/planner.md "Cost")
+        f = 1.0 / d.s_cost
+        wn = np.zeros(N)
+        wn[:-1] += 0.5 * h
+        wn[1:] += 0.5 * h
+        hm = 0.5 * (h[:-1] + h[1:])
+        pY = self._PY
+        if pY is None or not (np.array_equal(pY[0], d.s) and np.array_equal(pY[1], d.wy)
+                              and pY[3] == d.s_cost):
+            vals = 2 * f * _banded_hessian(wn * d.wy, h, cfg.w_dy * h, cfg.w_ddy * hm)
+            self._PY = pY = (d.s.copy(), d.wy.copy(), vals, d.s_cost)
         vb4 = zbar ** -4
-        vbm4 = zm ** -4
         Wz = cfg.w_v * vb4
-        pZ = _banded(Wz, cfg.w_dv * vbm4 / ds ** 2, cfg.w_ddv * vbm4[:-1] / ds ** 4)
+        pZ = _banded_hessian(wn * Wz, h, cfg.w_dv * zm ** -4 * h, cfg.w_ddv * vb4[1:-1] * hm)
         Pv = self._Pv
-        nY = len(self._PY[1])
-        Pv[:nY] = self._PY[1]
+        nY = len(pY[2])
+        Pv[:nY] = pY[2]
         Pv[nY:] = 2 * f * pZ
-        qv = np.concatenate([-2 * f * wy * d.yref, -2 * f * Wz * d.zref, np.zeros(N)])
-        return Pv[self.P_perm], qv, V[self.A_perm], l.copy(), u.copy()
+        qv = np.concatenate([-2 * f * wn * d.wy * d.yref, -2 * f * wn * Wz * d.zref, np.zeros(N)])
+        Px, Ax = Pv[self.P_perm], V[self.A_perm]
+        lo, hi = l.copy(), u.copy()
+        # every inequality row is tightened by the solver's tolerance in its own units, so that
+        # a solution within tolerance honours the constraint itself (docs/planner.md "Solving")
+        eps = solver_slack(cfg)
+        ineq = lo < hi
+        lo = np.where(ineq & np.isfinite(lo), lo + eps, lo)
+        hi = np.where(ineq & np.isfinite(hi), hi - eps, hi)
+        bad = lo > hi                                # a band narrower than 2 eps: its middle
+        if bad.any():
+            mid = 0.5 * (l[bad] + u[bad])
+            lo[bad], hi[bad] = mid, mid
+        # the solver's variables are the deviations x - o from o = [Y_end, zbar, tbar] (the
+        # own-lane centre, the linearisation point and its travel time): an exact change of
+        # variables that keeps the row values A(x - o) of order one, so that OSQP's relative
+        # tolerance (eps_rel times the largest row value) stays within solver_slack
+        tbar = np.concatenate([[0.0], np.cumsum(0.5 * h * (zbar[:-1] + zbar[1:]))])
+        o = np.concatenate([np.full(N, d.Y_end), zbar, tbar])
+        self.shift = o
+        A = sp.csc_matrix((Ax, self.A.indices, self.A.indptr), shape=self.A.shape)
+        Pu = sp.csc_matrix((Px, self.P.indices, self.P.indptr), shape=self.P.shape)
+        Ao = A @ o
+        Po = Pu @ o + Pu.T @ o - Pu.diagonal() * o
+        return Px, qv + Po, Ax, lo - Ao, hi - Ao
 
-    def unpack(self, x: np.ndarray, ds: float):
+    def unpack(self, x: np.ndarray):
+        """(Y, z, t) of a solution of the last assembled problem."""
         N = self.N
-        Y, z, t = x[:N], x[N:2 * N], x[2 * N:]
-        return Y, z, t, np.diff(Y) / ds, np.diff(z) / ds
+        xp = x + self.shift
+        return xp[:N], xp[N:2 * N], xp[2 * N:]
 
-    def shift_duals(self, y: np.ndarray, m: int) -> np.ndarray:
-        """Shift every per-node row block by m nodes (warm start after the ego moved on)."""
-        out = np.zeros_like(y)
-        for sl in self.rows_of.values():
-            n = sl.stop - sl.start
-            if n > 1 and 0 <= m < n:
-                out[sl.start:sl.stop - m] = y[sl.start + m:sl.stop]
+    def internal(self, x0: np.ndarray | None) -> np.ndarray | None:
+        """A start [Y, z, t] in the solver's variables (their deviation from the shift)."""
+        if x0 is None:
+            return None
+        out = np.array(x0, float, copy=True)
+        out -= self.shift
         return out
 
 
-def _banded(w0, w1, w2):
-    """Upper diagonals (0, +1, +2) of the Hessian of
-    sum w0_k x_k^2 + sum w1_k (x_{k+1} - x_k)^2 + sum w2_k (x_{k+2} - 2 x_{k+1} + x_k)^2."""
-    N = len(w0)
-    d0 = w0.astype(float).copy()
-    d0[:-1] += w1
-    d0[1:] += w1
-    d0[:-2] += w2
-    d0[1:-1] += 4 * w2
-    d0[2:] += w2
-    d1 = -w1.astype(float).copy()
-    d1[:-1] -= 2 * w2
-    d1[1:] -= 2 * w2
-    d2 = w2.astype(float).copy()
-    assert len(d1) == N - 1 and len(d2) == N - 2
-    return np.concatenate([d0, d1, d2])
+A_NORM = 4.0   # bound on max |A(x - o)| at a solution (row units); tests/ego/planner checks it
+
+
+def solver_slack(cfg) -> float:
+    """How far (row units) OSQP may leave a row at "solved": eps_abs + eps_rel * |Ax|."""
+    return cfg.osqp_eps_abs + cfg.osqp_eps_rel * A_NORM
 
 
 def _csc_with_perm(rows: np.ndarray, cols: np.ndarray, shape) -> tuple[sp.csc_matrix, np.ndarray]:
     """CSC matrix of the pattern and the permutation from entry order to CSC data order."""
     M = sp.coo_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)), shape=shape).tocsc()
     M.sort_indices()
-    assert M.nnz == len(rows), "duplicate entries in the QP pattern"
+    if M.nnz != len(rows):
+        raise ValueError("duplicate entries in the QP pattern")
     return M, M.data.astype(np.int64) - 1
 
 

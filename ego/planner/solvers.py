@@ -1,6 +1,6 @@
-"""QP back-ends: OSQP directly (cached per problem size, updated in place, warm-started) or
-any qpsolvers back-end (planner.md §3: cap OSQP iterations, anything but "solved" counts as
-infeasible)."""
+"""QP back-ends: OSQP directly (one set-up per solver slot, updated in place, warm-started) or
+any qpsolvers back-end. Anything but "solved" counts as infeasible (docs/planner.md "Solving").
+Every solve is capped by an iteration count, never by wall time, so runs stay reproducible."""
 from __future__ import annotations
 
 import warnings
@@ -8,64 +8,71 @@ import warnings
 import numpy as np
 import scipy.sparse as sp
 
+import osqp
+
 from .qp import LethargyQP, Solution, objective
 
 
 class OsqpBackend:
-    """One osqp.OSQP object per slot (QP key, candidate order), set up once; the numbers
-    are replaced with update() and the matrices only when they changed."""
+    """One osqp.OSQP object per slot (candidate order), set up once; the numbers are
+    replaced with update(), the matrices only when they changed (that refactorises)."""
+
+    name = "osqp"
 
     def __init__(self, cfg) -> None:
         self.cfg = cfg
-        self._cache: dict[tuple, tuple] = {}   # QP key -> (OSQP, Px, Ax) loaded
-        self._polishing: dict[tuple, bool] = {}
+        self._cache: dict = {}     # slot -> (OSQP, key, Px, Ax, max_iter)
 
-    def solve(self, qp: LethargyQP, Px, q, Ax, l, u, x0=None, y0=None, slot=None) -> Solution:
-        import osqp
-
-        key = qp.key if slot is None else slot
-        prob, Px_old, Ax_old = self._cache.get(key, (None, None, None))
-        if prob is None:
+    def solve(self, qp: LethargyQP, Px, q, Ax, l, u, x0=None, slot=None,
+              max_iter: int | None = None, precise: bool = False) -> Solution:
+        """precise: eps_rel = 0 for this solve, so that every row holds to eps_abs in its own
+        units (OSQP's relative tolerance scales with the largest row value: on these QPs the
+        time rows, tens of seconds, would otherwise loosen every row)."""
+        cfg = self.cfg
+        cap = int(max_iter if max_iter is not None else cfg.osqp_max_iter)
+        key = slot if slot is not None else qp.key
+        entry = self._cache.get(key)
+        if entry is None or entry[1] != qp.key:
             prob = osqp.OSQP()
             P = qp.P.copy()
             P.data = Px
             A = qp.A.copy()
             A.data = Ax
-            cap = self.cfg.osqp_max_iter
-            if self.cfg.fallback_solver:
-                cap = min(cap, self.cfg.fallback_after_iter)
             prob.setup(P, q, A, l, u, verbose=False, max_iter=cap,
-                       eps_abs=self.cfg.osqp_eps_abs, eps_rel=self.cfg.osqp_eps_rel,
-                       polishing=True, warm_starting=True,
-                       check_termination=self.cfg.osqp_check_termination,
-                       scaling=self.cfg.osqp_scaling)
-            fresh = True
+                       eps_abs=cfg.osqp_eps_abs, eps_rel=cfg.osqp_eps_rel,
+                       polishing=cfg.osqp_polish, warm_starting=True,
+                       check_termination=cfg.osqp_check_termination,
+                       adaptive_rho_interval=cfg.osqp_adaptive_rho_interval,
+                       scaling=cfg.osqp_scaling)
         else:
-            fresh = False
-            # matrices only when their numbers changed: a matrix update refactorises the KKT
+            prob, _, Px_old, Ax_old, cap_old = entry
             kw = {}
             if not np.array_equal(Px, Px_old):
                 kw["Px"] = Px
             if not np.array_equal(Ax, Ax_old):
                 kw["Ax"] = Ax
             prob.update(q=q, l=l, u=u, **kw)
-        self._cache[key] = (prob, Px.copy(), Ax.copy())
-        if x0 is not None:
-            prob.warm_start(x=x0, y=y0 if y0 is not None else np.zeros(qp.m))
-        # polish the cold first solve of a new size (accurate start of the warm-start chain)
-        polish = fresh or self.cfg.osqp_polish
-        if polish != self._polishing.get(key):
-            prob.update_settings(polishing=polish)
-            self._polishing[key] = polish
+            if cap != cap_old:
+                prob.update_settings(max_iter=cap)
+        self._cache[key] = (prob, qp.key, Px.copy(), Ax.copy(), cap)
+        # no start given: from zero, as a fresh set-up (not from this slot's last iterate)
+        x_start = np.zeros(qp.n) if x0 is None else qp.internal(x0)
+        prob.warm_start(x=x_start, y=np.zeros(qp.m))
+        if precise:
+            prob.update_settings(eps_rel=0.0)
         res = prob.solve(raise_error=False)
-        status = "solved" if res.info.status_val == 1 else str(res.info.status)
+        if precise:
+            prob.update_settings(eps_rel=cfg.osqp_eps_rel)
+        # "solved inaccurate" (status 2: the iteration cap came first) is a candidate too: the
+        # exact check of every constraint (check.py) decides whether it is usable
+        status = "solved" if res.info.status_val in (1, 2) else str(res.info.status)
         x = np.asarray(res.x, float) if res.x is not None else np.full(qp.n, np.nan)
-        y = np.asarray(res.y, float) if res.y is not None else None
-        return _solution(qp, x, y, float(res.info.obj_val), int(res.info.iter), status)
+        if status == "solved" and not np.all(np.isfinite(x)):
+            raise FloatingPointError("non-finite solver output")
+        return _solution(qp, x, float(res.info.obj_val), int(res.info.iter), status)
 
     def forget(self, slot) -> None:
         self._cache.pop(slot, None)
-        self._polishing.pop(slot, None)
 
 
 class QpsolversBackend:
@@ -80,19 +87,18 @@ class QpsolversBackend:
         self.cfg = cfg
         self.name = name
 
-    def solve(self, qp: LethargyQP, Px, q, Ax, l, u, x0=None, y0=None, slot=None) -> Solution:
+    def solve(self, qp: LethargyQP, Px, q, Ax, l, u, x0=None, slot=None,
+              max_iter: int | None = None, precise: bool = False) -> Solution:
         import qpsolvers
 
         prob, Pu = to_qpsolvers_problem(qp, Px, q, Ax, l, u)
         with warnings.catch_warnings():          # infeasible is a normal outcome here
             warnings.simplefilter("ignore")
-            sol = qpsolvers.solve_problem(prob, solver=self.name, initvals=x0)
+            sol = qpsolvers.solve_problem(prob, solver=self.name, initvals=qp.internal(x0))
         ok = bool(sol.found) and sol.x is not None and np.all(np.isfinite(sol.x))
         x = np.asarray(sol.x, float) if sol.x is not None else np.full(qp.n, np.nan)
-        iters = _extra_iters(sol)
         obj = objective(Pu, q, x) if ok else np.nan
-        return _solution(qp, x, None, obj, iters, "solved" if ok else "infeasible")
-
+        return _solution(qp, x, obj, _extra_iters(sol), "solved" if ok else "infeasible")
 
     def forget(self, slot) -> None:      # nothing cached
         pass
@@ -111,18 +117,17 @@ def _extra_iters(sol) -> int:
         v = getattr(info, k, None)
         if v is not None:
             return int(v)
-    return 0
+    return 1
 
 
-def _solution(qp: LethargyQP, x, y, obj, iters, status) -> Solution:
-    Y, z, t, p, q = qp.unpack(x, qp.ds)
-    return Solution(Y, z, t, p, q, x, y, obj, iters, status)
+def _solution(qp: LethargyQP, x, obj, iters, status) -> Solution:
+    Y, z, t = qp.unpack(x)
+    return Solution(Y, z, t, np.concatenate([Y, z, t]), obj, iters, status)
 
 
 def make_backend(cfg, name: str | None = None):
     """"osqp" uses its own API (cached, updated in place); any other name goes through
-    qpsolvers (a native PIQP back-end with update() was tried: slower than qpsolvers, which
-    drops the rows without finite bounds)."""
+    qpsolvers."""
     name = cfg.solver if name is None else name
     return OsqpBackend(cfg) if name == "osqp" else QpsolversBackend(cfg, name)
 

@@ -1,9 +1,18 @@
-"""A-posteriori check of a trajectory (planner.md §2.5 step 6).
+"""A-posteriori check of a trajectory against the predicted traffic (docs/planner.md
+"Verification").
 
-On the trajectory's own fine time grid, with the kinematics the controller will see (finite
-differences of x, y, vx): rectangle clearance >= 0 to every predicted vehicle (constant speed,
-footprints inflated by the margins and enlarged for heading), |vy|, ax, heading within the
-limits +-tol, speed <= v_max, footprint on the road.
+On the trajectory's own time grid (output_dt), with the kinematics the controllers will see
+(finite differences of vx and vy) and the traffic predicted with measured accelerations
+(ego.prediction):
+- input and comfort limits: ax, |vy|, heading, |ay|, speed, within the stated tolerances;
+- the footprint on the road, and at most the remaining allowed time in the left lane;
+- rectangle clearance to every predicted vehicle (footprints inflated by the margins);
+- time to collision >= ttc_min with every vehicle it shares a lane with (lateral extents
+  overlap) and closes on, ahead or behind (the referee's definition);
+- while any part of the ego is in the left lane, >= tau_onc until it would meet each
+  oncoming vehicle ahead (the return margin);
+- in front of a vehicle it overtook, sharing its lane, at least the return gap
+  (corridor.return_gap) at the speeds of the moment.
 """
 from __future__ import annotations
 
@@ -11,90 +20,123 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ego.prediction import Prediction
 from ego.types import Trajectory
 
-
-@dataclass(frozen=True, slots=True)
-class Obstacles:
-    """Predicted vehicles at constant speed: centre x0 + vx*(t - t0), y fixed."""
-
-    t0: float
-    x: np.ndarray
-    y: np.ndarray
-    vx: np.ndarray
-    half_x: np.ndarray    # m, half extents of the footprint (heading included)
-    half_y: np.ndarray
-    ids: tuple
+from .corridor import return_gap
 
 
 @dataclass(frozen=True, slots=True)
 class Verdict:
     ok: bool
     reason: str
+    code: str              # "" | "limits" | "road" | "occupancy" | "clearance" | "ttc" |
+                           # "return_margin" | "cut_in"
     min_clearance: float   # m, min over time and vehicles of the margin-inflated gap
 
 
-def make_obstacles(traffic, idx: np.ndarray) -> Obstacles:
-    idx = np.asarray(idx, dtype=int)
-    psi = np.asarray(traffic.psi, float)[idx]
-    L = np.asarray(traffic.length, float)[idx]
-    W = np.asarray(traffic.width, float)[idx]
-    c, s = np.abs(np.cos(psi)), np.abs(np.sin(psi))
-    return Obstacles(float(traffic.t), np.asarray(traffic.x, float)[idx],
-                     np.asarray(traffic.y, float)[idx], np.asarray(traffic.vx, float)[idx],
-                     0.5 * (L * c + W * s), 0.5 * (L * s + W * c),
-                     tuple(traffic.ids[i] for i in idx))
+def _fail(code: str, reason: str, clearance: float = np.nan) -> Verdict:
+    return Verdict(False, reason, code, clearance)
 
 
-def verify(tr: Trajectory, obs: Obstacles, ego_len: float, ego_wid: float, lane_width: float,
-           v_max: float, cfg, t_from: float | None = None, t_to: float | None = None) -> Verdict:
-    """Check the part of tr in [t_from, t_to] (the lane-keeping tail after the horizon is left
-    to the driver's ACC, like a leader beyond the horizon: report §5.2.1)."""
+def longest_run(mask: np.ndarray, dt: np.ndarray) -> float:
+    """Longest continuous duration (s) of True samples (each sample lasts its dt)."""
+    if not mask.any():
+        return 0.0
+    c = np.concatenate([[0.0], np.cumsum(np.where(mask, dt, 0.0))])
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+    starts, ends = edges[0::2], edges[1::2]
+    return float(np.max(c[ends] - c[starts]))
+
+
+def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lane_width: float,
+           v_max: float, cfg, t_from: float | None = None, t_to: float | None = None,
+           overtaken: tuple = (), left_time_left: float | None = None,
+           ay_max: float | None = None) -> Verdict:
+    """Check the part of tr in [t_from, t_to]. `overtaken`: ids of the vehicles the plan
+    passes (cut-in check); `left_time_left`: seconds the ego may still spend in the left lane
+    (None: cfg.max_time_in_left); `ay_max`: lateral acceleration limit (abort manoeuvres
+    have their own)."""
     t = tr.t
     sel = np.ones(len(t), bool)
     if t_from is not None:
         sel &= t >= t_from - 1e-9
     if t_to is not None:
         sel &= t <= t_to + 1e-9
-    t, x, y, vx = t[sel], tr.x[sel], tr.y[sel], tr.vx[sel]
-    if len(t) < 2:
-        return Verdict(False, "trajectory too short", -np.inf)
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y)) and np.all(np.isfinite(vx))):
-        return Verdict(False, "non-finite trajectory", -np.inf)
+    t, x, y, vx, vy = t[sel], tr.x[sel], tr.y[sel], tr.vx[sel], tr.vy[sel]
+    if len(t) < 3:
+        return _fail("limits", "trajectory too short", -np.inf)
+    if not all(np.all(np.isfinite(a)) for a in (x, y, vx, vy)):
+        return _fail("limits", "non-finite trajectory", -np.inf)
     dt = np.diff(t)
     if np.any(dt <= 0):
-        return Verdict(False, "time not strictly increasing", -np.inf)
-    tol = 1.0 + cfg.verify_tol
+        return _fail("limits", "time not strictly increasing", -np.inf)
+    ta, tr_ = cfg.tol_accel, cfg.tol_rel
     ax = np.diff(vx) / dt
-    vy = np.diff(y) / dt
-    vxm = 0.5 * (vx[1:] + vx[:-1])
-    gam = np.arctan2(vy, np.maximum(vxm, 1e-3))
-    if ax.max(initial=0) > cfg.ax_max * tol or ax.min(initial=0) < cfg.ax_min * tol:
-        return Verdict(False, f"ax out of limits ({ax.min():.2f}..{ax.max():.2f} m/s2)", np.nan)
-    if np.abs(vy).max(initial=0) > cfg.vy_max * tol:
-        return Verdict(False, f"|vy| {np.abs(vy).max():.2f} m/s over limit", np.nan)
-    amax = np.radians(cfg.heading_max_deg) * tol
-    if np.abs(gam).max(initial=0) > amax:
-        return Verdict(False, f"heading {np.degrees(np.abs(gam).max()):.1f} deg over limit", np.nan)
-    if vx.max() > v_max * tol or vx.min() < 0:
-        return Verdict(False, f"speed {vx.min():.2f}..{vx.max():.2f} m/s out of range", np.nan)
+    if ax.max() > cfg.ax_max + ta or ax.min() < cfg.ax_min - ta:
+        return _fail("limits", f"ax out of limits ({ax.min():.2f}..{ax.max():.2f} m/s2)")
+    ay = np.diff(vy) / dt
+    ay_lim = cfg.ay_max if ay_max is None else ay_max
+    if np.abs(ay).max() > ay_lim + ta:
+        return _fail("limits", f"|ay| {np.abs(ay).max():.2f} m/s2 over {ay_lim:.2f}")
+    if np.abs(vy).max() > cfg.vy_max * (1 + tr_):
+        return _fail("limits", f"|vy| {np.abs(vy).max():.2f} m/s over limit")
+    gam = np.arctan2(vy, np.maximum(vx, 1e-3))
+    amax = np.radians(cfg.heading_max_deg) * (1 + tr_)
+    if np.abs(gam).max() > amax:
+        return _fail("limits", f"heading {np.degrees(np.abs(gam).max()):.1f} deg over limit")
+    if vx.max() > v_max * (1 + tr_) or vx.min() < -1e-6:
+        return _fail("limits", f"speed {vx.min():.2f}..{vx.max():.2f} m/s out of range")
     # ego footprint, enlarged for the course angle (small, straight road)
-    g = np.concatenate([gam[:1], np.maximum(np.abs(gam[:-1]), np.abs(gam[1:])), gam[-1:]])
-    g = np.abs(g)
+    g = np.abs(gam)
     hx = 0.5 * (ego_len * np.cos(g) + ego_wid * np.sin(g))
     hy = 0.5 * (ego_len * np.sin(g) + ego_wid * np.cos(g))
     w = lane_width
     edge = np.minimum(w - (y + hy), (y - hy) + w)
-    if edge.min() < -1e-3:
-        return Verdict(False, f"off road by {-edge.min():.2f} m", np.nan)
-    if len(obs.x) == 0:
-        return Verdict(True, "", np.inf)
-    ox = obs.x[None, :] + obs.vx[None, :] * (t[:, None] - obs.t0)
-    gx = np.abs(x[:, None] - ox) - (hx[:, None] + obs.half_x[None, :] + cfg.verify_lon_margin)
-    gy = np.abs(y[:, None] - obs.y[None, :]) - (hy[:, None] + obs.half_y[None, :] + cfg.verify_lat_margin)
-    clear = np.maximum(gx, gy)          # > 0: separated along x or along y
+    if edge.min() < -cfg.tol_pos:
+        return _fail("road", f"off road by {-edge.min():.2f} m")
+    in_left = y + hy > 0.0
+    allowed = cfg.max_time_in_left if left_time_left is None else left_time_left
+    occ = longest_run(in_left[1:], dt)
+    if occ > allowed + 0.05:
+        return _fail("occupancy", f"{occ:.1f} s in the left lane (at most {allowed:.1f} s)")
+    if len(pred) == 0:
+        return Verdict(True, "", "", np.inf)
+    ox, ovx = pred.state_at(t)                       # (T, n)
+    dxc = ox - x[:, None]                            # > 0: vehicle ahead of the ego
+    gap_x = np.abs(dxc) - (hx[:, None] + pred.half_x[None, :])
+    gap_y = np.abs(y[:, None] - pred.y[None, :]) - (hy[:, None] + pred.half_y[None, :])
+    clear = np.maximum(gap_x - cfg.verify_lon_margin, gap_y - cfg.verify_lat_margin)
     i, j = np.unravel_index(np.argmin(clear), clear.shape)
     cmin = float(clear[i, j])
     if cmin < 0:
-        return Verdict(False, f"clearance to {obs.ids[j]} {cmin:.2f} m at t={t[i]:.2f} s", cmin)
-    return Verdict(True, "", cmin)
+        return _fail("clearance", f"clearance to {pred.ids[j]} {cmin:.2f} m at t={t[i]:.2f} s", cmin)
+    shared = gap_y < 0.0
+    closing = np.where(dxc > 0, vx[:, None] - ovx, ovx - vx[:, None])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ttc = np.where(shared & (closing > 0) & (gap_x > 0), gap_x / closing, np.inf)
+    i, j = np.unravel_index(np.argmin(ttc), ttc.shape)
+    if ttc[i, j] < cfg.ttc_min - 1e-6:
+        return _fail("ttc", f"time to collision {ttc[i, j]:.2f} s with {pred.ids[j]} at "
+                     f"t={t[i]:.2f} s", cmin)
+    onc = (ovx < 0.0) & (dxc > 0.0) & in_left[:, None]
+    if onc.any():
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ttm = np.where(onc, gap_x / (vx[:, None] - ovx), np.inf)
+        i, j = np.unravel_index(np.argmin(ttm), ttm.shape)
+        if ttm[i, j] < cfg.tau_onc - 0.05:
+            return _fail("return_margin", f"{ttm[i, j]:.2f} s from meeting {pred.ids[j]} in "
+                         f"the left lane at t={t[i]:.2f} s", cmin)
+    if overtaken:
+        cols = [k for k, vid in enumerate(pred.ids) if vid in set(overtaken)]
+        for k in cols:
+            behind = shared[:, k] & (dxc[:, k] < 0) & (ovx[:, k] > 0)
+            if not behind.any():
+                continue
+            idx = np.flatnonzero(behind)
+            need = np.array([return_gap(float(ovx[m, k]), float(vx[m]), cfg) for m in idx[:1]])
+            have = gap_x[idx[0], k]
+            if have < need[0] * 0.98 - cfg.tol_pos:
+                return _fail("cut_in", f"returns {have:.1f} m in front of {pred.ids[k]} "
+                             f"(needs {need[0]:.1f} m) at t={t[idx[0]]:.2f} s", cmin)
+    return Verdict(True, "", "", cmin)

@@ -1,0 +1,105 @@
+"""Exact check of a QP solution against every constraint of its problem (docs/planner.md
+"Solving": accepted plans honour every limit, whatever the solver's tolerance semantics).
+
+The QP is solved to a tolerance and linearised (C3, C6, C7 at zbar); this check evaluates the
+true quantities on the node values the trajectory is made of (extract.nodes) and on the exact
+travel time, against the untightened limits plus the stated physical tolerances
+(tol_accel m/s^2, tol_pos m, tol_rel on speeds and heading). The first interval is the measured
+state's own continuation (its rows are free in the QP) and is not checked for input limits.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .extract import Nodes
+from .qp import QPData
+
+
+@dataclass(frozen=True, slots=True)
+class CheckResult:
+    ok: bool
+    worst: str = ""        # the worst violation, e.g. "ay 2.31 m/s2 > 2.00"
+    kind: str = ""         # "accel" | "lateral" | "speed" | "corridor" | "ramp" | "time"
+    ratios: dict | None = None   # value / limit of ax (per interval), ay (per interval of the
+                                 # node speeds) and jy (per inner node), for the repair passes
+
+
+def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max: float) -> CheckResult:
+    h = np.diff(d.s)
+    dt = np.diff(n.t)
+    if not (np.all(np.isfinite(Y)) and np.all(np.isfinite(z)) and np.all(z > 0) and np.all(dt > 0)):
+        return CheckResult(False, "non-finite or non-positive lethargy", "speed")
+    ta, tr = cfg.tol_accel, cfg.tol_rel
+    bad: list[tuple[float, str, str]] = []        # (relative excess, description, kind)
+
+    def over(values: np.ndarray, limit: float, tol: float, what: str, unit: str, kind: str):
+        if len(values) == 0:
+            return
+        i = int(np.argmax(values))
+        if values[i] > limit + tol:
+            bad.append(((values[i] - limit) / max(abs(limit), 1e-9),
+                        f"{what} {values[i]:.3f} {unit} > {limit:.3f}", kind))
+
+    ax = np.diff(n.vx) / dt                       # exact mean acceleration of each interval
+    over(ax[1:], cfg.ax_max, ta, "ax", "m/s2", "accel")
+    over(-ax[1:], -cfg.ax_min, ta, "-ax", "m/s2", "accel")
+    over(n.vx, v_max, tr * v_max, "vx", "m/s", "speed")
+    p = np.abs(np.diff(Y) / h)
+    zmin = np.minimum(z[:-1], z[1:])
+    over((p / zmin)[1:], cfg.vy_max, tr * cfg.vy_max, "|vy|", "m/s", "lateral")
+    over((p / (1.0 + d.vL * zmin))[1:], cfg.tan_heading, tr * cfg.tan_heading, "|dY/dX|", "", "lateral")
+    ay = np.diff(n.vy) / dt
+    over(np.abs(ay[1:]), cfg.ay_max, ta, "|ay|", "m/s2", "lateral")
+    jy = np.diff(ay) / (0.5 * (dt[:-1] + dt[1:]))
+    over(np.abs(jy[1:]), cfg.jy_max, cfg.row_tol[4], "|jy|", "m/s3", "lateral")
+    # corridor and ramps with the exact travel time (fixed nodes as the QP fixes them)
+    ymin, ymax = d.ymin.copy(), d.ymax.copy()
+    ymin[:2] = ymax[:2] = Y[:2]
+    ymin[-2:] = np.minimum(ymin[-2:], d.Y_end)
+    ymax[-2:] = np.maximum(ymax[-2:], d.Y_end)
+    tp = cfg.tol_pos
+    over(ymin - Y, 0.0, tp, "below ymin by", "m", "corridor")
+    over(Y - ymax, 0.0, tp, "above ymax by", "m", "corridor")
+    for c, dr in zip(d.ramp_c, d.ramp_d):
+        fin = np.isfinite(dr)
+        if fin.any():
+            over((Y + c * n.t - dr)[fin] / np.sqrt(1.0 + c * c), 0.0, tp, "ramp violated by", "m", "ramp")
+    over((d.t_lo - n.t)[np.isfinite(d.t_lo)], 0.0, 0.01, "early by", "s", "time")
+    over((n.t - d.t_hi)[np.isfinite(d.t_hi)], 0.0, 0.01, "late by", "s", "time")
+    if d.occ is not None:
+        ka, kb, T = d.occ
+        over(np.array([n.t[kb] - n.t[ka]]), T, 0.01, "time in the left lane", "s", "time")
+    if not bad:
+        return CheckResult(True)
+    _, what, kind = max(bad)
+    ax_r = np.maximum(ax / cfg.ax_max, ax / cfg.ax_min)
+    ax_r[0] = 0.0
+    ay_r = np.abs(ay) / cfg.ay_max
+    ay_r[0] = 0.0
+    jy_r = np.abs(jy) / cfg.jy_max
+    jy_r[:1] = 0.0
+    return CheckResult(False, what, kind, {"ax": ax_r, "ay": ay_r, "jy": jy_r})
+
+
+def tightened(tight: dict | None, ratios: dict, n_nodes: int) -> dict:
+    """Row scales for a repair pass: where a limit was exceeded by the ratio r, that row's
+    band (and its neighbours', for the lateral rows) shrinks by 0.97 / r."""
+    out = {k: np.array(v, float) for k, v in (tight or {}).items()}
+    sizes = {"ax": n_nodes - 1, "ay": n_nodes - 2, "jy": n_nodes - 3}
+    for k, n in sizes.items():
+        cur = out.get(k, np.ones(n))
+        if np.ndim(cur) == 0:
+            cur = np.full(n, float(cur))
+        r = ratios[k]
+        f = np.minimum(1.0, 0.97 / np.maximum(r, 1e-9))
+        if k == "ax":
+            scale = f
+        else:        # interval/node i of the check touches rows i - 1 and i of the QP
+            scale = np.ones(n)
+            scale[:len(f) - 1] = np.minimum(scale[:len(f) - 1], f[1:])
+            m = min(n, len(f))
+            scale[:m] = np.minimum(scale[:m], f[:m])
+        out[k] = cur * scale[:n]
+    return out

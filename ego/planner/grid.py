@@ -1,0 +1,72 @@
+"""The s-grid of the QP (docs/planner.md "Grid").
+
+In the s-domain the time step of an interval is h_k z_k = h_k / (vx - vL): a grid uniform in s
+is fine where the ego is fast relative to the leader and coarse in time where it is slow. The
+nodes are therefore placed at equal steps of the *nominal* travel time: the ego's relative
+speed going from its present value towards vref - vL at half the acceleration limit. The first
+`fine_intervals` intervals cover `fine_time` seconds (the part the ego drives before the next
+replan, where the reference must be smooth), the others the rest of the horizon up to S. The
+number of nodes is the same for every plan (one QP size, one solver set-up).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+MIN_STEP = 0.05          # m, smallest interval
+
+
+def _nominal_s(tau: np.ndarray, dv0: float, dv1: float, a: float) -> np.ndarray:
+    """Distance covered after time tau at a relative speed going from dv0 to dv1 at |a|."""
+    if abs(dv1 - dv0) < 1e-9 or a <= 0:
+        return dv0 * tau
+    sgn = 1.0 if dv1 > dv0 else -1.0
+    ta = abs(dv1 - dv0) / a
+    ramp = dv0 * np.minimum(tau, ta) + 0.5 * sgn * a * np.minimum(tau, ta) ** 2
+    return ramp + dv1 * np.maximum(tau - ta, 0.0)
+
+
+def _nominal_time(S: float, dv0: float, dv1: float, a: float) -> float:
+    """Inverse of _nominal_s: the time at which the distance S is reached."""
+    if abs(dv1 - dv0) < 1e-9 or a <= 0:
+        return S / dv0
+    sgn = 1.0 if dv1 > dv0 else -1.0
+    ta = abs(dv1 - dv0) / a
+    sa = dv0 * ta + 0.5 * sgn * a * ta * ta
+    if S >= sa:
+        return ta + (S - sa) / dv1
+    disc = dv0 * dv0 + 2.0 * sgn * a * S
+    return (-dv0 + math.sqrt(max(disc, 0.0))) / (sgn * a)
+
+
+def nominal_speed(s: float | np.ndarray, dv0: float, dv_ref: float, cfg):
+    """The nominal relative speed (m/s) at s (m): from dv0 towards dv_ref at half the
+    acceleration (or braking) limit."""
+    dv0 = max(dv0, cfg.eps_speed)
+    dv1 = max(dv_ref, cfg.eps_speed)
+    if dv1 >= dv0:
+        return np.minimum(np.sqrt(dv0 ** 2 + cfg.ax_max * np.asarray(s, float)), dv1)
+    return np.maximum(np.sqrt(np.maximum(dv0 ** 2 + cfg.ax_min * np.asarray(s, float), 0.0)), dv1)
+
+
+def s_grid(S: float, dv0: float, dv_ref: float, cfg) -> np.ndarray:
+    """Nodes 0 = s_0 < ... < s_{N-1} = S (m), N = cfg.intervals + 1. dv0: the ego's present
+    relative speed (m/s), dv_ref = vref - vL."""
+    dv0 = max(dv0, cfg.eps_speed)
+    dv1 = max(dv_ref, cfg.eps_speed)
+    a = 0.5 * (cfg.ax_max if dv1 > dv0 else -cfg.ax_min)
+    n_f, n = cfg.fine_intervals, cfg.intervals
+    T = max(_nominal_time(S, dv0, dv1, a), cfg.fine_time * (n + 1) / n_f)
+    tau = np.concatenate([np.linspace(0.0, cfg.fine_time, n_f + 1),
+                          np.linspace(cfg.fine_time, T, n - n_f + 1)[1:]])
+    s = _nominal_s(tau, dv0, dv1, a)
+    s = np.maximum.accumulate(np.maximum(s, MIN_STEP * np.arange(n + 1)))
+    h = np.maximum(np.diff(s), MIN_STEP)
+    s = np.concatenate([[0.0], np.cumsum(h)])
+    return s * (S / s[-1]) if s[-1] > S else np.concatenate([s[:-1], [max(S, s[-2] + MIN_STEP)]])
+
+
+def node_index(s: np.ndarray, x: float) -> int:
+    """Index of the first node at or after x (clipped to the grid)."""
+    return int(min(max(np.searchsorted(s, x - 1e-9), 0), len(s) - 1))

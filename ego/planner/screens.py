@@ -1,0 +1,144 @@
+"""Necessary conditions on a candidate order, checked before any QP solve (docs/planner.md
+"Screens"): each rejects only orders whose QP is infeasible, so they save solver time without
+losing plans.
+
+- time windows: every bound on the arrival time t_k at s_k that the constraints imply with
+  Y_k >= ymin_k (the ramps, the next leader) and the kinematics (full acceleration, full braking);
+- screen_times: arrival times can only grow as fast as the full-acceleration profile allows.
+(A speed-and-time reachability through the same windows was tried: it rejected almost nothing
+more at 3 ms a candidate. The candidates that pass and are infeasible fail on the coupling of
+the lateral motion with the ramps; the solver's iteration cap bounds their cost.)
+Also here: pruning ramp rows that cannot bind, and the first node of the left-lane window.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .corridor import Corridor, Ramp
+
+def kinematic_bounds(s: np.ndarray, z0: float, vL: float, v_max: float, cfg):
+    """Bounds on the arrival time t_k at s_k from the kinematics alone: no earlier than at full
+    acceleration to v_max, no later than at full braking to vL + eps (loosened by screen_slack,
+    so that the QP's discretisation never makes them too strict). Returns (lo, hi, z_lo)."""
+    sl = 1.0 + cfg.screen_slack
+    dv0 = 1.0 / z0
+    dv_top = max(v_max - vL, dv0)
+    dvf = np.minimum(np.sqrt(dv0 ** 2 + 2.0 * cfg.ax_max * sl * s), dv_top)
+    dvs = np.maximum(np.sqrt(np.maximum(dv0 ** 2 + 2.0 * cfg.ax_min * sl * s, 0.0)), cfg.eps_speed)
+    h = np.diff(s)
+
+    def cum(iz):
+        return np.concatenate([[0.0], np.cumsum(0.5 * h * (iz[:-1] + iz[1:]))])
+
+    lo = cum(1.0 / dvf) / sl - cfg.screen_slack_t
+    hi = cum(1.0 / dvs) * sl + cfg.screen_slack_t
+    return lo, hi, 1.0 / dv_top / sl
+
+
+def time_windows(cor: Corridor, z0: float, vL: float, v_max: float, cfg):
+    """(lo, hi, src_lo, src_hi, K, code): bounds on t_k, what set each (a reason code), the
+    full-acceleration arrival times K, and a code if a ramp already forbids a node outright."""
+    s = cor.s
+    sl = 1.0 + cfg.screen_slack
+    st = cfg.screen_slack_t
+    lo, hi, _ = kinematic_bounds(s, z0, vL, v_max, cfg)
+    K = lo.copy()
+    src_lo = np.full(len(s), "", dtype=object)
+    src_hi = np.full(len(s), "", dtype=object)
+    tl, th = cor.t_lo - st, cor.t_hi + st
+    m = tl > lo
+    lo, src_lo = np.where(m, tl, lo), np.where(m, "next_leader", src_lo)
+    m = th < hi
+    hi, src_hi = np.where(m, th, hi), np.where(m, "next_leader", src_hi)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for r in cor.ramps:
+            room = r.d - cor.ymin                    # c t_k <= room
+            fin = np.isfinite(room)
+            code = _ramp_code(r)
+            if r.c > 1e-12:
+                b = np.where(fin, room / r.c * sl + st, np.inf)
+                m = b < hi
+                hi, src_hi = np.where(m, b, hi), np.where(m, code, src_hi)
+            elif r.c < -1e-12:
+                b = np.where(fin, room / r.c / sl - st, -np.inf)
+                m = b > lo
+                lo, src_lo = np.where(m, b, lo), np.where(m, code, src_lo)
+            elif np.any(fin & (room < -1e-6)):
+                return lo, hi, src_lo, src_hi, K, code
+    return lo, hi, src_lo, src_hi, K, ""
+
+
+def screen_times(cor: Corridor, z0: float, vL: float, v_max: float, cfg):
+    """Necessary condition for a candidate (its QP is infeasible if this fails): with Y_k >=
+    ymin_k each ramp row Y_k + c t_k <= d_k bounds t_k from one side (c > 0 an upper bound,
+    c < 0 a lower one), the next-leader rows bound t_k, and so do the kinematics. From s_j on,
+    the ego needs at least the time the full-acceleration profile needs (it cannot be faster at
+    s_j than that profile), so the earliest feasible arrival is L_k = max_j<=k (lo_j + K_k - K_j)
+    with K the full-acceleration arrival times; the order is impossible if L_k > hi_k somewhere.
+    Returns (code, (lo, hi)): code "" if it passes, else the reason code of the bound that
+    closed the window."""
+    lo, hi, src_lo, src_hi, K, code = time_windows(cor, z0, vL, v_max, cfg)
+    if code:
+        return code, (lo, hi)
+    base = lo - K
+    L = K + np.maximum.accumulate(base)
+    bad = np.flatnonzero(L > hi)
+    if len(bad) == 0:
+        return "", (lo, hi)
+    k = bad[0]
+    return src_hi[k] or src_lo[int(np.argmax(base[:k + 1]))] or "qp_infeasible", (lo, hi)
+
+
+def _ramp_code(r: Ramp) -> str:
+    if r.source == "adjacent":
+        return "adjacent_blocked"
+    return "oncoming_ahead" if r.kind == "ahead" else "oncoming_passing"
+
+
+def prune_ramps(cor: Corridor, z0: float, vL: float, v_max: float, cfg) -> None:
+    """Drop ramp rows that cannot bind: a ramp never below ymax over the kinematically possible
+    arrival times [lo_k, hi_k], or everywhere at least as loose as another ramp kept (both
+    affine in t_k: compared at lo_k and hi_k). Exact: the feasible set is unchanged, the QP
+    smaller."""
+    if not cor.ramps:
+        return
+    lo, hi, _ = kinematic_bounds(cor.s, z0, vL, v_max, cfg)
+    act = np.isfinite(cor.ramps[0].d)
+    if not act.any():
+        cor.ramps = []
+        return
+    lo_w, hi_w = lo[act], hi[act]
+    b_lo = np.array([r.d[act] - r.c * lo_w for r in cor.ramps])
+    b_hi = np.array([r.d[act] - r.c * hi_w for r in cor.ramps])
+    ymax = cor.ymax[act]
+    R = len(cor.ramps)
+    drop = np.all(np.minimum(b_lo, b_hi) >= ymax[None, :] + 1e-6, axis=1)
+    for r in range(R):
+        if drop[r]:
+            continue
+        for i in range(R):
+            if i == r or drop[i]:
+                continue
+            tight = np.all(b_lo[i] <= b_lo[r] + 1e-9) and np.all(b_hi[i] <= b_hi[r] + 1e-9)
+            if tight and (i < r or not (np.all(b_lo[r] <= b_lo[i] + 1e-9)
+                                        and np.all(b_hi[r] <= b_hi[i] + 1e-9))):
+                drop[r] = True
+                break
+    cor.ramps = [cor.ramps[i] for i in np.flatnonzero(~drop)]
+
+
+def choose_k_go(cor: Corridor, ramps: list[Ramp], t_nom: np.ndarray, k_max: int) -> int:
+    """First window node from which the ego may use the left lane: the first where no ramp,
+    evaluated at the nominal arrival time t_nom, caps Y below the own lane (an oncoming car
+    still to pass, an adjacent car not yet ahead), at most k_max."""
+    k_lo, k_hi = cor.k_lo, cor.k_hi
+    if not ramps or k_hi < k_lo:
+        return k_lo
+    ok = np.ones(k_hi - k_lo + 1, bool)
+    for r in ramps:
+        rhs = r.d[k_lo:k_hi + 1] - r.c * t_nom[k_lo:k_hi + 1]
+        ok &= rhs >= r.ya - 1e-3
+    first = np.flatnonzero(ok)
+    k = k_lo + int(first[0]) if len(first) else k_max
+    return int(min(max(k, k_lo), max(k_max, k_lo)))
+

@@ -1,0 +1,96 @@
+"""Stage 1 of a planner call: the situation (docs/planner.md "Stages").
+
+The snapshot is split into leader candidates (own lane, ahead or being overtaken), oncoming and
+adjacent vehicles (ego.lanes), each converted to the planner frame at the plan time, and the
+prediction the plans are verified against is made (ego.prediction).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ego.lanes import half_extents
+from ego.prediction import Prediction, predict
+from ego.types import EgoState, RoadGeometry, TrafficSnapshot, Trajectory
+
+from .corridor import Vehicle
+
+
+@dataclass(frozen=True, slots=True)
+class Situation:
+    t: float
+    ego: EgoState
+    vx: float                 # m/s, inertial dX/dt of the ego
+    vy: float                 # m/s, inertial dY/dt
+    ax: float                 # m/s^2, the acceleration the ego is following (previous plan)
+    ay: float                 # m/s^2, lateral acceleration now (vx * yaw rate)
+    in_left: bool             # some part of the ego in the left lane
+    Y0: float                 # m, planner-frame lateral position
+    leaders: tuple            # Vehicles in the own lane ahead (or being overtaken), nearest first
+    oncoming: tuple           # Vehicles driving against the ego, not yet passed, nearest first
+    adjacent: tuple           # same-direction Vehicles in the left lane, rearmost first
+    prediction: Prediction    # of all of them (verification)
+    previous: Trajectory | None
+
+
+def read_situation(t: float, ego: EgoState, traffic: TrafficSnapshot, previous: Trajectory | None,
+                   road: RoadGeometry, ego_len: float, ego_wid: float, vref: float,
+                   overtaking: tuple, cfg) -> Situation:
+    """`overtaking`: ids of the leaders of the plan being tracked; they stay leader
+    candidates until their window is cleared, also once the ego is back in its own lane."""
+    w = road.lane_width
+    c, s_ = math.cos(ego.psi), math.sin(ego.psi)
+    vx = ego.vx * c - ego.vy * s_
+    vy = ego.vx * s_ + ego.vy * c
+    _, ego_hy = half_extents(ego.psi, ego_len, ego_wid)
+    in_left = ego.y + ego_hy > 0.0
+    ax0 = 0.0
+    if previous is not None and len(previous.t) and previous.t[0] <= t <= previous.t[-1]:
+        ax0 = float(np.interp(t, previous.t, previous.ax))
+
+    n = len(traffic)
+    x = np.asarray(traffic.x, float) + np.asarray(traffic.vx, float) * (t - traffic.t)
+    y = np.asarray(traffic.y, float)
+    vxs = np.asarray(traffic.vx, float)
+    psi = np.asarray(traffic.psi, float)
+    L = np.asarray(traffic.length, float)
+    W = np.asarray(traffic.width, float)
+    dx = x - ego.x
+    fwd = np.cos(psi) > 0.0
+    seen = np.abs(dx) <= cfg.detection_range
+    own = (y < 0.0) & (y > -w)                     # ego.lanes.in_ego_lane, vectorised
+    left = (y >= 0.0) & (y <= w)
+    half = 0.5 * (L + ego_len)
+
+    # leader candidates: ahead in the own lane, or (ego in the left lane, or a platoon being
+    # overtaken) not yet cleared by the overtaking window
+    behind_ok = cfg.detection_range if in_left else 0.0
+    cand = seen & fwd & own & (dx > -behind_ok)
+    if overtaking and not in_left:
+        ids = {str(v): i for i, v in enumerate(traffic.ids)}
+        for vid in overtaking:
+            i = ids.get(vid)
+            if i is not None and own[i] and fwd[i]:
+                cand[i] = True
+    s_lc = cfg.lane_change_time * np.maximum(vref - vxs, 0.0)
+    cleared = dx + half + cfg.m_lon + cfg.return_time_gap * np.maximum(vxs, 0.0) + s_lc <= 0
+    lead_idx = _sorted(cand & ~((dx <= 0) & cleared), dx)
+    onc_idx = _sorted(seen & ~fwd & (dx > -half), dx)
+    adj_idx = _sorted(seen & fwd & left, dx)
+
+    def veh(i: int) -> Vehicle:
+        return Vehicle(str(traffic.ids[i]), float(dx[i]), float(vxs[i]), float(y[i] + w),
+                       float(L[i]), float(W[i]))
+
+    idx = np.concatenate([lead_idx, onc_idx, adj_idx]).astype(int)
+    pred = predict(traffic, idx, cfg.accel_prediction_time, t0=t)
+    return Situation(t, ego, vx, vy, ax0, ego.vx * ego.yaw_rate, bool(in_left), ego.y + w,
+                     tuple(veh(i) for i in lead_idx), tuple(veh(i) for i in onc_idx),
+                     tuple(veh(i) for i in adj_idx), pred, previous)
+
+
+def _sorted(mask: np.ndarray, key: np.ndarray) -> np.ndarray:
+    idx = np.flatnonzero(mask)
+    return idx[np.argsort(key[idx], kind="stable")]

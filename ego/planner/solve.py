@@ -1,0 +1,200 @@
+"""Stage 3 of a planner call: the solve strategy (docs/planner.md "Solving").
+
+For one candidate order:
+1. linearisation point zbar and warm start: the candidate's own last solution (or the last
+   accepted plan) shifted to the ego's new position and the new leader speed, else a
+   constant-acceleration profile towards the set speed;
+2. solve; check the solution exactly (check.py); if it deviates from zbar by more than
+   relin_tol or the check fails, solve again linearised at the solution (one SQP step);
+3. if the QP is infeasible and the order needs speed (the ego must pass someone first), retry
+   linearised on a full-acceleration profile: the tangent band of C3 is empty far above zbar;
+4. optionally hand an unsolved candidate to a second solver.
+Every solve spends iterations from the call's budget; a spent budget rejects the candidate
+("budget"), so the cost of a call is bounded and runs stay reproducible (no wall-time caps).
+"""
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from .check import check_solution, tightened
+from .extract import Nodes, nodes, travel_time
+from .orders import Candidate
+from .qp import LethargyQP, QPData, Solution
+from .solvers import make_backend
+
+MIN_ITERATIONS = 25      # a solve with fewer iterations left in the budget is not started
+SOLVE_CHARGE = 40        # iterations a solve costs on top of its own: the KKT factorisation
+                         # of new matrix values and the polish (measured: bench/bench_planner.py)
+MEMORY_TIME = 10.0       # s, a remembered solution warm-starts replans this long
+MEMORY_DV = 1.0          # m/s, ... while the leader's speed has changed by less than this
+
+
+@dataclass(slots=True)
+class Budget:
+    remaining: int
+    calls: int = 0
+    used: int = 0
+
+    def spend(self, iters: int) -> None:
+        self.remaining -= iters
+        self.used += iters
+        self.calls += 1
+
+
+@dataclass(slots=True)
+class _Memory:
+    """A solved candidate: the linearisation point and warm start of the next replan."""
+
+    t: float
+    x0: float
+    vL: float
+    leader: str
+    s: np.ndarray
+    Y: np.ndarray
+    z: np.ndarray
+
+
+@dataclass(slots=True)
+class Outcome:
+    sol: Solution | None
+    nodes: Nodes | None
+    code: str              # "" if solved and every constraint checked
+    detail: str
+
+
+class SolveStrategy:
+    def __init__(self, cfg, v_max: float, lane_width: float) -> None:
+        self.cfg = cfg
+        self.v_max = v_max
+        self.w = lane_width
+        self.backend = make_backend(cfg)
+        fb = cfg.fallback_solver
+        self.fallback = make_backend(cfg, fb) if fb and fb != cfg.solver else None
+        self._qps: OrderedDict[tuple, LethargyQP] = OrderedDict()
+        self._memory: OrderedDict[str, _Memory] = OrderedDict()
+        self._accepted: str | None = None
+
+    # ------------------------------------------------------------------ public
+    def solve(self, cand: Candidate, t: float, ego_x: float, leader: str, budget: Budget) -> Outcome:
+        cfg, d = self.cfg, cand.data
+        qp = self._qp(d.key())
+        zbar, x0 = self._warm(cand.key, d, t, ego_x, leader)
+        sol = self._call(qp, d, zbar, x0, cand.key, budget)
+        if sol is None:
+            return Outcome(None, None, "budget", "solver budget spent")
+        if sol.status != "solved" and cand.needs_speed and cfg.fast_relin:
+            # the tangent band of C3 is empty for speeds above 1.5x the linearisation point:
+            # a plan that must speed up to v_max needs zbar near 1/(v_max - vL)
+            zbar = self._fast_profile(d)
+            sol = self._call(qp, d, zbar, None, cand.key, budget)
+            if sol is None:
+                return Outcome(None, None, "budget", "solver budget spent")
+        if sol.status != "solved" and self.fallback is not None:
+            sol = self._call(qp, d, zbar, None, cand.key, budget, self.fallback)
+            if sol is None:
+                return Outcome(None, None, "budget", "solver budget spent")
+        if sol.status != "solved":
+            return Outcome(None, None, "qp_infeasible", f"QP {sol.status}")
+        nd, chk = self._check(d, sol)
+        for _ in range(cfg.relin_passes):
+            znew = np.clip(sol.z, d.z_lo, d.z_hi)
+            if chk.ok and np.max(np.abs(znew - zbar) / zbar) <= cfg.relin_tol:
+                break
+            sol2 = self._call(qp, d, znew, sol.x, cand.key, budget)
+            if sol2 is None or sol2.status != "solved":
+                break
+            zbar, sol = znew, sol2
+            nd, chk = self._check(d, sol)
+        if not chk.ok and chk.kind in ("accel", "lateral", "corridor", "ramp", "time"):
+            # solved only to OSQP's relative tolerance: refine to the absolute one first
+            sol2 = self._call(qp, d, zbar, sol.x, cand.key, budget, precise=True)
+            if sol2 is not None and sol2.status == "solved":
+                sol = sol2
+                nd, chk = self._check(d, sol)
+        for _ in range(cfg.repair_passes):
+            if chk.ok or chk.ratios is None:
+                break
+            d.tight = tightened(d.tight, chk.ratios, len(d.s))
+            sol2 = self._call(qp, d, np.clip(sol.z, d.z_lo, d.z_hi), sol.x, cand.key, budget)
+            if sol2 is None or sol2.status != "solved":
+                break
+            sol = sol2
+            nd, chk = self._check(d, sol)
+        if not chk.ok:
+            return Outcome(None, None, "limits", f"plan breaks a limit: {chk.worst}")
+        self._remember(cand.key, _Memory(t, ego_x, d.vL, leader, d.s, sol.Y.copy(), sol.z.copy()))
+        return Outcome(sol, nd, "", "")
+
+    def accepted(self, key: str) -> None:
+        """The plan of candidate `key` was accepted: it warm-starts candidates that have no
+        solution of their own."""
+        self._accepted = key
+
+    # ------------------------------------------------------------------ steps
+    def _qp(self, key: tuple) -> LethargyQP:
+        qp = self._qps.pop(key, None) or LethargyQP(key)
+        self._qps[key] = qp
+        while len(self._qps) > self.cfg.max_slots:
+            self._qps.popitem(last=False)
+        return qp
+
+    def _call(self, qp: LethargyQP, d: QPData, zbar, x0, slot, budget: Budget, backend=None,
+              precise: bool = False):
+        if budget.remaining < MIN_ITERATIONS:
+            return None
+        Px, q, Ax, l, u = qp.assemble(d, zbar, self.cfg)
+        b = backend or self.backend
+        cap = min(self.cfg.osqp_max_iter, budget.remaining - SOLVE_CHARGE)
+        if cap < MIN_ITERATIONS:
+            return None
+        sol = b.solve(qp, Px, q, Ax, l, u, x0, slot=slot, max_iter=cap, precise=precise)
+        budget.spend(max(int(sol.iters), 1) + SOLVE_CHARGE)
+        return sol
+
+    def _check(self, d: QPData, sol: Solution):
+        nd = nodes(d.s, sol.Y, sol.z, 0.0, d.vL, self.w)
+        return nd, check_solution(d, sol.Y, sol.z, nd, self.cfg, self.v_max)
+
+    def _warm(self, name: str, d: QPData, t: float, ego_x: float, leader: str):
+        """Linearisation point and warm start (docs/planner.md "Solving" step 1)."""
+        cfg, s = self.cfg, d.s
+        dv0, dv_ref = 1.0 / d.z0, 1.0 / d.zref
+        a = 0.5 * (cfg.ax_max if dv0 < dv_ref else cfg.ax_min)
+        dv = np.sqrt(np.maximum(dv0 ** 2 + 2.0 * a * s, cfg.eps_speed ** 2))
+        dv = np.minimum(dv, dv_ref) if dv0 < dv_ref else np.maximum(dv, dv_ref)
+        zbar = 1.0 / dv
+        x0 = None
+        mem = self._memory.get(name)
+        if mem is None and self._accepted is not None:
+            mem = self._memory.get(self._accepted)
+        if (mem is not None and mem.leader == leader and t - mem.t < MEMORY_TIME
+                and abs(mem.vL - d.vL) < MEMORY_DV):
+            so = s + (ego_x - mem.x0) - mem.vL * (t - mem.t)
+            inside = so <= mem.s[-1]
+            vx_old = np.interp(so, mem.s, mem.vL + 1.0 / mem.z)
+            dv_old = np.clip(vx_old - d.vL, cfg.eps_speed, self.v_max - d.vL)
+            zbar = np.where(inside, 1.0 / dv_old, zbar)
+            Y = np.interp(so, mem.s, mem.Y)
+            z = np.where(inside, np.interp(so, mem.s, mem.z), d.zref)
+            Y[0], z[0] = d.Y0, d.z0
+            x0 = np.concatenate([Y, z, travel_time(s, z)])
+        zbar[0] = d.z0
+        return np.clip(zbar, d.z_lo, d.z_hi), x0
+
+    def _fast_profile(self, d: QPData) -> np.ndarray:
+        """zbar of a constant-acceleration (0.8 ax_max) profile up to 0.98 (v_max - vL)."""
+        dv_top = 0.98 * (self.v_max - d.vL)
+        dv = np.sqrt((1.0 / d.z0) ** 2 + 2.0 * 0.8 * self.cfg.ax_max * d.s)
+        zbar = 1.0 / np.minimum(dv, max(dv_top, 1.0 / d.z0))
+        zbar[0] = d.z0
+        return np.clip(zbar, d.z_lo, d.z_hi)
+
+    def _remember(self, name: str, mem: _Memory) -> None:
+        self._memory.pop(name, None)
+        self._memory[name] = mem
+        while len(self._memory) > self.cfg.max_slots:
+            old, _ = self._memory.popitem(last=False)
+            self.backend.forget(old)

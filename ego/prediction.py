@@ -1,0 +1,77 @@
+"""Predicted motion of the surrounding vehicles (docs/planner.md "Prediction").
+
+The QP plans against a constant-speed prediction (its constraints must stay linear in time).
+Plans are verified, and tracked plans watched every step, against a prediction that also uses
+each vehicle's measured acceleration: the acceleration is extrapolated for a limited time
+(`accel_time`), the speed then held; a braking vehicle stops and never reverses.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .lanes import half_extents
+from .types import TrafficSnapshot
+
+
+@dataclass(frozen=True, slots=True)
+class Prediction:
+    """Vehicles at time t0: centre x, y, velocity vx and acceleration ax along +x (m, m/s,
+    m/s^2; ax is the measured acceleration projected on x), footprint half extents."""
+
+    t0: float
+    ids: tuple
+    x: np.ndarray
+    y: np.ndarray
+    vx: np.ndarray
+    ax: np.ndarray
+    half_x: np.ndarray
+    half_y: np.ndarray
+    length: np.ndarray
+    accel_time: float
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def state_at(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """(x, vx) of every vehicle at time(s) t; shape (len(t), n) for an array t."""
+        tau = np.maximum(np.asarray(t, float) - self.t0, 0.0)
+        scalar = tau.ndim == 0
+        tau = np.atleast_1d(tau)[:, None]
+        v0, a = self.vx[None, :], self.ax[None, :]
+        # the acceleration acts until accel_time, or until the vehicle stops (no reversing)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_stop = np.where(v0 * a < 0.0, -v0 / a, np.inf)
+        ta = np.minimum(np.minimum(tau, self.accel_time), t_stop)
+        v_end = v0 + a * ta
+        x = self.x[None, :] + v0 * ta + 0.5 * a * ta ** 2 + v_end * (tau - ta)
+        if scalar:
+            return x[0], v_end[0]
+        return x, v_end
+
+    def constant_speed(self) -> "Prediction":
+        """The same vehicles, accelerations ignored (what the QP assumes)."""
+        return Prediction(self.t0, self.ids, self.x, self.y, self.vx, np.zeros_like(self.ax),
+                          self.half_x, self.half_y, self.length, self.accel_time)
+
+
+def predict(traffic: TrafficSnapshot, idx, accel_time: float, t0: float | None = None) -> Prediction:
+    """The prediction of the snapshot's vehicles `idx` (indices), starting at the snapshot time
+    (or at t0, each vehicle moved there at its current speed)."""
+    idx = np.asarray(idx, dtype=int)
+    psi = np.asarray(traffic.psi, float)[idx]
+    L = np.asarray(traffic.length, float)[idx]
+    W = np.asarray(traffic.width, float)[idx]
+    hx, hy = np.empty(len(idx)), np.empty(len(idx))
+    for k, (p, ln, wd) in enumerate(zip(psi, L, W)):
+        hx[k], hy[k] = half_extents(float(p), float(ln), float(wd))
+    vx = np.asarray(traffic.vx, float)[idx]
+    acc = np.zeros(len(idx)) if traffic.ax is None else np.asarray(traffic.ax, float)[idx] * np.cos(psi)
+    x = np.asarray(traffic.x, float)[idx]
+    t_snap = float(traffic.t)
+    if t0 is not None and t0 != t_snap:
+        x = x + vx * (t0 - t_snap)
+        t_snap = float(t0)
+    return Prediction(t_snap, tuple(traffic.ids[i] for i in idx), x,
+                      np.asarray(traffic.y, float)[idx], vx, acc, hx, hy, L, float(accel_time))

@@ -1,0 +1,192 @@
+"""The per-step safety layer of the driving stack (docs/architecture.md "Safety layer").
+
+Every step, on the measured states (not on a prediction made at the last replan):
+
+* Longitudinal guard. For every same-direction vehicle ahead in the ego's path (its lateral
+  extent overlaps the ego's, now or where the tracked reference takes the ego within
+  `guard_look` s), the braking the ego needs to keep `guard_gap` m to it if that vehicle keeps
+  its measured deceleration until it stops (required_decel). Above `guard_engage` m/s^2 the
+  guard overrides the acceleration command with that braking (plus a margin, at most
+  `guard_brake_max`), until the need falls below `guard_release`. A vehicle the reference takes
+  the ego out of the lane of before contact does not count. Whatever the mode (cruise, follow,
+  overtake), the ego never closes below guard_gap on a vehicle it can still stop behind.
+* Replan triggers. The planner is called beside its period when a vehicle the tracked plan was
+  verified against moves away from its predicted state (speed by `replan_dev_speed`, position by
+  `replan_dev_pos`, acceleration by `replan_dev_accel`), when a vehicle the plan did not know enters the ego lane ahead or comes
+  against a plan that uses the left lane, or when the guard engages; event replans at most
+  every `replan_min_interval` s (the periodic ones go on regardless).
+* Speed governor: the acceleration never takes the ego above the road's speed limit.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .lanes import half_extents
+
+NEW_ONCOMING_RANGE = 800.0   # m, an oncoming vehicle the plan did not know within this range
+NEW_LEADER_RANGE = 150.0     # m, a vehicle that cut in ahead within this range
+
+
+def required_decel(gap: float, v: float, v_lead: float, a_lead: float) -> float:
+    """Constant deceleration (m/s^2) the ego (speed v) must apply from now on so that the bumper
+    gap `gap` (m, already net of the gap to keep) to a vehicle ahead (speed v_lead, acceleration
+    a_lead along +x, braking until it stops if a_lead < 0) never falls below 0.
+
+    Speeds match while the leader still moves: b = b_L + (v - v_L)^2 / (2 gap); both stop:
+    b = v^2 / (2 (gap + v_L^2 / (2 b_L))). The larger of the cases that apply is returned
+    (inf if gap <= 0 and the ego closes in)."""
+    closing = v - v_lead
+    if gap <= 0.0:
+        return math.inf if (closing > 0.0 or v > 0.0) else 0.0
+    b_l = -a_lead if a_lead < 0.0 else 0.0
+    if b_l <= 1e-9:
+        return closing * closing / (2.0 * gap) if closing > 0.0 else 0.0
+    v_l = max(v_lead, 0.0)
+    b_stop = v * v / (2.0 * (gap + v_l * v_l / (2.0 * b_l)))
+    b_match = 0.0
+    if closing > 0.0 and 2.0 * gap / closing <= v_l / b_l:
+        b_match = b_l + closing * closing / (2.0 * gap)
+    return max(b_stop, b_match)
+
+
+@dataclass(frozen=True, slots=True)
+class GuardVerdict:
+    decel: float          # m/s^2 the most critical vehicle needs (0 if none)
+    vid: str              # its id ("" if none)
+
+
+class SafetyMonitor:
+    def __init__(self, cfg, ego_length: float, ego_width: float, dt: float) -> None:
+        self.cfg = cfg
+        self.hx, self.hy = 0.5 * ego_length, 0.5 * ego_width
+        self.dt = dt
+        self.engaged = False
+        self._last_event = -math.inf
+
+    # ------------------------------------------------------------------ guard
+    def guard(self, t: float, x: float, y: float, psi: float, v: float, traffic,
+              ref_y_ahead: float | None, ref_clear_time) -> GuardVerdict:
+        """The most critical vehicle in the ego's path and the braking it needs.
+
+        ref_y_ahead: the reference's lateral position guard_look s ahead (None: lane keeping);
+        ref_clear_time(y_lo, y_hi): seconds until the tracked reference has taken the ego's
+        footprint out of the lateral band [y_lo, y_hi] (inf if it does not)."""
+        cfg = self.cfg
+        hx, hy = half_extents(psi, 2 * self.hx, 2 * self.hy)
+        m = cfg.guard_lat_margin
+        lo, hi = y - hy, y + hy
+        if ref_y_ahead is not None:
+            lo, hi = min(lo, ref_y_ahead - hy), max(hi, ref_y_ahead + hy)
+        front = x + hx
+        ax_all = traffic.ax
+        best, best_id = 0.0, ""
+        for i, (vid, xj, yj, vxj, psij, lj, wj) in enumerate(zip(
+                traffic.ids, traffic.x, traffic.y, traffic.vx, traffic.psi, traffic.length,
+                traffic.width)):
+            if xj <= x or xj - x > 300.0 or math.cos(psij) <= 0.0:
+                continue
+            jhx, jhy = (0.5 * lj, 0.5 * wj) if psij == 0.0 else half_extents(psij, lj, wj)
+            if yj + jhy + m <= lo or yj - jhy - m >= hi:
+                continue
+            gap = xj - jhx - front
+            a_j = 0.0 if ax_all is None else ax_all[i] * math.cos(psij)
+            usable = gap - cfg.guard_gap - max(v - vxj, 0.0) * self.dt
+            b = required_decel(usable, v, vxj, a_j)
+            if b <= best:
+                continue
+            # the reference takes the ego out of this vehicle's lane before it reaches it
+            if ref_clear_time is not None and b < cfg.guard_brake_max:
+                t_clear = ref_clear_time(yj - jhy - m, yj + jhy + m)
+                closing = v - vxj
+                t_contact = usable / closing if closing > 0.0 else math.inf
+                if b_l_of(a_j) > 0.0 and closing > 0.0:
+                    t_contact = min(t_contact, _time_to_close(usable, closing, b_l_of(a_j)))
+                if t_clear + 0.3 < t_contact:
+                    continue
+            best, best_id = b, vid
+        return GuardVerdict(best, best_id)
+
+    def limit(self, accel: float, verdict: GuardVerdict) -> float:
+        """The acceleration command after the guard (hysteresis engage/release)."""
+        cfg = self.cfg
+        if not cfg.guard:
+            return accel
+        if self.engaged:
+            if verdict.decel < cfg.guard_release:
+                self.engaged = False
+        elif verdict.decel > cfg.guard_engage:
+            self.engaged = True
+        if not self.engaged:
+            return accel
+        return min(accel, -min(cfg.guard_brake_max, verdict.decel + 0.5))
+
+    # ------------------------------------------------------------------ replan triggers
+    def trigger(self, t: float, traffic, prediction, uses_left: bool, ego_x: float,
+                lane_width: float) -> str:
+        """Why the planner should be called now ("" if it should not)."""
+        cfg = self.cfg
+        if t - self._last_event < cfg.replan_min_interval - 1e-9:
+            return ""
+        why = ""
+        if self.engaged:
+            why = "guard"
+        elif prediction is not None and len(traffic):
+            why = self._deviation(t, traffic, prediction, uses_left, ego_x, lane_width)
+        if why:
+            self._last_event = t
+        return why
+
+    def _deviation(self, t, traffic, pred, uses_left, ego_x, w) -> str:
+        cfg = self.cfg
+        pos = {vid: i for i, vid in enumerate(traffic.ids)}
+        if len(pred):
+            px, pv = pred.state_at(t)
+            accel_now = t - pred.t0 < pred.accel_time       # the predicted acceleration acts
+            for k, vid in enumerate(pred.ids):
+                i = pos.get(vid)
+                if i is None:
+                    continue
+                a_meas = 0.0 if traffic.ax is None else traffic.ax[i] * math.cos(traffic.psi[i])
+                a_pred = pred.ax[k] if accel_now else 0.0
+                if (abs(traffic.vx[i] - pv[k]) > cfg.replan_dev_speed
+                        or abs(traffic.x[i] - px[k]) > cfg.replan_dev_pos
+                        or abs(a_meas - a_pred) > cfg.replan_dev_accel):
+                    return "prediction"
+        known = set(pred.ids)
+        for vid, xj, yj, psij in zip(traffic.ids, traffic.x, traffic.y, traffic.psi):
+            if vid in known or xj <= ego_x:
+                continue
+            fwd = math.cos(psij) > 0.0
+            if fwd and -w < yj < 0.0 and xj - ego_x < NEW_LEADER_RANGE:
+                return "new_vehicle"
+            if not fwd and uses_left and xj - ego_x < NEW_ONCOMING_RANGE:
+                return "new_vehicle"
+        return ""
+
+
+def b_l_of(a: float) -> float:
+    return -a if a < 0.0 else 0.0
+
+
+def _time_to_close(gap: float, closing: float, b_lead: float) -> float:
+    """Time (s) until a gap closes at `closing` m/s growing by b_lead m/s^2 (the leader
+    brakes, the ego holds its speed): gap = closing t + b_lead t^2 / 2."""
+    disc = closing * closing + 2.0 * b_lead * gap
+    return (-closing + math.sqrt(disc)) / b_lead if b_lead > 0 else gap / closing
+
+
+def reference_clear_time(traj, t: float, hy: float, horizon: float = 6.0):
+    """A function (y_lo, y_hi) -> seconds until the reference trajectory `traj` has the ego's
+    footprint (lateral half extent hy) wholly outside [y_lo, y_hi]; inf if not within
+    `horizon` s. The arrays are only looked at when the function is called."""
+
+    def clear(y_lo: float, y_hi: float) -> float:
+        i0, i1 = np.searchsorted(traj.t, [t, t + horizon])
+        yy = traj.y[i0:i1]
+        k = np.flatnonzero((yy - hy >= y_hi) | (yy + hy <= y_lo))
+        return float(traj.t[i0 + k[0]] - t) if len(k) else math.inf
+
+    return clear

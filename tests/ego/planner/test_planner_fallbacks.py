@@ -1,0 +1,108 @@
+"""Fallbacks: solver faults, keeping the previous plan (re-checked on the measured states),
+aborts. No exception escapes a planner call."""
+import numpy as np
+import pytest
+
+import planner_cases as C
+from ego.planner import PlannerConfig
+from ego.planner import solvers
+from ego.types import EgoState
+
+
+def test_v_max_below_the_leader_is_rejected():
+    r = C.planner(PlannerConfig(v_max=14.0)).plan(0.0, C.seed_ego(), C.snapshot(0.0, [C.leader()]), None)
+    assert not r.accepted and r.trajectory is None
+    assert r.code == "speed_limit" and "v_max" in r.reason
+
+
+def test_solver_raising_gives_error_status(monkeypatch):
+    def boom(self, *a, **k):
+        raise RuntimeError("solver exploded")
+    monkeypatch.setattr(solvers.OsqpBackend, "solve", boom)
+    r = C.planner().plan(0.0, C.seed_ego(), C.snapshot(0.0, [C.leader()]), None)
+    assert not r.accepted and r.status == "error" and "solver exploded" in r.reason
+    assert r.code == "error" and r.trajectory is None
+
+
+def test_solver_returning_nan_is_an_error(monkeypatch):
+    orig = solvers.OsqpBackend.solve
+
+    def nan(self, qp, *a, **k):
+        sol = orig(self, qp, *a, **k)
+        sol.x[:] = np.nan
+        sol.Y[:] = np.nan
+        return sol
+    monkeypatch.setattr(solvers.OsqpBackend, "solve", nan)
+    r = C.planner().plan(0.0, C.seed_ego(), C.snapshot(0.0, [C.leader()]), None)
+    assert not r.accepted and r.trajectory is None
+
+
+def test_unexpected_exception_never_escapes(monkeypatch):
+    import ego.planner.planner as P
+    monkeypatch.setattr(P, "read_situation", lambda *a, **k: 1 / 0)
+    r = C.planner().plan(0.0, C.seed_ego(), C.snapshot(0.0, [C.leader()]), None)
+    assert r.status == "error" and "ZeroDivisionError" in r.reason and not r.accepted
+
+
+def test_previous_plan_kept_while_it_verifies_and_dropped_once_unsafe(monkeypatch):
+    pl = C.planner()
+    r0 = pl.plan(0.0, C.seed_ego(), C.snapshot(0.0, [C.leader()]), None)
+    assert r0.accepted
+    t = 2.0
+    ego = C.ego_on(r0.trajectory, t)
+
+    def boom(self, *a, **k):
+        raise RuntimeError("solver down")
+    monkeypatch.setattr(solvers.OsqpBackend, "solve", boom)
+    r = pl.plan(t, ego, C.snapshot(t, C.propagate([C.leader()], t)), r0.trajectory)
+    assert r.accepted and r.status == "kept_previous"
+    assert r.trajectory is r0.trajectory and "solver down" in r.reason
+    # an oncoming car met while the plan is in the left lane makes it unsafe
+    cars = C.propagate([C.leader()], t) + [C.oncoming(ego.x + 280.0)]
+    r = pl.plan(t, ego, C.snapshot(t, cars), r0.trajectory)
+    assert not r.accepted and r.drop_previous and "previous plan rejected" in r.reason
+
+
+def test_previous_plan_is_rechecked_with_the_measured_braking():
+    """The same previous plan and the same positions: with the leader at constant speed it is
+    kept; with the leader measured braking at 6 m/s^2 it is dropped (the prediction uses the
+    measured acceleration, not a constant-speed extrapolation)."""
+    pl = C.planner(PlannerConfig(fallback_solver=None))
+    r0 = pl.plan(0.0, C.seed_ego(), C.snapshot(0.0, [C.leader()]), None)
+    assert r0.accepted
+    t = 2.0
+    ego = C.ego_on(r0.trajectory, t)
+    # block new plans so that only the fallback is exercised
+    far = C.planner()
+    far.strategy.solve = lambda *a, **k: type("O", (), {"code": "budget", "detail": "x", "sol": None})()
+    lead = C.propagate([C.leader()], t)[0]
+    kept = far.plan(t, ego, C.snapshot(t, [lead]), r0.trajectory)
+    assert kept.status == "kept_previous", kept.reason
+    braking = far.plan(t, ego, C.snapshot(t, [dict(lead, ax=-6.0)]), r0.trajectory)
+    assert not braking.accepted and braking.drop_previous, braking.reason
+
+
+def test_abort_when_a_started_overtake_can_no_longer_be_completed():
+    """Ego in the left lane 10 m behind the leader's CG; an oncoming car appears 250 m ahead:
+    no QP plan exists, the abort brakes, returns behind the leader and verifies."""
+    ego = EgoState(150.0, 1.75, 0.0, 19.44, 0.0, 0.0)
+    car = C.oncoming(400.0)
+    r = C.planner().plan(0.0, ego, C.snapshot(0.0, [C.leader(), car]), None)
+    assert r.status == "abort" and r.accepted and "unverified" not in r.reason, r.reason
+    tr = r.trajectory
+    assert tr.y[-1] == pytest.approx(-1.75, abs=1e-6)
+    xl = 160.0 + 15.0 * tr.t
+    back = tr.y + 0.5 * C.EGO_WIDTH <= 0.0
+    first_back = np.flatnonzero(back)[0]
+    assert tr.x[first_back] < xl[first_back] - C.HALF            # behind the leader
+    xo = car["x"] + car["vx"] * tr.t
+    assert np.all(xo[~back] - tr.x[~back] > C.HALF)
+    cfg = PlannerConfig()
+    bad = C.limit_violations(tr, cfg, 25.0, ay_max=cfg.abort_ay_max)
+    assert bad["ax"] <= cfg.tol_accel and bad["ay"] <= cfg.tol_accel, bad
+
+
+def test_in_left_lane_without_leader_returns_to_own_lane():
+    r = C.planner().plan(0.0, EgoState(100.0, 1.75, 0.0, 20.0, 0.0, 0.0), C.snapshot(0.0, []), None)
+    assert r.accepted and r.status == "abort"
+    assert r.trajectory.y[-1] == pytest.approx(-1.75)
