@@ -1,74 +1,69 @@
-"""Planner benchmark: time per replan on the seed cases, split into constraints (classification,
-corridor, QP assembly), QP (solver calls), extraction and verification, against a bare
-warm-started osqp solve() of the same QP in the same run.
+"""Planner benchmark: time per planner call.
 
-    .venv/bin/python bench/bench_planner.py [--runs 5] [--write]
+A. Seed cases (no SUMO): replans every 2 s for 16 s with the ego exactly on the previous plan;
+   per stage (situation, orders, solve, verify), against a bare warm-started osqp solve() of
+   the accepted QP in the same run.
+B. Traffic families, closed loop with SUMO: every planner call of the runs (periodic and
+   event-triggered), its wall time, solver calls and iterations: median, p95, p99, max. The
+   families are the oncoming-flow (a slow leader in Poisson oncoming streams of 100-600 veh/h),
+   the adjacent (a one-way road with a stream in the left lane, 300-1200 veh/h) and the
+   braking-leader (a leader braking at 2-6 m/s^2 while the ego closes in, an oncoming car
+   600-1600 m ahead) families. Targets on a 2-core machine: p99 <= 20 ms, max <= 100 ms.
 
---write replaces the "## Planner" section of bench/RESULTS.md with the printed figures.
+    .venv/bin/python bench/bench_planner.py [--runs 5] [--seeds 4]
 """
 from __future__ import annotations
 
 import argparse
-import os
-import platform
-import re
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
+import yaml
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests" / "ego" / "planner"))
 
 import osqp  # noqa: E402
 
-from ego.planner import OvertakePlanner, PlannerConfig  # noqa: E402
-from ego.planner import cases as C  # noqa: E402
-from ego.planner.qp import LethargyQP  # noqa: E402
+import planner_cases as C  # noqa: E402
+from ego.planner import PlannerConfig  # noqa: E402
+from ego.planner import solve as solve_stage  # noqa: E402
 
-CASES = {
-    # name: (layout, cars at t=0, config overrides)
-    "seed (1 leader)": ("two_way", [C.leader()], {}),
-    "seed + oncoming far (ego first)": ("two_way", [C.leader(), C.oncoming(1000.0)],
-                                        {"detection_range": 1000.0}),
-    "seed + adjacent (one_way)": ("one_way", [C.leader(), C.adjacent(100.0, 22.0)], {}),
+SEED_CASES = {
+    "seed (1 leader)": ("two_way", [C.leader()]),
+    "seed + oncoming far (ego first)": ("two_way", [C.leader(), C.oncoming(1000.0)]),
+    "seed + oncoming 300 m (it passes first)": ("two_way", [C.leader(), C.oncoming(300.0)]),
+    "seed + adjacent (one-way road)": ("one_way", [C.leader(), C.adjacent(100.0, 22.0)]),
 }
 
 
-def run_case(layout, cars, overrides, runs, period=2.0, t_end=16.0):
-    """Replans every `period` s with the ego exactly on the plan; returns timing rows."""
-    rows, first, bare = [], [], []
-    for _ in range(runs):
-        cfg = PlannerConfig(**overrides)
-        pl = OvertakePlanner(cfg, C.road(layout), C.EGO_LENGTH, C.EGO_WIDTH, C.SET_SPEED)
-        bare_obj: dict = {}
-        ego, prev = C.seed_ego(), None
-        for k in range(int(t_end / period) + 1):
-            t = k * period
-            if prev is not None:
-                ego = C.ego_on(prev, t)
-            r = pl.plan(t, ego, C.snapshot(t, C.propagate(cars, t)), prev)
-            if r.status == "solved":
-                e = r.extra
-                row = (r.solve_ms, e["constraints_ms"], e["qp_ms"], e["extract_ms"],
-                       e["verify_ms"], r.iterations, e["candidates"])
-                (first if k == 0 else rows).append(row)
-                if k > 0:
-                    bare.append(_bare_solve(pl, cfg, bare_obj))
-                else:
-                    _bare_solve(pl, cfg, bare_obj)          # sets up the bare solver
-            if r.accepted:
-                prev = r.trajectory
-    return np.array(rows), np.array(first), np.array(bare)
+class _Recorder:
+    """Keeps the QP of the last solver call (to re-solve it bare)."""
+
+    def __init__(self):
+        self.last = None
+        orig = solve_stage.SolveStrategy._call
+        rec = self
+
+        def call(strategy, qp, d, zbar, x0, slot, budget, backend=None, precise=False):
+            rec.last = (qp.key, d, zbar.copy())
+            return orig(strategy, qp, d, zbar, x0, slot, budget, backend, precise)
+
+        solve_stage.SolveStrategy._call = call
 
 
-def _bare_solve(pl, cfg, cache):
-    """The planner's final QP of this replan, in a separate osqp object: update + solve()
-    warm-started from that object's previous solution (OSQP's own warm start)."""
-    last = pl._last
-    key = last.key
-    qp = LethargyQP(key[0], cfg.ds)
-    Px, q, Ax, l, u = qp.assemble(last.data, pl._zbar_loaded.get(key, last.sol.z), cfg)
+def _bare(rec: _Recorder, cfg: PlannerConfig, cache: dict) -> float:
+    """The last QP in a separate osqp object: update + solve(), warm-started from that object's
+    previous solution (OSQP's own warm start), in ms."""
+    from ego.planner.qp import LethargyQP
+    key, d, zbar = rec.last
+    qp = LethargyQP(key)
+    Px, q, Ax, l, u = qp.assemble(d, zbar, cfg)
     prob = cache.get(key)
+    t0 = time.perf_counter()
     if prob is None:
         P = qp.P.copy()
         P.data = Px
@@ -76,79 +71,127 @@ def _bare_solve(pl, cfg, cache):
         A.data = Ax
         prob = osqp.OSQP()
         prob.setup(P, q, A, l, u, verbose=False, eps_abs=cfg.osqp_eps_abs,
-                   eps_rel=cfg.osqp_eps_rel, max_iter=cfg.osqp_max_iter, polishing=False,
-                   scaling=cfg.osqp_scaling, check_termination=cfg.osqp_check_termination)
-        prob.solve(raise_error=False)
+                   eps_rel=cfg.osqp_eps_rel, max_iter=cfg.osqp_max_iter, polishing=cfg.osqp_polish,
+                   scaling=cfg.osqp_scaling, adaptive_rho_interval=cfg.osqp_adaptive_rho_interval)
         cache[key] = prob
-        return (np.nan, np.nan, 0)
+        t0 = time.perf_counter()
+    else:
+        prob.update(Px=Px, Ax=Ax, q=q, l=l, u=u)
+    prob.solve(raise_error=False)
+    return (time.perf_counter() - t0) * 1e3
+
+
+def seed_cases(runs: int) -> None:
+    rec = _Recorder()
+    print("A. Seed cases: replans every 2 s for 16 s, the ego on the previous plan; ms per call,")
+    print("   median / p95 over the warm calls (the first, cold call apart); bare = the accepted QP")
+    print("   re-solved by a separate warm-started osqp object (update + solve)")
+    print(f"{'case':42s} {'calls':>5} {'plan()':>13} {'situation':>9} {'orders':>7} {'solve':>7} "
+          f"{'verify':>7} {'iters':>6} {'bare':>6} {'plan/bare':>9} {'first':>7}")
+    for name, (layout, cars) in SEED_CASES.items():
+        rows, first, bare = [], [], []
+        for _ in range(runs):
+            cfg = PlannerConfig()
+            pl = C.planner(cfg, layout=layout)
+            cache: dict = {}
+            ego, prev = C.seed_ego(), None
+            for k in range(9):
+                t = 2.0 * k
+                if prev is not None:
+                    ego = C.ego_on(prev, t)
+                r = pl.plan(t, ego, C.snapshot(t, C.propagate(cars, t)), prev)
+                if r.status == "solved":
+                    tm = r.timings
+                    row = (r.solve_ms, tm["situation"], tm["orders"], tm["solve"], tm["verify"],
+                           r.iterations)
+                    (first if k == 0 else rows).append(row)
+                    b = _bare(rec, cfg, cache)
+                    if k > 0:
+                        bare.append(b)
+                if r.accepted:
+                    prev = r.trajectory
+        a = np.array(rows)
+        med, p95 = np.median(a, axis=0), np.percentile(a, 95, axis=0)
+        print(f"{name:42s} {len(a):5d} {med[0]:6.2f} / {p95[0]:5.2f} {med[1]:9.2f} {med[2]:7.2f} "
+              f"{med[3]:7.2f} {med[4]:7.2f} {med[5]:6.0f} {np.median(bare):6.2f} "
+              f"{med[0] / np.median(bare):9.1f} {np.median([f[0] for f in first]):7.1f}")
+
+
+def _family(name: str, seeds: int, rng: np.random.Generator) -> list[dict]:
+    base = {
+        "road": {"layout": "two_way", "length": 5000, "lane_width": 3.5, "speed_limit": 25.0},
+        "ego": {"x": 100, "speed": 19.44, "set_speed": 24.0},
+        "traffic": [{"id": "lead", "lane": "ego", "x": 160, "speed": 13.0, "driver": "constant"}],
+    }
+    out = []
+    if name == "oncoming-flow":
+        for rate in (100, 200, 300, 400, 500, 600):
+            for s in range(seeds):
+                out.append({**base, "name": f"onc{rate}", "simulation": {"duration": 90, "step": 0.05, "seed": s + 1},
+                            "flows": [{"id": "oncoming", "lane": "left", "rate": rate,
+                                       "speed": {"mean": 20, "std": 1.5}, "driver": "sumo"}]})
+    elif name == "adjacent":
+        for rate in (300, 600, 900, 1200):
+            for s in range(seeds):
+                out.append({"name": f"adj{rate}",
+                            "road": {"layout": "one_way", "length": 5000, "lane_width": 3.5, "speed_limit": 30.0},
+                            "simulation": {"duration": 40, "step": 0.05, "seed": s + 1},
+                            "ego": {"x": 300, "speed": 19.44, "set_speed": 24.0},
+                            "traffic": [{"id": "lead", "lane": "ego", "x": 360, "speed": 15.0, "driver": "constant"}],
+                            "flows": [{"id": "adjacent", "lane": "left", "rate": rate,
+                                       "speed": {"mean": 26, "std": 1.5}, "driver": "sumo",
+                                       "lane_changes": False}]})
+    else:
+        d = yaml.safe_load((ROOT / "scenarios" / "brake_approach_oncoming.yaml").read_text())
+        for s in range(6 * seeds):
+            e = yaml.safe_load(yaml.safe_dump(d))
+            e["simulation"]["seed"] = s + 1
+            e["traffic"][0]["speed_changes"] = [{"at": float(rng.uniform(2, 12)),
+                                                 "speed": float(rng.uniform(5, 14)),
+                                                 "accel": float(rng.uniform(2, 6))}]
+            e["traffic"][1]["x"] = float(100 + rng.uniform(600, 1600))
+            out.append(e)
+    return out
+
+
+def traffic_families(seeds: int) -> None:
+    from cosim.runner import Run
+    from cosim.scenario import parse_scenario
+
+    rng = np.random.default_rng(9)
+    cfg = PlannerConfig()
+    print()
+    print("B. Traffic families, closed loop with SUMO: every planner call of the runs")
+    print(f"   (iteration budget {cfg.iteration_budget} per call, at most {cfg.osqp_max_iter} per solve)")
+    print(f"{'family':15s} {'runs':>4} {'calls':>6} {'median ms':>9} {'p95':>6} {'p99':>6} {'max':>6} "
+          f"{'solves/call':>11} {'max solves':>10} {'iters p99':>9} {'events':>6} {'overtake':>8}")
+    for fam in ("oncoming-flow", "adjacent", "braking"):
+        cases = _family(fam, seeds, rng)
+        ms, calls, iters, events, ok = [], [], [], 0, 0
+        for d in cases:
+            s = parse_scenario(d, d["name"])
+            summ, _, plans = Run(s, None, record_traffic=False, keep_plan_trajectories=False).execute()
+            ok += summ["outcome"] == "overtake"
+            for p in plans:
+                ms.append(p.solve_ms)
+                calls.append(p.solver_calls)
+                iters.append(p.iterations)
+                events += p.trigger != "periodic"
+        a = np.array(ms)
+        print(f"{fam:15s} {len(cases):4d} {len(a):6d} {np.median(a):9.2f} {np.percentile(a, 95):6.2f} "
+              f"{np.percentile(a, 99):6.2f} {a.max():6.1f} {np.mean(calls):11.2f} {max(calls):10d} "
+              f"{np.percentile(iters, 99):9.0f} {events:6d} {ok / len(cases):8.2f}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--runs", type=int, default=5, help="repetitions of each seed case")
+    ap.add_argument("--seeds", type=int, default=4, help="seeds per cell of each traffic family")
+    args = ap.parse_args()
     t0 = time.perf_counter()
-    prob.update(q=q, l=l, u=u, Px=Px, Ax=Ax)
-    t1 = time.perf_counter()
-    res = prob.solve(raise_error=False)
-    t2 = time.perf_counter()
-    return ((t2 - t1) * 1e3, (t2 - t0) * 1e3, res.info.iter)
-
-
-def fmt(a):
-    # nan-aware: a bare solve is not timed on the replan where the QP size changed (set-up),
-    # e.g. once the far oncoming car's ramp is pruned after it has passed
-    return f"{np.nanmedian(a):.2f} / {np.nanpercentile(a, 95):.2f}"
-
-
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=5)
-    ap.add_argument("--write", action="store_true", help="update bench/RESULTS.md")
-    args = ap.parse_args(argv)
-    lines = ["## Planner", "",
-             f"Command: `.venv/bin/python bench/bench_planner.py --runs {args.runs}"
-             f"{' --write' if args.write else ''}`  ",
-             f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
-             f"Python {platform.python_version()}, osqp {osqp.__version__}.  ",
-             "Replans every 2 s for 16 s with the ego exactly on the previous plan (report §5.2);"
-             " only calls that solved a QP are counted (calls that kept the previous plan cost "
-             "< 1 ms). Times in ms, median / p95 per replan; the cold first call (set-up and "
-             "factorisation of a new QP size) is listed apart.", "",
-             "| case | ds m | N | replans | plan() | constraints | QP | extract | verify | "
-             "iters | bare solve() | bare update+solve | plan()/bare solve | first call |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    med = {}
-    for ds in (0.5, 1.0):
-        for name, (layout, cars, ov) in CASES.items():
-            rows, first, bare = run_case(layout, cars, dict(ov, ds=ds), args.runs)
-            cfg = PlannerConfig(**dict(ov, ds=ds))
-            pl = OvertakePlanner(cfg, C.road(layout), C.EGO_LENGTH, C.EGO_WIDTH, C.SET_SPEED)
-            r = pl.plan(0.0, C.seed_ego(), C.snapshot(0.0, cars), None)
-            N = r.extra.get("N", 0)
-            bs, bu = bare[:, 0], bare[:, 1]
-            ratio = np.median(rows[:, 0]) / np.nanmedian(bs)
-            lines.append(
-                f"| {name} | {ds} | {N} | {len(rows)} | {fmt(rows[:, 0])} | {fmt(rows[:, 1])} | "
-                f"{fmt(rows[:, 2])} | {fmt(rows[:, 3])} | {fmt(rows[:, 4])} | "
-                f"{np.median(rows[:, 5]):.0f} | {fmt(bs)} | {fmt(bu)} | {ratio:.1f} | "
-                f"{np.median(first[:, 0]):.0f} |")
-            med[(name, ds)] = (np.median(rows[:, 0]), np.percentile(rows[:, 0], 95))
-            print(lines[-1], file=sys.stderr, flush=True)
-    seed = "seed (1 leader)"
-    lines += ["",
-              f"Findings of this run: the seed replan takes {med[(seed, 0.5)][0]:.1f} ms (median) at "
-              f"ds = 0.5 m and {med[(seed, 1.0)][0]:.1f} ms at ds = 1 m "
-              f"({med[(seed, 0.5)][0] / med[(seed, 1.0)][0]:.1f}x). The bare solve() starts from "
-              "the unshifted previous solution and refactorises for the new linearisation, so "
-              "it is slower than the planner's whole replan (shifted primal-dual warm start, "
-              "factorisation reused while the linearisation point is within stale_tol). With an "
-              "oncoming or adjacent car two orders are solved; the p95 comes from replans where "
-              "the second order is one OSQP stalls on, re-solved by PIQP (20-40 ms)."]
-    text = "\n".join(lines) + "\n"
-    print(text)
-    if args.write:
-        path = os.path.join(os.path.dirname(__file__), "RESULTS.md")
-        old = open(path).read() if os.path.exists(path) else "# Benchmarks\n\n"
-        pat = re.compile(r"^## Planner\n.*?(?=^## |\Z)", re.S | re.M)
-        new = pat.sub(lambda m: text + "\n", old) if pat.search(old) else old.rstrip("\n") + "\n\n" + text
-        with open(path, "w") as f:
-            f.write(new)
-        print(f"written to {path}")
+    seed_cases(args.runs)
+    traffic_families(args.seeds)
+    print(f"\n({time.perf_counter() - t0:.0f} s)")
 
 
 if __name__ == "__main__":

@@ -12,8 +12,7 @@ Rows (each scaled to a physical unit, then so that OSQP's eps_abs means cfg.row_
   Bz   z_lo_k <= z_k <= z_hi_k                          C2 speed (exact), fixed z_0, z_1
   Bt   t_0 = 0 (and t_lo_k <= t_k <= t_hi_k)            next leader stays ahead
   C3   ax_min T(zm) <= -q <= ax_max T(zm)               long. accel, T = tangent of z^3 at zbar
-  C4   |p| <= tan(alpha) (1 + vL zm)                    heading (exact in zm)
-  C5   |p| <= vy_max zm                                 lateral speed (exact in zm)
+  C45  |p| <= min(tan(alpha) (1 + vL zm), vy_max zm)    heading and lateral speed, zm at zbar
   C6   |p' + p ax_bar zbar^2| <= ay_max (2 zbar z - zbar^2)   lateral acceleration, inner
   C7   |p''| <= jy_max (3 zbar^2 zm - 2 zbar^3)         lateral jerk (jy ~ p''/z^3), inner
   R_r  Y_k + c_r t_k <= d_rk                            other vehicles (ramps, corridor.py)
@@ -73,6 +72,7 @@ class Solution:
     obj: float
     iters: int
     status: str
+    y: np.ndarray | None = None   # the solver's duals (row order of its QP key), warm starts
 
 
 def lateral_operators(h: np.ndarray):
@@ -132,8 +132,7 @@ class LethargyQP:
             ("Bz", z(kN)[:, None]),
             ("Bt", t(kN if has_tb else kN[:1])[:, None]),
             ("C3a", zz), ("C3b", zz),
-            ("C4a", YYzz), ("C4b", YYzz),
-            ("C5a", YYzz), ("C5b", YYzz),
+            ("C45", np.stack([Y(k1), Y(k1 + 1)], 1)),
             ("C6a", np.stack([Y(k2), Y(k2 + 1), Y(k2 + 2), z(k2 + 1)], 1)),
             ("C6b", np.stack([Y(k2), Y(k2 + 1), Y(k2 + 2), z(k2 + 1)], 1)),
             ("C7a", np.stack([Y(k3), Y(k3 + 1), Y(k3 + 2), Y(k3 + 3), z(k3 + 1), z(k3 + 2)], 1)),
@@ -212,20 +211,13 @@ class LethargyQP:
         put("C3b", (inv - amin * c2) * r3, (-inv - amin * c2) * r3)
         lu("C3a", -INF, -2.0 * amax * k_ax)
         lu("C3b", -2.0 * amin * k_ax, INF)
-        # C4 |p| <= tan(alpha)(1 + vL zm) in heading units; C5 |p| <= vy_max zm in m/s
-        ta = cfg.tan_heading
+        # C4 heading |p| <= tan(alpha)(1 + vL zm) and C5 lateral speed |p| <= vy_max zm, as one
+        # row per interval with zm frozen at zbar (the tighter of the two; the exact check
+        # re-evaluates both at the solution), in heading units
+        lim = np.minimum(cfg.tan_heading * (1.0 + d.vL * zm), cfg.vy_max * zm)
         r4 = k_hd / (1.0 + d.vL * zm)
-        hh = 0.5 * ta * d.vL * r4
-        put("C4a", -inv * r4, inv * r4, -hh, -hh)
-        put("C4b", -inv * r4, inv * r4, hh, hh)
-        lu("C4a", -INF, ta * r4)
-        lu("C4b", -ta * r4, INF)
-        r5 = k_vy / zm
-        hv = 0.5 * cfg.vy_max * r5
-        put("C5a", -inv * r5, inv * r5, -hv, -hv)
-        put("C5b", -inv * r5, inv * r5, hv, hv)
-        lu("C5a", -INF, 0.0)
-        lu("C5b", 0.0, INF)
+        put("C45", -inv * r4, inv * r4)
+        lu("C45", -lim * r4, lim * r4)
         # C6 lateral acceleration at the inner nodes, ay = d(p/z)/dt = p'/z^2 + p ax, with
         # p = dY/ds at the node (the mean of its intervals) and ax = -z'/z^3 frozen at zbar;
         # |ay| <= ay_max uses the tangent of z^2 at zbar, 2 zbar z - zbar^2 <= z^2, an inner
@@ -256,7 +248,7 @@ class LethargyQP:
         # the first interval is fixed by the (clipped) measured state: its rows are free; the
         # lateral acceleration at node 1 stays within a jerk step of the measured one, so that
         # a new plan does not jump in course angle
-        for name in ("C3a", "C3b", "C4a", "C4b", "C5a", "C5b"):
+        for name in ("C3a", "C3b", "C45"):
             i = self.rows_of[name].start
             l[i], u[i] = -INF, INF
             v0 = self.vals_of[name].start          # no coefficients either: a free row still
@@ -354,6 +346,23 @@ class LethargyQP:
         N = self.N
         xp = x + self.shift
         return xp[:N], xp[N:2 * N], xp[2 * N:]
+
+    def shift_duals(self, y: np.ndarray, s_old: np.ndarray, s_new: np.ndarray) -> np.ndarray:
+        """Duals of a solution on grid s_old, moved to the grid s_new (each row block
+        interpolated along s at its nodes or interval midpoints; single rows kept)."""
+        out = np.zeros_like(y)
+        N = self.N
+        mids_old, mids_new = 0.5 * (s_old[:-1] + s_old[1:]), 0.5 * (s_new[:-1] + s_new[1:])
+        at = {N: (s_old, s_new), N - 1: (mids_old, mids_new), N - 2: (s_old[1:-1], s_new[1:-1]),
+              N - 3: (mids_old[1:-1], mids_new[1:-1])}
+        for name, sl in self.rows_of.items():
+            n = sl.stop - sl.start
+            if n in at:
+                so, sn = at[n]
+                out[sl] = np.interp(sn, so, y[sl], right=0.0)
+            else:
+                out[sl] = y[sl]
+        return out
 
     def internal(self, x0: np.ndarray | None) -> np.ndarray | None:
         """A start [Y, z, t] in the solver's variables (their deviation from the shift)."""

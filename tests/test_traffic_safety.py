@@ -1,0 +1,43 @@
+"""The planner in the traffic a study meets, closed loop with SUMO: leaders braking hard during
+the approach and during the pass (with and without oncoming traffic), oncoming Poisson streams
+at 250 and 400 veh/h, a 16.5 m truck. In every one: no collision (our referee and SUMO's own),
+min TTC >= 1 s, lateral acceleration <= 3 m/s^2, never above the speed limit, cut-in time gap
+>= 1 s, return margin >= 1.5 s; and the ego overtakes."""
+import pytest
+
+from cosim.runner import run_scenario
+from cosim.scenario import load_scenario
+from tests.conftest import SCENARIOS
+
+CASES = ["brake_approach", "brake_approach_oncoming", "brake_during_pass",
+         "brake_during_pass_oncoming", "oncoming_stream_250", "oncoming_stream_400",
+         "truck_leader"]
+
+
+@pytest.fixture(scope="module")
+def summaries():
+    return {name: run_scenario(load_scenario(SCENARIOS / f"{name}.yaml")) for name in CASES}
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_safe_and_overtakes(summaries, name):
+    s = summaries[name]
+    assert s["outcome"] == "overtake", (s["outcome"], s.get("no_overtake_reason"), s.get("error"))
+    assert s["collisions"] == 0 and s["sumo_collisions"] == 0
+    assert s["min_ttc_s"] is None or s["min_ttc_s"] >= 1.0
+    assert s["max_abs_lat_accel_mps2"] <= 3.0
+    assert s["max_speed_mps"] <= 25.0
+    assert s["min_cut_in_time_gap_s"] is None or s["min_cut_in_time_gap_s"] >= 1.0
+    assert s["min_return_margin_s"] is None or s["min_return_margin_s"] >= 1.5
+    assert s["max_time_in_left_lane_s"] <= 15.0 + 0.05
+    assert s["plan_ms_p99"] is not None
+
+
+def test_braking_leaders_trigger_replans_beside_the_period(summaries):
+    for name in ("brake_approach", "brake_approach_oncoming", "brake_during_pass"):
+        assert summaries[name]["event_replans"] >= 1, name
+
+
+def test_oncoming_streams_meet_oncoming_traffic_after_the_return(summaries):
+    for name in ("oncoming_stream_250", "oncoming_stream_400", "brake_approach_oncoming"):
+        assert summaries[name]["min_return_margin_s"] is not None, name
