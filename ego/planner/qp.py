@@ -72,7 +72,6 @@ class Solution:
     obj: float
     iters: int
     status: str
-    y: np.ndarray | None = None   # the solver's duals (row order of its QP key), warm starts
 
 
 def lateral_operators(h: np.ndarray):
@@ -346,23 +345,6 @@ class LethargyQP:
         N = self.N
         xp = x + self.shift
         return xp[:N], xp[N:2 * N], xp[2 * N:]
-
-    def shift_duals(self, y: np.ndarray, s_old: np.ndarray, s_new: np.ndarray) -> np.ndarray:
-        """Duals of a solution on grid s_old, moved to the grid s_new (each row block
-        interpolated along s at its nodes or interval midpoints; single rows kept)."""
-        out = np.zeros_like(y)
-        N = self.N
-        mids_old, mids_new = 0.5 * (s_old[:-1] + s_old[1:]), 0.5 * (s_new[:-1] + s_new[1:])
-        at = {N: (s_old, s_new), N - 1: (mids_old, mids_new), N - 2: (s_old[1:-1], s_new[1:-1]),
-              N - 3: (mids_old[1:-1], mids_new[1:-1])}
-        for name, sl in self.rows_of.items():
-            n = sl.stop - sl.start
-            if n in at:
-                so, sn = at[n]
-                out[sl] = np.interp(sn, so, y[sl], right=0.0)
-            else:
-                out[sl] = y[sl]
-        return out
 
     def internal(self, x0: np.ndarray | None) -> np.ndarray | None:
         """A start [Y, z, t] in the solver's variables (their deviation from the shift)."""

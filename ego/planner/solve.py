@@ -55,8 +55,6 @@ class _Memory:
     s: np.ndarray
     Y: np.ndarray
     z: np.ndarray
-    key: tuple = ()                 # QP key of the solution (its duals' row order)
-    y: np.ndarray | None = None     # its duals
 
 
 @dataclass(slots=True)
@@ -83,8 +81,8 @@ class SolveStrategy:
     def solve(self, cand: Candidate, t: float, ego_x: float, leader: str, budget: Budget) -> Outcome:
         cfg, d = self.cfg, cand.data
         qp = self._qp(d.key())
-        zbar, x0, y0 = self._warm(cand.key, d, t, ego_x, leader, qp)
-        sol = self._call(qp, d, zbar, x0, cand.key, budget, y0=y0)
+        zbar, x0 = self._warm(cand.key, d, t, ego_x, leader)
+        sol = self._call(qp, d, zbar, x0, cand.key, budget)
         if sol is None:
             return Outcome(None, None, "budget", "solver budget spent")
         if sol.status != "solved" and cand.needs_speed and cfg.fast_relin:
@@ -127,8 +125,7 @@ class SolveStrategy:
             nd, chk = self._check(d, sol)
         if not chk.ok:
             return Outcome(None, None, "limits", f"plan breaks a limit: {chk.worst}")
-        self._remember(cand.key, _Memory(t, ego_x, d.vL, leader, d.s, sol.Y.copy(), sol.z.copy(),
-                                         qp.key, sol.y))
+        self._remember(cand.key, _Memory(t, ego_x, d.vL, leader, d.s, sol.Y.copy(), sol.z.copy()))
         return Outcome(sol, nd, "", "")
 
     def accepted(self, key: str) -> None:
@@ -145,7 +142,7 @@ class SolveStrategy:
         return qp
 
     def _call(self, qp: LethargyQP, d: QPData, zbar, x0, slot, budget: Budget, backend=None,
-              precise: bool = False, y0=None):
+              precise: bool = False):
         if budget.remaining < MIN_ITERATIONS:
             return None
         Px, q, Ax, l, u = qp.assemble(d, zbar, self.cfg)
@@ -153,7 +150,7 @@ class SolveStrategy:
         cap = min(self.cfg.osqp_max_iter, budget.remaining - SOLVE_CHARGE)
         if cap < MIN_ITERATIONS:
             return None
-        sol = b.solve(qp, Px, q, Ax, l, u, x0, slot=slot, max_iter=cap, precise=precise, y0=y0)
+        sol = b.solve(qp, Px, q, Ax, l, u, x0, slot=slot, max_iter=cap, precise=precise)
         budget.spend(max(int(sol.iters), 1) + SOLVE_CHARGE)
         return sol
 
@@ -161,15 +158,16 @@ class SolveStrategy:
         nd = nodes(d.s, sol.Y, sol.z, 0.0, d.vL, self.w)
         return nd, check_solution(d, sol.Y, sol.z, nd, self.cfg, self.v_max)
 
-    def _warm(self, name: str, d: QPData, t: float, ego_x: float, leader: str, qp: LethargyQP):
-        """Linearisation point, primal and dual warm start (docs/planner.md "Solving" step 1)."""
+    def _warm(self, name: str, d: QPData, t: float, ego_x: float, leader: str):
+        """Linearisation point and primal warm start (docs/planner.md "Solving" step 1; a dual
+        warm start interpolated to the new grid was measured to cost iterations)."""
         cfg, s = self.cfg, d.s
         dv0, dv_ref = 1.0 / d.z0, 1.0 / d.zref
         a = 0.5 * (cfg.ax_max if dv0 < dv_ref else cfg.ax_min)
         dv = np.sqrt(np.maximum(dv0 ** 2 + 2.0 * a * s, cfg.eps_speed ** 2))
         dv = np.minimum(dv, dv_ref) if dv0 < dv_ref else np.maximum(dv, dv_ref)
         zbar = 1.0 / dv
-        x0 = y0 = None
+        x0 = None
         mem = self._memory.get(name)
         if mem is None and self._accepted is not None:
             mem = self._memory.get(self._accepted)
@@ -184,10 +182,8 @@ class SolveStrategy:
             z = np.where(inside, np.interp(so, mem.s, mem.z), d.zref)
             Y[0], z[0] = d.Y0, d.z0
             x0 = np.concatenate([Y, z, travel_time(s, z)])
-            if mem.y is not None and mem.key == qp.key:
-                y0 = qp.shift_duals(mem.y, mem.s, so)
         zbar[0] = d.z0
-        return np.clip(zbar, d.z_lo, d.z_hi), x0, y0
+        return np.clip(zbar, d.z_lo, d.z_hi), x0
 
     def _fast_profile(self, d: QPData) -> np.ndarray:
         """zbar of a constant-acceleration (0.8 ax_max) profile up to 0.98 (v_max - vL)."""

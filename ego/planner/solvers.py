@@ -24,8 +24,8 @@ class OsqpBackend:
         self._cache: dict = {}     # slot -> (OSQP, key, Px, Ax, max_iter)
 
     def solve(self, qp: LethargyQP, Px, q, Ax, l, u, x0=None, slot=None,
-              max_iter: int | None = None, precise: bool = False, y0=None) -> Solution:
-        """y0: dual warm start (row order of qp). precise: eps_rel = 0 for this solve, so that every row holds to eps_abs in its own
+              max_iter: int | None = None, precise: bool = False) -> Solution:
+        """precise: eps_rel = 0 for this solve, so that every row holds to eps_abs in its own
         units (OSQP's relative tolerance scales with the largest row value: on these QPs the
         time rows, tens of seconds, would otherwise loosen every row)."""
         cfg = self.cfg
@@ -57,7 +57,7 @@ class OsqpBackend:
         self._cache[key] = (prob, qp.key, Px.copy(), Ax.copy(), cap)
         # no start given: from zero, as a fresh set-up (not from this slot's last iterate)
         x_start = np.zeros(qp.n) if x0 is None else qp.internal(x0)
-        prob.warm_start(x=x_start, y=np.zeros(qp.m) if y0 is None else y0)
+        prob.warm_start(x=x_start, y=np.zeros(qp.m))
         if precise:
             prob.update_settings(eps_rel=0.0)
         res = prob.solve(raise_error=False)
@@ -69,10 +69,7 @@ class OsqpBackend:
         x = np.asarray(res.x, float) if res.x is not None else np.full(qp.n, np.nan)
         if status == "solved" and not np.all(np.isfinite(x)):
             raise FloatingPointError("non-finite solver output")
-        sol = _solution(qp, x, float(res.info.obj_val), int(res.info.iter), status)
-        sol.y = np.asarray(res.y, float) if res.y is not None else None
-        self.last_info = res.info
-        return sol
+        return _solution(qp, x, float(res.info.obj_val), int(res.info.iter), status)
 
     def forget(self, slot) -> None:
         self._cache.pop(slot, None)
@@ -91,7 +88,7 @@ class QpsolversBackend:
         self.name = name
 
     def solve(self, qp: LethargyQP, Px, q, Ax, l, u, x0=None, slot=None,
-              max_iter: int | None = None, precise: bool = False, y0=None) -> Solution:
+              max_iter: int | None = None, precise: bool = False) -> Solution:
         import qpsolvers
 
         prob, Pu = to_qpsolvers_problem(qp, Px, q, Ax, l, u)
