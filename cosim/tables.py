@@ -14,7 +14,7 @@ from .outputs import atomic_write_text as write_text_atomic
 
 OUTCOMES = ("overtake", "no_overtake", "aborted", "collision", "off_road", "error")
 # columns that measure the machine, not the simulation: they differ between identical runs
-TIMING_COLUMNS = ("wall_time_s", "plan_ms_median", "plan_ms_max", "plan_ms_p99")
+TIMING_COLUMNS = ("wall_time_s", "plan_ms_median", "plan_ms_max", "plan_ms_p99", "plan_ms_p99_max")
 SUMMARY_COLUMNS = ("runs", "success_rate", "success_ci_low", "success_ci_high", "collision_rate",
                    "mean_time_in_left_lane_s", "min_ttc_s_p05", "plan_ms_median")
 Z95 = 1.959963984540054
@@ -156,6 +156,20 @@ def _summary_of(g: pd.DataFrame) -> dict:
         row[f"{c}_p95"] = float(v.quantile(0.95)) if len(v) else math.nan
     row["plan_ms_max"] = num("plan_ms_max").max()
     row["mean_wall_time_s"] = num("wall_time_s").mean()
+    # safety metrics (docs/formats.md "Summary keys"): the worst run, and the 5th percentile
+    # of each run's smallest margin
+    for c, how in (("min_headway_m", "min"), ("min_time_headway_s", "p05"),
+                   ("min_cut_in_time_gap_s", "p05"), ("min_return_margin_s", "p05"),
+                   ("min_lateral_clearance_m", "min"), ("max_time_in_left_lane_s", "max"),
+                   ("max_speed_mps", "max"), ("plan_ms_p99", "max")):
+        v = num(c).dropna()
+        if how == "p05":
+            row[f"{c}_p05"] = float(v.quantile(0.05)) if len(v) else math.nan
+        else:
+            row[f"{c}_{how}"] = float(getattr(v, how)()) if len(v) else math.nan
+    reasons = g["no_overtake_reason"].dropna().astype(str) if "no_overtake_reason" in g else []
+    reasons = [r for r in reasons if r]
+    row["no_overtake_reason"] = max(set(reasons), key=reasons.count) if reasons else None
     return row
 
 
@@ -256,6 +270,7 @@ FORMATS = {"markdown": to_markdown, "csv": to_csv, "latex": to_latex}
 COMPARE_COLUMN = "ego.driver"     # planner against SUMO's own driver (the baseline)
 COMPARE_METRICS = ("runs", "success_rate", "success_ci_low", "success_ci_high", "collision_rate",
                    "mean_time_in_left_lane_s", "min_ttc_s_p05", "min_ttc_s_p50",
+                   "min_return_margin_s_p05", "min_cut_in_time_gap_s_p05",
                    "mean_overtake_duration_s", "max_abs_accel_mps2_p95",
                    "max_abs_lat_accel_mps2_p95")
 

@@ -58,6 +58,8 @@ class ControlConfig:
     lat_ki: float = 0.05         # 1/s
     steer_max: float = 0.5       # rad (~29 deg) front-wheel angle limit
     steer_rate_max: float = 0.5  # rad/s front-wheel rate (~460 deg/s at the wheel, ratio 16)
+    lat_jerk_max: float = 10.0   # m/s^3, steer rate also <= lat_jerk_max L / vx^2 (see
+                                 # LateralController): no lateral-acceleration steps at speed
     lookahead_time: float = 1.5  # s, T_la: lateral error corrected over vx*T_la metres
     ff_preview: float = 0.25     # s, gamma_ref of eq. 17 taken this far ahead (loop lag)
     heading_corr_max: float = 0.15  # rad, cap of the position-correction course angle
@@ -84,7 +86,7 @@ class ControlConfig:
         if not self.guard_release < self.guard_engage <= self.guard_brake_max:
             raise ValueError("need guard_release < guard_engage <= guard_brake_max")
         for name in ("jerk_max", "cc_i_band", "time_gap", "k_gap", "detect_range", "steer_max",
-                     "steer_rate_max", "lookahead_time", "v_lat_min", "heading_corr_max",
+                     "steer_rate_max", "lat_jerk_max", "lookahead_time", "v_lat_min", "heading_corr_max",
                      "guard_gap", "guard_brake_max", "replan_dev_speed", "replan_dev_pos",
                      "replan_dev_accel",
                      "speed_limit_gain"):
@@ -244,17 +246,24 @@ class LateralController:
 
     gamma = psi + beta (eq. 16) with beta = atan(lr/L tan delta) (§1.3.2) of the steer being
     applied (the previous command: beta depends on delta directly, and the one-step delay breaks
-    the algebraic loop). Output limited to +-steer_max and to steer_rate_max (clamping
-    anti-windup covers both limits).
+    the algebraic loop). Output limited to +-steer_max and in rate to
+        min(steer_rate_max, lat_jerk_max / (vx^2 / L + 2 Cf / m))
+    which caps the lateral jerk a steering change causes: in steady-state cornering (Rajamani
+    §3.5, delta = L/R + K_v a_y, K_v = 0) a_y = vx^2 delta / L, and at once the front tyres
+    give 2 Cf delta / m (the input term of eq. 2.31); the sum bounds the transient in between.
+    At 20 m/s a 0.5 rad/s steer rate alone would allow 70 m/s^3. Clamping anti-windup covers all limits.
     """
 
-    __slots__ = ("cfg", "p", "pid", "steer", "beta", "gamma", "_k_beta")
+    __slots__ = ("cfg", "p", "pid", "steer", "beta", "gamma", "_k_beta", "_wheelbase",
+                 "_gain_now")
 
     def __init__(self, cfg: ControlConfig, p: VehicleParams) -> None:
         self.cfg = cfg
         self.p = p
         self.pid = PID(cfg.lat_kp, cfg.lat_ki, 0.0, -cfg.steer_max, cfg.steer_max)
         self._k_beta = p.lr / (p.lf + p.lr)
+        self._wheelbase = p.lf + p.lr      # m
+        self._gain_now = 2.0 * p.cf / p.mass   # m/s^2 per rad: front tyre force of a steer step
         self.steer = 0.0   # rad, last command
         self.beta = 0.0    # rad, beta of the last command (§1.3.2)
         self.gamma = 0.0   # rad, course angle used in the last update (eq. 16)
@@ -264,15 +273,19 @@ class LateralController:
         self.steer = steer
         self.beta = math.atan(self._k_beta * math.tan(steer))
 
-    def update(self, gamma_ref: float, psi: float, dt: float) -> float:
-        """Steer delta (rad) for the course-angle reference gamma_ref (rad) at yaw psi (rad)."""
+    def update(self, gamma_ref: float, psi: float, dt: float, vx: float = 0.0) -> float:
+        """Steer delta (rad) for the course-angle reference gamma_ref (rad) at yaw psi (rad)
+        and longitudinal speed vx (m/s)."""
         beta_now = math.atan(self._k_beta * math.tan(self.steer))
         gamma = psi + beta_now                    # eq. 16
         # wrap the error to (-pi, pi]
         e = gamma_ref - gamma
         if e > math.pi or e < -math.pi:
             e = (e + math.pi) % (2.0 * math.pi) - math.pi
-        dd = self.cfg.steer_rate_max * dt
+        # m/s^2 of lateral acceleration per rad of steer: steady state + at once (bound)
+        gain = vx * vx / self._wheelbase + self._gain_now
+        rate = min(self.cfg.steer_rate_max, self.cfg.lat_jerk_max / gain)
+        dd = rate * dt
         d = self.pid.update(e, 0.0, dt, 0.0, self.steer - dd, self.steer + dd)
         self.steer = d
         self.gamma = gamma

@@ -260,7 +260,7 @@ class EgoDriver:
             y_ref = self.road.ego_lane_y
             gamma_ff = 0.0
         gamma_ref = course_reference(gamma_ff, y_ref, state.y, state.vx, cfg)
-        steer = self.lateral.update(gamma_ref, state.psi, dt)
+        steer = self.lateral.update(gamma_ref, state.psi, dt, state.vx)
 
         # ---- longitudinal (report §3.1) ----
         if overtake:
@@ -288,7 +288,8 @@ class EgoDriver:
 
         # ---- safety layer: guard and speed governor (ego/safety.py) ----
         y_ahead = ref.y_at(t + cfg.guard_look) if active else None
-        clear = reference_clear_time(ref.traj, t, 0.5 * self.params.width) if active else None
+        clear = (reference_clear_time(ref.traj, t, self.params.length, self.params.width)
+                 if active else None)
         verdict = self.safety.guard(t, state.x, state.y, state.psi, state.vx, traffic, y_ahead, clear)
         accel = self.safety.limit(accel, verdict)
         self.guard = self.safety.engaged

@@ -98,7 +98,8 @@ class SafetyMonitor:
             if b <= best:
                 continue
             # the reference takes the ego out of this vehicle's lane before it reaches it
-            if ref_clear_time is not None and b < cfg.guard_brake_max:
+            # (whatever the braking: the escape is what avoids a contact braking cannot)
+            if ref_clear_time is not None:
                 t_clear = ref_clear_time(yj - jhy - m, yj + jhy + m)
                 closing = v - vxj
                 t_contact = usable / closing if closing > 0.0 else math.inf
@@ -178,14 +179,17 @@ def _time_to_close(gap: float, closing: float, b_lead: float) -> float:
     return (-closing + math.sqrt(disc)) / b_lead if b_lead > 0 else gap / closing
 
 
-def reference_clear_time(traj, t: float, hy: float, horizon: float = 6.0):
+def reference_clear_time(traj, t: float, length: float, width: float, horizon: float = 6.0):
     """A function (y_lo, y_hi) -> seconds until the reference trajectory `traj` has the ego's
-    footprint (lateral half extent hy) wholly outside [y_lo, y_hi]; inf if not within
-    `horizon` s. The arrays are only looked at when the function is called."""
+    footprint (length x width m, turned by the reference's course angle) wholly outside
+    [y_lo, y_hi]; inf if not within `horizon` s. The arrays are only looked at when the
+    function is called."""
 
     def clear(y_lo: float, y_hi: float) -> float:
         i0, i1 = np.searchsorted(traj.t, [t, t + horizon])
         yy = traj.y[i0:i1]
+        g = np.abs(np.arctan2(traj.vy[i0:i1], np.maximum(traj.vx[i0:i1], 1e-3)))
+        hy = 0.5 * (length * np.sin(g) + width * np.cos(g))
         k = np.flatnonzero((yy - hy >= y_hi) | (yy + hy <= y_lo))
         return float(traj.t[i0 + k[0]] - t) if len(k) else math.inf
 

@@ -103,7 +103,7 @@ class Trajectory:
 class PlanResult:
     """One planner call: a row of plans.csv, and the trajectory if one was accepted.
 
-    status: "solved", "kept_previous", "abort" (accepted) or "infeasible", "skipped",
+    status: "solved", "kept_previous", "abort", "emergency" (accepted) or "infeasible", "skipped",
     "no_leader", "error" (not accepted). code: the reason code of a call that gave no new
     overtaking plan (docs/planner.md "Reason codes"), "" for a solved call.
     """

@@ -132,6 +132,39 @@ def test_lateral_controller_respects_steer_and_rate_limits():
     assert d_next < CFG.steer_max
 
 
+@pytest.mark.parametrize("vx", [10.0, 25.0])
+def test_steer_rate_keeps_the_lateral_jerk_at_speed(vx):
+    """The steer rate is capped by lat_jerk_max over the sum of the steady-state gain vx^2 / L
+    (Rajamani §3.5, neutral steer) and the immediate front-tyre gain 2 Cf / m; closed loop on
+    the bicycle model, the lateral jerk of a step in the course reference stays near
+    lat_jerk_max."""
+    lat = LateralController(CFG, P)
+    L = P.lf + P.lr
+    d = [lat.update(0.05, 0.0, DT, vx) for _ in range(40)]
+    rate = min(CFG.steer_rate_max, CFG.lat_jerk_max / (vx ** 2 / L + 2 * P.cf / P.mass))
+    assert max(np.abs(np.diff([0.0] + d))) == pytest.approx(rate * DT, rel=1e-9)
+    # closed loop: a 0.05 rad step of the course reference
+    lat = LateralController(CFG, P)
+    s = EgoState(0.0, 0.0, 0.0, vx, 0.0, 0.0)
+    ay = []
+    for _ in range(100):
+        n = step(s, 0.0, lat.update(0.05, s.psi, DT, s.vx), DT, P)
+        ay.append((n.vy - s.vy) / DT + n.vx * n.yaw_rate)
+        s = n
+    jerk = np.abs(np.diff(ay)) / DT
+    assert jerk.max() < 1.5 * CFG.lat_jerk_max
+    # without the cap (lat_jerk_max huge) the same step is far harsher at 25 m/s
+    if vx == 25.0:
+        fast = LateralController(ControlConfig(lat_jerk_max=1e6), P)
+        s = EgoState(0.0, 0.0, 0.0, vx, 0.0, 0.0)
+        ay = []
+        for _ in range(20):
+            n = step(s, 0.0, fast.update(0.05, s.psi, DT, s.vx), DT, P)
+            ay.append((n.vy - s.vy) / DT + n.vx * n.yaw_rate)
+            s = n
+        assert (np.abs(np.diff(ay)) / DT).max() > 3 * CFG.lat_jerk_max
+
+
 def test_course_reference_correction():
     assert course_reference(0.1, LANE_Y, LANE_Y, 20.0, CFG) == pytest.approx(0.1)
     g = course_reference(0.0, LANE_Y, LANE_Y - 0.3, 20.0, CFG)   # car right of the line

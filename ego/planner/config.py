@@ -103,7 +103,7 @@ class PlannerConfig:
     tol_rel: float = 0.01                 # relative tolerance on speed and heading limits
     verify_lon_margin: float = 1.0        # m, longitudinal clearance required in verification
     verify_lat_margin: float = 0.15       # m, lateral clearance required in verification
-    accel_prediction_time: float = 1.0    # s, a vehicle's measured acceleration is extrapolated
+    accel_prediction_time: float = 2.0    # s, a vehicle's measured acceleration is extrapolated
                                           # this long in the verification, then its speed held
     abort_ay_max: float = 3.0             # m/s^2, lateral acceleration of an abort manoeuvre
     abort_jy_max: float = 6.0             # m/s^3, lateral jerk of an abort manoeuvre

@@ -45,6 +45,7 @@ class Vehicle:
     Y: float        # m, planner-frame lateral position of its centre
     length: float   # m
     width: float    # m
+    a: float = 0.0  # m/s^2, measured acceleration along +x (the prediction's, not the QP's)
 
 
 def rss_distance(v_rear: float, v_front: float, cfg) -> float:
@@ -64,6 +65,42 @@ def return_gap(v_follower: float, v_ego: float, cfg) -> float:
     return max(cfg.return_time_gap * v_follower, rss_distance(v_follower, v_ego, cfg), cfg.m_lon)
 
 
+def escape_gap(L: Vehicle, Y0: float, vy0: float, ay0: float, dv0: float, ego_len: float,
+               ego_wid: float, cfg) -> float | None:
+    """d_front for an ego that is partly in the left lane, still overlapping laterally with the
+    leader L ahead of it, and closing on it (docs/planner.md "Emergencies"): the constant-speed
+    bumper gap left when the ego can at the earliest be beside it (lateral_clear_time within
+    the QP's tightened limits), less 0.3 m; at least the extra closing the leader's measured
+    braking adds by then (over accel_prediction_time) plus 0.5 m, so that the plan the QP
+    finds still clears the accelerating prediction it is verified against. None when the
+    ego is not in that situation (the nominal d_front applies)."""
+    gap0 = L.s0 - 0.5 * (L.length + ego_len)             # m, bumper gap now
+    dy = L.Y + 0.5 * (L.width + ego_wid) + cfg.m_lat - Y0  # m, lateral overlap left
+    if gap0 <= 0.0 or dy <= 0.0 or dv0 <= 0.0:
+        return None
+    vy_lim = 0.9 * min(cfg.vy_max, cfg.tan_heading * (L.v + dv0))
+    t_c = lateral_clear_time(dy, vy0, ay0, cfg.lat_tighten * cfg.ay_max,
+                             cfg.lat_tighten * cfg.jy_max, vy_lim)
+    ta = min(t_c, cfg.accel_prediction_time)
+    brake = max(-L.a, 0.0)                                 # m/s^2
+    shift = 0.5 * brake * ta ** 2 + brake * ta * (t_c - ta)  # m, the leader's extra closing
+    return max(gap0 - dv0 * t_c - 0.3, shift + 0.5)
+
+
+def lateral_clear_time(dy: float, vy0: float, ay0: float, ay_max: float, jy_max: float,
+                       vy_max: float, t_max: float = 6.0) -> float:
+    """Shortest time (s) to move dy (m) laterally from lateral speed vy0 (m/s) and acceleration
+    ay0 (m/s^2): jerk jy_max (m/s^3) until the acceleration reaches ay_max (m/s^2), then held,
+    the lateral speed capped at vy_max (m/s); t_max if not reached by then."""
+    dt = 0.01
+    t = np.arange(0.0, t_max + dt / 2, dt)
+    ay = np.minimum(min(ay0, ay_max) + jy_max * t, ay_max)
+    vy = np.minimum(vy0 + np.concatenate([[0.0], np.cumsum(0.5 * dt * (ay[1:] + ay[:-1]))]), vy_max)
+    y = np.concatenate([[0.0], np.cumsum(0.5 * dt * (vy[1:] + vy[:-1]))])
+    k = int(np.searchsorted(y, dy))
+    return float(t[min(k, len(t) - 1)])
+
+
 @dataclass(frozen=True, slots=True)
 class Zones:
     """Critical zone and overtaking window of a platoon of leaders, in s (m)."""
@@ -78,7 +115,7 @@ class Zones:
 
 
 def leader_zones(leaders: list[Vehicle], vL: float, dv_ref: float, ego_len: float,
-                 ego_wid: float, cfg, dv_at=None) -> Zones:
+                 ego_wid: float, cfg, dv_at=None, d_front_cap: float | None = None) -> Zones:
     """Zones of leaders overtaken together. The first leader fixes the frame speed vL; a member
     slightly faster or slower drifts in s, and its zone is stretched by the drift over the time
     the ego needs to clear it at dv_ref.
@@ -87,12 +124,17 @@ def leader_zones(leaders: list[Vehicle], vL: float, dv_ref: float, ego_len: floa
     the approach gap d_front = m_lon + tau_f dv and the room for a lane change,
     lane_change_time * dv, are taken at the speed the ego will have there. d_front never
     exceeds the present bumper gap less 2 m (a following ego can always start its lane change:
-    the approach speed bound of the QP keeps the time to collision)."""
+    the approach speed bound of the QP keeps the time to collision).
+
+    d_front_cap (m): a smaller d_front for an ego already moving out beside a leader it closes
+    on (escape_gap): the gap at which it can be clear at the earliest, below m_lon if need be."""
     dv_at = dv_at or (lambda s: dv_ref)
     L0 = leaders[0]
     half0 = 0.5 * (L0.length + ego_len)
     d_front = cfg.m_lon + cfg.tau_f * float(dv_at(max(L0.s0 - half0, 0.0)))
     d_front = max(cfg.m_lon, min(d_front, L0.s0 - half0 - 2.0))
+    if d_front_cap is not None:
+        d_front = min(d_front, d_front_cap)
     crit_lo, crit_hi, ymin_crit = np.inf, -np.inf, -np.inf
     for L in leaders:
         half = 0.5 * (L.length + ego_len)

@@ -3,10 +3,11 @@
 
 1. Keep the previous plan while it still verifies against the fresh prediction.
 2. With the ego (partly) in the left lane, an abort manoeuvre in the time domain (the s-domain
-   QP cannot brake below the leader's speed): a constant-acceleration speed profile and a
-   quintic lane change back into the own lane, started once the return is clear. Candidates
-   (brake at three levels and return behind the leader, complete at v_max ahead of it, return
-   now) are verified; the verified one that is back soonest wins, else the one with the
+   QP cannot brake below the leader's speed): a constant-acceleration speed profile and
+   quintic lateral moves (on into the left lane first, for the candidates that pass or evade
+   there; back into the own lane once the return is clear). The verified candidate that is
+   back soonest wins. If none verifies, a QP plan that verifies in emergency mode (no
+   time-to-collision bound) comes next, then an abort that does; else the abort with the
    largest clearance is returned unverified (the per-step safety layer watches it).
 3. Otherwise no plan: the driver follows the leader in ACC.
 """
@@ -33,64 +34,110 @@ def _speed_profile(tg, v0, a, v_target):
     return xs, v, np.where(tg < t_sw, a, 0.0)
 
 
-def _lane_change(tg, y0, y1, t_start, T):
-    """Quintic from y0 to y1 over [t_start, t_start + T]; returns (y, vy). Its peaks: lateral
-    speed 1.875 dy/T, acceleration 5.77 dy/T^2, jerk 60 dy/T^3."""
-    sg = np.clip((tg - t_start) / T, 0.0, 1.0)
-    y = y0 + (y1 - y0) * (10 * sg ** 3 - 15 * sg ** 4 + 6 * sg ** 5)
-    vy = (y1 - y0) / T * (30 * sg ** 2 - 60 * sg ** 3 + 30 * sg ** 4)
-    return y, vy
+def _quintic(tg, y0, v0, a0, y1, t_start, T):
+    """Quintic from (y0, v0, a0) at t_start to (y1, 0, 0) at t_start + T, held before and after
+    (before t_start the start values: use t_start > 0 only from rest) (position, speed, acceleration boundary values: the minimum-jerk move of Flash and Hogan,
+    1985, with the ego's present lateral speed and acceleration). Returns (y, vy, ay, jy)."""
+    c = np.zeros(6)
+    c[0], c[1], c[2] = y0, v0, 0.5 * a0
+    M = np.array([[T ** 3, T ** 4, T ** 5], [3 * T ** 2, 4 * T ** 3, 5 * T ** 4],
+                  [6 * T, 12 * T ** 2, 20 * T ** 3]])
+    rhs = np.array([y1 - (y0 + v0 * T + 0.5 * a0 * T ** 2), -(v0 + a0 * T), -a0])
+    c[3:] = np.linalg.solve(M, rhs)
+    u = np.clip(tg - t_start, 0.0, T)
+    y = sum(c[k] * u ** k for k in range(6))
+    vy = sum(k * c[k] * u ** (k - 1) for k in range(1, 6))
+    ay = sum(k * (k - 1) * c[k] * u ** (k - 2) for k in range(2, 6))
+    jy = sum(k * (k - 1) * (k - 2) * c[k] * u ** (k - 3) for k in range(3, 6))
+    jy = np.where(tg > t_start + T, 0.0, jy)     # u is clipped: y, vy, ay are held outside
+    return y, vy, ay, jy
 
 
-def lane_change_time(dy: float, v_min: float, cfg) -> float:
-    """Duration (s) of a quintic lateral move of dy metres within the abort limits (lateral
-    speed, heading at the lowest speed v_min, lateral acceleration and jerk)."""
+def lateral_move(tg, y0, v0, a0, y1, t_start, v_min: float, cfg):
+    """The quickest quintic from (y0, v0, a0) to rest at y1 that keeps the abort
+    limits (lateral speed, heading at the lowest speed v_min, lateral acceleration and jerk,
+    each at 90 %), found by lengthening T from 2 s in steps of 10 %; returns (y, vy, T)."""
     vy_lim = 0.9 * min(cfg.vy_max, cfg.tan_heading * max(v_min, 1.0))
-    return max(2.0, 1.875 * dy / vy_lim, np.sqrt(5.77 * dy / (0.9 * cfg.abort_ay_max)),
-               (60.0 * dy / (0.9 * cfg.abort_jy_max)) ** (1.0 / 3.0))
+    T = 2.0
+    for _ in range(40):
+        y, vy, ay, jy = _quintic(tg, y0, v0, a0, y1, t_start, T)
+        if (np.abs(vy).max() <= max(vy_lim, abs(v0))
+                and np.abs(ay).max() <= max(0.9 * cfg.abort_ay_max, abs(a0))
+                and np.abs(jy).max() <= 0.9 * cfg.abort_jy_max):
+            break
+        T *= 1.1
+    return y, vy, T
 
 
-def abort_plan(t_abs: float, x0: float, y0: float, vx0: float,
+def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: float,
                leader: tuple[float, float, float] | None, pred: Prediction, ego_len: float,
                ego_wid: float, lane_width: float, v_max: float, cfg):
-    """Best abort trajectory: (Trajectory | None, verified, description).
+    """Best abort trajectory: (Trajectory | None, level, description), level "nominal" (it
+    verifies), "emergency" (it verifies without the time-to-collision bound) or "unverified"
+    (none does: the one with the largest clearance).
 
-    leader: (x, vx, length) of the vehicle being overtaken (absolute, at t_abs), or None."""
+    vy0, ay0: the ego's lateral speed (m/s) and acceleration (m/s^2) now, where every lateral
+    move starts. leader: (x, vx, length) of the vehicle being overtaken (absolute, at t_abs),
+    or None.
+    Candidates: brake at three levels and return once behind the leader; move on into the
+    left lane and complete the pass at full acceleration; move into the left lane while
+    braking and return behind the leader (the escape from a leader braking beside the ego);
+    return now at constant speed."""
     dt = cfg.output_dt
-    dy = abs(-0.5 * lane_width - y0)
+    own, left = -0.5 * lane_width, 0.5 * lane_width
     tg = np.arange(0.0, ABORT_HORIZON + dt / 2, dt)
+    v_back = max(0.0, (leader[1] if leader else vx0) - 2.0)
+    options = ((cfg.ax_min * 0.5, "brake", v_back), (cfg.ax_min * 0.75, "brake", v_back),
+               (cfg.ax_min * 0.95, "brake", v_back), (cfg.ax_max * 0.95, "complete", v_max),
+               (cfg.ax_min * 0.75, "evade", v_back), (0.0, "now", vx0))
     candidates = []
-    for a, kind in ((cfg.ax_min * 0.5, "brake"), (cfg.ax_min * 0.75, "brake"),
-                    (cfg.ax_min * 0.95, "brake"), (cfg.ax_max * 0.95, "complete"),
-                    (0.0, "now")):
-        if kind == "brake":
-            v_t = max(0.0, (leader[1] if leader else vx0) - 2.0)
-        elif kind == "complete":
-            v_t = v_max
-        else:
-            v_t = vx0
+    for a, kind, v_t in options:
         xs, v, ax = _speed_profile(tg, vx0, a, v_t)
-        T = lane_change_time(dy, max(min(v.min(), v_t), 1.0), cfg)
         x = x0 + xs
+        v_low = max(min(v.min(), v_t), 1.0)
+        y, vy = np.full_like(tg, y0), np.full_like(tg, vy0)
+        t_left = 0.0                    # s, when the move into the left lane (if any) ends
+        y_from, v_from, a_from = y0, vy0, ay0
+        if kind in ("complete", "evade") and y0 < left - 0.05:
+            y, vy, t_left = lateral_move(tg, y0, vy0, ay0, left, 0.0, v_low, cfg)
+            y_from, v_from, a_from = left, 0.0, 0.0
         if leader is None or kind == "now":
             t_start = 0.0
         else:
             xl = leader[0] + leader[1] * tg
             gap = 0.5 * (ego_len + leader[2]) + cfg.m_lon     # m, CG to CG: m_lon bumper gap
-            ok = (x <= xl - gap) if kind == "brake" else (x >= xl + gap)
+            ok = (x <= xl - gap) if kind in ("brake", "evade") else (x >= xl + gap)
+            ok &= tg >= t_left
             if not ok.any():
                 continue
             t_start = float(tg[np.argmax(ok)])
-        y, vy = _lane_change(tg, y0, -0.5 * lane_width, t_start, T)
+        if t_start > 0.0 and t_left == 0.0:
+            # wait for the return: bring the present lateral motion to rest (a quintic to rest
+            # over T covers about v0 T / 2 m, T >= 2 s) and hold there
+            y_hold = float(np.clip(y0 + vy0, own, left))
+            y, vy, T_h = lateral_move(tg, y0, vy0, ay0, y_hold, 0.0, v_low, cfg)
+            y_from, v_from, a_from = y_hold, 0.0, 0.0
+            t_start = max(t_start, T_h)
+        y_r, vy_r, T = lateral_move(tg, y_from, v_from, a_from, own, t_start, v_low, cfg)
+        back = tg >= t_start
+        y, vy = np.where(back, y_r, y), np.where(back, vy_r, vy)
         tr = Trajectory(t_abs + tg, x, y, v, vy, ax)
-        ver = verify(tr, pred, ego_len, ego_wid, lane_width, v_max, cfg,
-                     left_time_left=np.inf, ay_max=cfg.abort_ay_max)
-        candidates.append((t_start + T, ver, tr, f"{kind} a={a:.2f}"))
+        common = dict(left_time_left=np.inf, ay_max=cfg.abort_ay_max)
+        ver = verify(tr, pred, ego_len, ego_wid, lane_width, v_max, cfg, **common)
+        level = "nominal"
+        if not ver.ok:
+            level = "emergency"
+            ver = verify(tr, pred, ego_len, ego_wid, lane_width, v_max, cfg, emergency=True,
+                         **common)
+            if not ver.ok:
+                level = "unverified"
+        candidates.append((t_start + T, level, ver, tr, f"{kind} a={a:.2f}"))
     if not candidates:
-        return None, False, "no abort candidate"
-    good = [c for c in candidates if c[1].ok]
-    if good:
-        best = min(good, key=lambda c: c[0])
-        return best[2], True, best[3]
-    best = max(candidates, key=lambda c: c[1].min_clearance if np.isfinite(c[1].min_clearance) else -1e9)
-    return best[2], False, f"{best[3]}: {best[1].reason}"
+        return None, "unverified", "no abort candidate"
+    for level in ("nominal", "emergency"):
+        good = [c for c in candidates if c[1] == level]
+        if good:
+            best = min(good, key=lambda c: c[0])
+            return best[3], level, best[4]
+    best = max(candidates, key=lambda c: c[2].min_clearance if np.isfinite(c[2].min_clearance) else -1e9)
+    return best[3], "unverified", f"{best[4]}: {best[2].reason}"

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .corridor import (Vehicle, adjacent_ramp, approach_speed_bound, build_corridor,
-                       leader_zones, oncoming_ramp, stay_behind)
+                       escape_gap, leader_zones, oncoming_ramp, stay_behind)
 from .grid import node_index, nominal_speed, s_grid
 from .qp import QPData
 from .screens import choose_k_go, kinematic_bounds, prune_ramps, screen_times
@@ -149,7 +149,10 @@ def _platoon(j: int, sit: Situation, fr: Frame, cfg, z0: float, dv_at) -> _Plato
     L0 = Ls[0]
     vL = L0.v
     dv_ref = fr.vref - vL
-    zones = leader_zones(list(Ls[: j + 1]), vL, dv_ref, fr.ego_len, fr.ego_wid, cfg, dv_at)
+    cap = None
+    if sit.in_left:
+        cap = escape_gap(L0, sit.Y0, sit.vy, sit.ay, 1.0 / z0, fr.ego_len, fr.ego_wid, cfg)
+    zones = leader_zones(list(Ls[: j + 1]), vL, dv_ref, fr.ego_len, fr.ego_wid, cfg, dv_at, cap)
     S_hard = zones.win_hi + 30.0                  # room to return before the horizon ends
     S = max(cfg.horizon * dv_ref, S_hard)
     if j + 1 < len(Ls) and Ls[j + 1].v - vL <= 1e-6:

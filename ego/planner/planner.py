@@ -5,7 +5,8 @@ A call runs five typed stages, each in a module of its own:
   orders     (orders.py)     candidate orders and their corridors, cheap necessary screens
   solve      (solve.py)      warm-started QP solves within an iteration budget, exact checks
   select     (here)          verify each solution's trajectory (verify.py), keep the cheapest
-  fallback   (fallback.py)   keep the previous plan, abort an overtake, or no plan (ACC)
+  fallback   (fallback.py)   keep the previous plan, abort an overtake (or take the emergency
+                             plan), or no plan (ACC)
 No exception escapes plan(): a failure is a PlanResult with status "error".
 """
 from __future__ import annotations
@@ -87,7 +88,7 @@ class OvertakePlanner:
                       self.v_max, self._left_time_left(sit))
         cands, rejected = candidate_orders(sit, frame, cfg)
         self._timers["orders"] += time.perf_counter() - tc
-        best = None
+        best = emergency = None
         leader = sit.leaders[0].id
         for cand in cands:
             ts = time.perf_counter()
@@ -113,22 +114,35 @@ class OvertakePlanner:
             if not ver.ok:
                 rejected.append(Rejection(cand.name, "unsafe", f"verification failed: {ver.reason}",
                                           cand.primary))
+                if ver.code == "ttc" and sit.in_left:
+                    # an ego beside a leader it closes on: kept as the emergency plan
+                    em = verify(tr, sit.prediction, self.lE, self.wE, self.road.lane_width,
+                                self.v_max, cfg, t_to=t_hor, overtaken=cand.platoon,
+                                left_time_left=frame.left_time_left, emergency=True)
+                    if em.ok and (emergency is None or out.sol.obj < emergency[1].obj):
+                        emergency = (cand, out.sol, tr, t_hor, nd)
                 continue
             if best is None or out.sol.obj < best[1].obj:
                 best = (cand, out.sol, tr, t_hor, nd)
+        reason = "; ".join(map(str, rejected))[:500]
         if best is None:
             code = _primary_code(rejected)
-            return self._fallback(sit, code, "; ".join(map(str, rejected))[:500] or "no candidate")
-        cand, sol, tr, t_hor, nd = best
+            return self._fallback(sit, code, reason or "no candidate", emergency=emergency,
+                                  candidates=len(cands))
+        return self._accept(sit, best, "solved", "", reason, len(cands))
+
+    def _accept(self, sit: Situation, chosen, status: str, code: str, reason: str,
+                n_cands: int) -> PlanResult:
+        cand, sol, tr, t_hor, nd = chosen
         self.strategy.accepted(cand.key)
         self._overtaking = cand.platoon
         self._issued = (tr, t_hor)
         w = self.road.lane_width
         d = cand.data
         corridor = {"x": nd.x, "ymin": d.ymin - w, "ymax": d.ymax - w, "yref": d.yref - w}
-        return PlanResult(t, "solved", True, 0.0, 0, trajectory=tr, order=cand.name,
-                          prediction=sit.prediction, corridor=corridor, candidates=len(cands),
-                          reason="; ".join(map(str, rejected))[:500])
+        return PlanResult(sit.t, status, True, 0.0, 0, code=code, trajectory=tr,
+                          order=cand.name, prediction=sit.prediction, corridor=corridor,
+                          candidates=n_cands, reason=reason)
 
     def _left_time_left(self, sit: Situation) -> float:
         """Seconds the ego may still spend in the left lane: max_time_in_left minus the time
@@ -143,10 +157,12 @@ class OvertakePlanner:
                 since = float(prev.t[left[0]])
         return max(0.0, self.cfg.max_time_in_left - (sit.t - since))
 
-    def _fallback(self, sit: Situation, code: str, reason: str, status: str | None = None) -> PlanResult:
-        """Keep the previous plan while it verifies; abort a started overtake; else no plan
-        (the driver follows the leader in ACC). drop_previous: the reference being tracked no
-        longer verifies and must not be kept."""
+    def _fallback(self, sit: Situation, code: str, reason: str, status: str | None = None,
+                  emergency=None, candidates: int = 0) -> PlanResult:
+        """Keep the previous plan while it verifies; abort a started overtake (a verified
+        abort, else the emergency QP plan, else an emergency or unverified abort); else no
+        plan (the driver follows the leader in ACC). drop_previous: the reference being
+        tracked no longer verifies and must not be kept."""
         if status is None:
             status = {"no_leader": "no_leader", "error": "error"}.get(code, "infeasible")
         t, ego, cfg, w = sit.t, sit.ego, self.cfg, self.road.lane_width
@@ -175,13 +191,17 @@ class OvertakePlanner:
             if sit.leaders:
                 L = sit.leaders[0]
                 lead = (ego.x + L.s0, L.v, L.length)
-            tr, ok, desc = abort_plan(t, ego.x, ego.y, sit.vx, lead, sit.prediction, self.lE,
-                                      self.wE, w, self.v_max, cfg)
+            tr, level, desc = abort_plan(t, ego.x, ego.y, sit.vx, sit.vy, sit.ay, lead, sit.prediction,
+                                         self.lE, self.wE, w, self.v_max, cfg)
+            if emergency is not None and (tr is None or level != "nominal"):
+                return self._accept(sit, emergency, "emergency", code,
+                                    f"{code}: {reason}; emergency plan {emergency[0].name} "
+                                    "(no time-to-collision bound)", candidates)
             if tr is not None:
                 self._issued = (tr, None)
                 return PlanResult(t, "abort", True, 0.0, 0, code=code,
                                   reason=f"{code}: {reason}; abort ({desc}"
-                                         f"{'' if ok else ', unverified'})",
+                                         f"{'' if level == 'nominal' else ', ' + level})",
                                   trajectory=tr, order="abort", prediction=sit.prediction)
         return PlanResult(t, status, False, 0.0, 0, code=code, reason=reason, drop_previous=drop)
 

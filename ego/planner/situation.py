@@ -80,9 +80,11 @@ def read_situation(t: float, ego: EgoState, traffic: TrafficSnapshot, previous: 
     onc_idx = _sorted(seen & ~fwd & (dx > -half), dx)
     adj_idx = _sorted(seen & fwd & left, dx)
 
+    acc = np.zeros(n) if traffic.ax is None else np.asarray(traffic.ax, float) * np.cos(psi)
+
     def veh(i: int) -> Vehicle:
         return Vehicle(str(traffic.ids[i]), float(dx[i]), float(vxs[i]), float(y[i] + w),
-                       float(L[i]), float(W[i]))
+                       float(L[i]), float(W[i]), float(acc[i]))
 
     idx = np.concatenate([lead_idx, onc_idx, adj_idx]).astype(int)
     pred = predict(traffic, idx, cfg.accel_prediction_time, t0=t)

@@ -8,7 +8,7 @@ On the trajectory's own time grid (output_dt), with the kinematics the controlle
 - the footprint on the road, and at most the remaining allowed time in the left lane;
 - rectangle clearance to every predicted vehicle (footprints inflated by the margins);
 - time to collision >= ttc_min with every vehicle it shares a lane with (lateral extents
-  overlap) and closes on, ahead or behind (the referee's definition);
+  overlap) and closes on, ahead or behind (the referee's definition), except in emergency mode;
 - while any part of the ego is in the left lane, >= tau_onc until it would meet each
   oncoming vehicle ahead (the return margin);
 - in front of a vehicle it overtook, sharing its lane, at least the return gap
@@ -52,11 +52,13 @@ def longest_run(mask: np.ndarray, dt: np.ndarray) -> float:
 def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lane_width: float,
            v_max: float, cfg, t_from: float | None = None, t_to: float | None = None,
            overtaken: tuple = (), left_time_left: float | None = None,
-           ay_max: float | None = None) -> Verdict:
+           ay_max: float | None = None, emergency: bool = False) -> Verdict:
     """Check the part of tr in [t_from, t_to]. `overtaken`: ids of the vehicles the plan
     passes (cut-in check); `left_time_left`: seconds the ego may still spend in the left lane
     (None: cfg.max_time_in_left); `ay_max`: lateral acceleration limit (abort manoeuvres
-    have their own)."""
+    have their own); `emergency`: the time-to-collision bound is not required (an ego already
+    closing on a braking leader from beside it cannot keep it; docs/planner.md "Emergencies"),
+    every other check is."""
     t = tr.t
     sel = np.ones(len(t), bool)
     if t_from is not None:
@@ -116,7 +118,7 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     with np.errstate(divide="ignore", invalid="ignore"):
         ttc = np.where(shared & (closing > 0) & (gap_x > 0), gap_x / closing, np.inf)
     i, j = np.unravel_index(np.argmin(ttc), ttc.shape)
-    if ttc[i, j] < cfg.ttc_min - 1e-6:
+    if ttc[i, j] < cfg.ttc_min - 1e-6 and not emergency:
         return _fail("ttc", f"time to collision {ttc[i, j]:.2f} s with {pred.ids[j]} at "
                      f"t={t[i]:.2f} s", cmin)
     onc = (ovx < 0.0) & (dxc > 0.0) & in_left[:, None]

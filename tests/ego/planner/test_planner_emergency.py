@@ -1,0 +1,94 @@
+"""Emergencies: a leader braking while the ego is already moving out beside it. The planner may
+then accept a plan that gives up the time-to-collision bound but keeps every clearance (docs/
+planner.md "Emergencies"); aborts start from the ego's lateral motion. Checked against the
+leader's true motion, computed here independently of the planner's prediction."""
+import numpy as np
+import pytest
+
+import planner_cases as C
+import ego.planner.orders as orders
+from ego.planner import PlannerConfig
+from ego.planner.corridor import lateral_clear_time
+from ego.types import EgoState
+
+# Mid-lane-change state from a braking-leader batch run (scenarios/batch_braking_leader.yaml):
+# the ego's left edge already 0.5 m into the left lane, moving out at 0.68 m/s, 16.5 m behind
+# a leader that brakes at 2.37 m/s^2 from 14.5 m/s (to 9.33 m/s); one oncoming car 1.1 km ahead.
+EGO = EgoState(299.04, -0.389, 0.0314, 21.82, -0.006, 0.0088)
+LEAD = dict(id="lead", x=320.13, y=-1.75, vx=14.51, ax=-2.37)
+ONC = C.oncoming(1390.0)
+V_END = 9.33            # m/s, where the leader stops braking
+
+
+def lead_x(t):
+    """The leader's true position (m) t s from now: brakes at 2.37 m/s^2 down to 9.33 m/s."""
+    t_b = (LEAD["vx"] - V_END) / 2.37
+    tb = np.minimum(t, t_b)
+    return LEAD["x"] + LEAD["vx"] * tb - 0.5 * 2.37 * tb ** 2 + V_END * (t - tb)
+
+
+def overlap_with_leader(tr, t0):
+    """Samples where the ego's footprint (turned by its course angle) and the leader's overlap."""
+    g = np.abs(np.arctan2(tr.vy, tr.vx))
+    hx = 0.5 * (C.EGO_LENGTH * np.cos(g) + C.EGO_WIDTH * np.sin(g))
+    hy = 0.5 * (C.EGO_LENGTH * np.sin(g) + C.EGO_WIDTH * np.cos(g))
+    dx = np.abs(lead_x(tr.t - t0) - tr.x) - hx - 2.3
+    dy = np.abs(tr.y - LEAD["y"]) - hy - 0.9
+    return (dx < 0.0) & (dy < 0.0)
+
+
+def test_lateral_clear_time_matches_the_closed_form():
+    # from rest, jerk-limited then acceleration-limited: y = J t^3 / 6 until t1 = A / J
+    A, J = 2.0, 4.0
+    t1 = A / J
+    y1 = J * t1 ** 3 / 6.0
+    assert lateral_clear_time(y1, 0.0, 0.0, A, J, 10.0) == pytest.approx(t1, abs=0.011)
+    # then y = y1 + v1 (t - t1) + A (t - t1)^2 / 2 with v1 = J t1^2 / 2
+    v1 = J * t1 ** 2 / 2.0
+    t = 1.5
+    y = y1 + v1 * (t - t1) + 0.5 * A * (t - t1) ** 2
+    assert lateral_clear_time(y, 0.0, 0.0, A, J, 10.0) == pytest.approx(t, abs=0.011)
+    # a lateral speed cap makes it linear: 2 m at 0.5 m/s from 0.5 m/s takes 4 s
+    assert lateral_clear_time(2.0, 0.5, 0.0, A, J, 0.5) == pytest.approx(4.0, abs=0.011)
+
+
+def test_escape_beside_a_braking_leader_goes_on_into_the_free_left_lane():
+    t0 = 9.5
+    r = C.planner().plan(t0, EGO, C.snapshot(t0, [LEAD, ONC]), None)
+    # the time to collision falls to 1.3 s whatever the ego does now: an emergency plan
+    assert r.accepted and r.status == "emergency", r.reason
+    tr = r.trajectory
+    ahead = tr.t <= t0 + 4.0
+    # it goes on to the left: beside the leader, its footprint wholly in the left lane
+    assert (tr.y[ahead] - 0.5 * C.EGO_WIDTH).max() > 0.0, r.status
+    assert not overlap_with_leader(tr, t0).any(), r.reason
+    bad = C.limit_violations(tr, PlannerConfig(), 25.0, ay_max=PlannerConfig().abort_ay_max)
+    assert all(v <= PlannerConfig().tol_accel for v in bad.values()), bad
+
+
+def test_without_the_escape_gap_the_qp_has_no_plan(monkeypatch):
+    """The nominal approach gap (m_lon + tau_f dv, 12 m) is already behind the ego: no QP plan
+    exists, and only the abort is left. The escape gap is what lets the QP find the escape."""
+    cfg = PlannerConfig(accel_prediction_time=1.0)
+    t0 = 9.5
+    r = C.planner(cfg).plan(t0, EGO, C.snapshot(t0, [LEAD, ONC]), None)
+    assert r.accepted and r.order == "L1/O0/A0", r.reason
+    monkeypatch.setattr(orders, "escape_gap", lambda *a, **k: None)
+    r = C.planner(cfg).plan(t0, EGO, C.snapshot(t0, [LEAD, ONC]), None)
+    assert r.order != "L1/O0/A0", r.reason
+
+
+def test_abort_starts_from_the_lateral_motion_of_the_ego():
+    """Ego half in the left lane moving left at 1 m/s; an oncoming car 270 m ahead closes the
+    lane. The abort returns without a kink: it starts at the ego's lateral speed, keeps the
+    abort limits and ends in the own lane."""
+    cfg = PlannerConfig()
+    ego = EgoState(150.0, -0.3, 1.0 / 20.0, 20.0, 0.0, 0.0)
+    t0 = 0.0
+    r = C.planner().plan(t0, ego, C.snapshot(t0, [C.leader(x=175.0), C.oncoming(420.0)]), None)
+    assert r.status == "abort" and "unverified" not in r.reason, r.reason
+    tr = r.trajectory
+    assert tr.vy[0] == pytest.approx(20.0 * np.sin(1.0 / 20.0), abs=0.02)
+    bad = C.limit_violations(tr, cfg, 25.0, ay_max=cfg.abort_ay_max)
+    assert bad["ay"] <= cfg.tol_accel and bad["ax"] <= cfg.tol_accel, bad
+    assert tr.y[-1] == pytest.approx(-1.75, abs=1e-6)
