@@ -1,7 +1,8 @@
 """Batch files: schema, validation and the dotted paths into a scenario.
 
-A batch file (YAML, see docs/contract) names a base scenario, the number of runs, a seed, a
-sampling method, the distributions of the varied paths and the paths to group the summary by.
+A batch file (YAML, docs/formats.md "Batch file") names a base scenario, the number of runs, a
+seed, a sampling method, the distributions of the varied paths and the paths to group the
+summary by.
 `load_batch` checks everything before any run starts and raises one `InputError` listing every
 problem, each message ``FILE: FIELD: what is wrong``.
 

@@ -1,4 +1,4 @@
-"""The `cosim` command (contract "The command cosim").
+"""The `cosim` command (docs/formats.md "The cosim command").
 
 Exit status: 0 the command did its job (whatever the runs' outcomes), 2 invalid input or usage
 (the message names the file and field, no traceback), 1 an unexpected failure.

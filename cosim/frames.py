@@ -1,4 +1,5 @@
-"""Pose conversions between our road frame and SUMO's vehicle conventions (sumo-notes §2.1).
+"""Pose conversions between our road frame and SUMO's vehicle conventions (docs/cosim.md
+"Frame and poses").
 
 Ours: (x, y) is the footprint centre (the CoG for the ego), yaw psi in rad, 0 = +x,
 counter-clockwise. SUMO: (x, y) is the centre of the front bumper and the angle is navigational,

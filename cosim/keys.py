@@ -1,5 +1,5 @@
 """The names of a run's summary keys, in the order result files list them (docs/formats.md
-"Summary keys"): the contract's keys first, then its additions."""
+"Summary keys"): SUMMARY_KEYS first, then SAFETY_KEYS."""
 from __future__ import annotations
 
 SUMMARY_KEYS = (

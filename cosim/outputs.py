@@ -1,4 +1,4 @@
-"""Run files (contract "Run files"), each written atomically: a temp file in the same
+"""Run files (docs/formats.md "Run files"), each written atomically: a temp file in the same
 directory, then os.replace, so a crash never leaves a half-written file."""
 from __future__ import annotations
 
@@ -14,7 +14,8 @@ from .errors import InputError
 
 
 def prepare_out_dir(out: Path, force: bool) -> Path:
-    """Create `out`, refusing a non-empty one unless `force` (contract: never overwrite)."""
+    """Create `out`, refusing a non-empty one unless `force` (never overwrite: docs/formats.md
+    "The cosim command")."""
     if out.exists():
         if not out.is_dir():
             raise InputError(f"{out}: output path exists and is not a directory")

@@ -140,7 +140,7 @@ class Run:
         })
         if rec.error:
             summary["outcome"] = "error"
-        # the contract's keys first, in the contract's order, then its additions, the extras
+        # SUMMARY_KEYS, then SAFETY_KEYS, in order, then the extras (docs/formats.md "Summary keys")
         keys = SUMMARY_KEYS + SAFETY_KEYS
         return {**{k: summary[k] for k in keys}, **summary}
 
@@ -186,7 +186,7 @@ def write_run_files(out: Path, summary: dict, rec: RunRecord, plans) -> None:
 
 def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = False,
                  driver: str | None = None) -> dict:
-    """One closed-loop run; returns the summary (contract summary.json keys and a few more).
+    """One closed-loop run; returns the summary (docs/formats.md "Summary keys").
 
     A failure inside the run (SUMO, solver, numerics) gives outcome "error" with its message,
     never an exception; invalid input raises InputError before SUMO starts.

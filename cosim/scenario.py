@@ -1,4 +1,4 @@
-"""Scenario files (contract "Scenario file"): loading, validation, one message per problem.
+"""Scenario files (docs/formats.md "Scenario file"): loading, validation, one message per problem.
 
 Everything a run needs is checked here, before SUMO starts: unknown keys, missing keys, wrong
 types, non-finite or non-physical numbers, vehicles off the road or overlapping at t = 0, a

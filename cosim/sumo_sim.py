@@ -1,9 +1,10 @@
 """The one place that talks to libsumo: start/close, vehicles, the ego push, reading states.
 
-One simulation per process (sumo-notes §5: a second libsumo.start silently replaces the first).
-Conventions (sumo-notes §2): the ego is a SUMO vehicle with speed mode 0 and lane-change mode 0,
-pushed every step with setSpeed + moveToXY(keepRoute=2) at its front bumper; surrounding
-vehicles are read through one context subscription around the ego.
+One simulation per process (a second libsumo.start silently replaces the first; docs/cosim.md
+"Determinism"). Conventions (docs/cosim.md "Pushing the ego" and "Subscriptions"): the ego is a
+SUMO vehicle with speed mode 0 and lane-change mode 0, pushed every step with setSpeed +
+moveToXY(keepRoute=2) at its front bumper; surrounding vehicles are read through one context
+subscription around the ego.
 """
 from __future__ import annotations
 
@@ -47,7 +48,7 @@ class SumoSim:
             "--no-step-log", "true",
             "--no-warnings", "true",
             "--duration-log.disable", "true",
-            # sumo-notes §2.7: report physical overlap, keep both vehicles (never teleport)
+            # physical overlap, keep both vehicles, never teleport (docs/cosim.md "Collisions")
             "--collision.action", "warn",
             "--collision.mingap-factor", "0",
             "--time-to-teleport", "-1",
@@ -94,7 +95,7 @@ class SumoSim:
             libsumo.vehicletype.setLength(tid, length)
             libsumo.vehicletype.setWidth(tid, width)
             libsumo.vehicletype.setMaxSpeed(tid, 70.0)
-            # sumo-notes §4: DEFAULT_VEHTYPE has speedDev 0.1 and sigma 0.5; make them explicit
+            # DEFAULT_VEHTYPE has speedDev 0.1 and sigma 0.5 (docs/cosim.md "Vehicle types")
             libsumo.vehicletype.setSpeedDeviation(tid, 0.0)
             libsumo.vehicletype.setImperfection(tid, 0.0)
             # SUMO refuses a departSpeed above speedFactor * limit; each vehicle's own desired
@@ -112,7 +113,8 @@ class SumoSim:
     def add_vehicle(self, vid: str, lane: str, x_centre: float, speed: float, length: float,
                     width: float, driver: str, depart: float = 0.0,
                     lane_changes: bool = True) -> None:
-        """Insert a surrounding vehicle; `x_centre` is its footprint centre (contract frame)."""
+        """Insert a surrounding vehicle; `x_centre` is its footprint centre (docs/formats.md
+        "Frame and units")."""
         direction = -1.0 if (lane == "left" and self.layout == "two_way") else 1.0
         x_front = x_centre + direction * 0.5 * length
         lane_index = LEFT_LANE_INDEX[self.layout] if lane == "left" else 0
@@ -183,7 +185,8 @@ class SumoSim:
         return bool(lead) and bool(lead[0])
 
     def push_ego(self, x: float, y: float, psi: float, speed: float) -> None:
-        """sumo-notes §2: setSpeed (exact reported speed) then moveToXY at the front bumper."""
+        """setSpeed (exact reported speed) then moveToXY at the front bumper (docs/cosim.md
+        "Pushing the ego")."""
         x_front, y_front = frames.centre_to_front(x, y, psi, self.ego_length)
         libsumo.vehicle.setSpeed(EGO_ID, speed)
         libsumo.vehicle.moveToXY(EGO_ID, "", -1, x_front, y_front,

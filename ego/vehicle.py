@@ -37,9 +37,9 @@ class VehicleParams:
     def front_offset(self) -> float:
         """Distance CoG -> front bumper along the body axis (m).
 
-        The project's contract places the footprint centred on the CoG (a scenario's ego x is
-        "the CoG for the ego" and the centre of its footprint), so this is length / 2; SUMO's
-        front bumper and the referee's rectangle use the same convention."""
+        The footprint is centred on the CoG (a scenario's ego x is the CoG and the centre of
+        its footprint, docs/formats.md "Frame and units"), so this is length / 2; SUMO's front
+        bumper and the referee's rectangle use the same convention."""
         return 0.5 * self.length
 
     @property

@@ -1,6 +1,6 @@
 """Road networks built with SUMO's own netconvert, cached by their parameters.
 
-Two layouts (contract "Frame and units"; sumo-notes §1):
+Two layouts (docs/cosim.md "Networks"; the frame of docs/formats.md "Frame and units"):
 - two_way: edge EB (west->east, the ego's lane, centre y = -w/2) and edge WB (east->west, centre
   y = +w/2), declared as each other's <neigh> so SUMO's own vehicles can overtake through the
   opposite lane (opposite-direction driving).

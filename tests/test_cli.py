@@ -18,7 +18,7 @@ SUMMARY = ["scenario", "outcome", "overtakes", "collisions", "sumo_collisions", 
            "plan_ms_median", "plan_ms_max", "sim_time_s", "wall_time_s", "seed"]
 
 
-def test_run_writes_the_contract_files_and_plots(tmp_path, capsys):
+def test_run_writes_the_run_files_and_plots(tmp_path, capsys):
     out = tmp_path / "run"
     assert main(["run", str(SCENARIOS / "seed_multiple_reoptimisation.yaml"), "--out", str(out), "--plot"]) == 0
     printed = capsys.readouterr().out

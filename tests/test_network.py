@@ -1,4 +1,4 @@
-"""The road networks netconvert builds match the contract's frame exactly."""
+"""The road networks netconvert builds match the road frame exactly (docs/cosim.md "Networks")."""
 import xml.etree.ElementTree as ET
 
 import pytest
@@ -29,7 +29,8 @@ def test_two_way_lanes_centres_and_opposite_neighbours(tmp_path, width):
     assert eb[0] == [(0.0, -width / 2), (1234.0, -width / 2)]
     assert wb[0] == [(1234.0, width / 2), (0.0, width / 2)]
     assert eb[1] == wb[1] == width and eb[2] == wb[2] == 1234.0 and eb[3] == 22.0
-    # opposite-direction overtaking for SUMO's own drivers needs the neigh relation (sumo-notes §1)
+    # opposite-direction overtaking for SUMO's own drivers needs the neigh relation
+    # (docs/cosim.md "Networks")
     assert eb[4] == "WB_0" and wb[4] == "EB_0"
 
 

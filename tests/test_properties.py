@@ -1,5 +1,6 @@
 """Property-based robustness: random valid scenarios never raise, always write a complete
-summary with one of the contract's outcomes, and every collision is one the referee saw.
+summary with one of the documented outcomes (docs/formats.md "Summary keys"), and every
+collision is one the referee saw.
 
 A bounded run here (CI); `COSIM_HYPOTHESIS_EXAMPLES=500 pytest tests/test_properties.py`
 for a soak."""

@@ -1,4 +1,5 @@
-"""The ego's pose in SUMO equals the integrated state after every step (sumo-notes §2)."""
+"""The ego's pose in SUMO equals the integrated state after every step (docs/cosim.md
+"Pushing the ego")."""
 import math
 
 from cosim import frames
