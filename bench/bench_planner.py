@@ -48,9 +48,9 @@ class _Recorder:
         orig = solve_stage.SolveStrategy._call
         rec = self
 
-        def call(strategy, qp, d, zbar, x0, slot, budget, backend=None, precise=False):
+        def call(strategy, qp, d, zbar, x0, budget, backend=None, precise=False):
             rec.last = (qp.key, d, zbar.copy())
-            return orig(strategy, qp, d, zbar, x0, slot, budget, backend, precise)
+            return orig(strategy, qp, d, zbar, x0, budget, backend, precise)
 
         solve_stage.SolveStrategy._call = call
 

@@ -21,34 +21,53 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests", "ego", "planner"))
+
+import planner_cases as C  # noqa: E402
 from ego.planner import OvertakePlanner, PlannerConfig  # noqa: E402
-from ego.planner import cases as C  # noqa: E402
+from ego.planner import solve as solve_stage  # noqa: E402
 from ego.planner.qp import LethargyQP, objective  # noqa: E402
 from ego.planner.solvers import OsqpBackend  # noqa: E402
 
-# (horizon s, ds m): N = S/ds + 1 with S = horizon * 7 m/s on the seed case (min 140 m)
-GRID = [(20.0, 1.4), (40.0, 1.4), (40.0, 1.0), (40.0, 0.7), (40.0, 0.5), (40.0, 0.4),
-        (40.0, 0.35)]
-GRID_QUICK = [(20.0, 1.4), (40.0, 1.0), (40.0, 0.5), (40.0, 0.35)]
-BASE = (40.0, 0.5)          # the default configuration: baseline of the ratios in (a)
+# grid intervals (N = intervals + 1 nodes; the first 40 cover the next 3 s of nominal travel)
+GRID = [60, 80, 120, 160, 240, 320, 480]
+GRID_QUICK = [60, 120, 160, 320]
+BASE = 160                  # the default configuration: baseline of the ratios in (a)
 
 QP_CASES = {
     # name: (layout, cars, config overrides)
     "seed (1 leader)": ("two_way", [C.leader()], {}),
-    "oncoming 1000 m (ego first)": ("two_way", [C.leader(), C.oncoming(1000.0)],
-                                    {"detection_range": 1000.0}),
+    "oncoming 1000 m (ego first)": ("two_way", [C.leader(), C.oncoming(1000.0)], {}),
     "oncoming 300 m (O first)": ("two_way", [C.leader(), C.oncoming(300.0)], {}),
     "adjacent (one_way)": ("one_way", [C.leader(), C.adjacent(100.0, 22.0)], {}),
 }
 
 
-def replan_times(horizon: float, ds: float, runs: int, n_replans: int):
+class _LastQP:
+    """Records the QP of the planner's last solver call: (key, data, linearisation point)."""
+
+    def __init__(self) -> None:
+        self.last = None
+        orig = solve_stage.SolveStrategy._call
+        rec = self
+
+        def call(strategy, qp, d, zbar, x0, budget, backend=None, precise=False):
+            rec.last = (qp.key, d, zbar.copy())
+            return orig(strategy, qp, d, zbar, x0, budget, backend, precise)
+
+        solve_stage.SolveStrategy._call = call
+
+
+REC = _LastQP()
+
+
+def replan_times(intervals: int, runs: int, n_replans: int):
     """Replan every 2 s on the seed case with the ego exactly on the plan; returns (N, plan()
     times in ms of the warm replans, iterations, (cold OSQP solve ms, its iterations) of the
     last QP)."""
-    ms, its, N, pl = [], [], 0, None
+    ms, its, cfg = [], [], None
     for _ in range(runs):
-        cfg = PlannerConfig(horizon=horizon, ds=ds)
+        cfg = PlannerConfig(intervals=intervals)
         pl = OvertakePlanner(cfg, C.road(), C.EGO_LENGTH, C.EGO_WIDTH, C.SET_SPEED)
         cars = [C.leader()]
         ego, prev = C.seed_ego(), None
@@ -57,29 +76,24 @@ def replan_times(horizon: float, ds: float, runs: int, n_replans: int):
             if prev is not None:
                 ego = C.ego_on(prev, t)
             r = pl.plan(t, ego, C.snapshot(t, C.propagate(cars, t)), prev)
-            if r.status == "solved":
-                N = max(N, r.extra["N"])
-                if k > 0:                  # the cold first call (setup) is left out
-                    ms.append(r.solve_ms)
-                    its.append(r.iterations)
+            if r.status == "solved" and k > 0:     # the cold first call (setup) is left out
+                ms.append(r.solve_ms)
+                its.append(r.iterations)
             if r.accepted:
                 prev = r.trajectory
-    return N, ms, its, cold_solve(pl, 4 * runs + 3)
+    return intervals + 1, ms, its, cold_solve(cfg, 4 * runs + 3)
 
 
-def cold_solve(pl, reps):
+def cold_solve(cfg, reps):
     """The planner's last QP solved from zero by a set-up OSQP object (no warm start, no
     polishing): the linear algebra of one solve, min ms over reps (least noisy on a shared
     machine) and iterations."""
-    last = pl._last
-    cfg = pl.cfg
-    qp = LethargyQP(last.key[0], cfg.ds)
-    Px, q, Ax, l, u = qp.assemble(last.data, np.asarray(pl._zbar_loaded.get(last.key, last.sol.z)),
-                                  cfg)
-    be = OsqpBackend(PlannerConfig(fallback_solver=None, osqp_max_iter=20000))
+    key, d, zbar = REC.last
+    qp = LethargyQP(key)
+    Px, q, Ax, l, u = qp.assemble(d, zbar, cfg)
+    be = OsqpBackend(PlannerConfig(fallback_solver=None, osqp_max_iter=20000, osqp_polish=False))
     be.solve(qp, Px, q, Ax, l, u)
-    prob = be._cache[qp.key][0]
-    prob.update_settings(polishing=False)
+    prob = be.problem(qp.key)
     ts = []
     for _ in range(reps):
         prob.warm_start(x=np.zeros(qp.n), y=np.zeros(qp.m))
@@ -102,22 +116,22 @@ def fit(N, t):
 def section_a(grid, runs, n_replans):
     print("### (a) Time per replan against the horizon sampling N (seed case)\n")
     print(f"{runs} run(s) x {n_replans} replans every 2 s with the ego on the plan; the cold "
-          "first call is left out. plan() = the whole warm replan (classification, corridor, QP "
-          "assembly, OSQP, extraction, verification), in ms: median, p95 and min (the machine "
+          "first call is left out. plan() = the whole warm replan (situation, orders, QP "
+          "assembly, OSQP, exact check, extraction, verification), in ms: median, p95 and min (the machine "
           "is shared: the min is the least noisy). Cold solve = the last QP solved from zero by "
           "OSQP (set-up excluded, no polishing), min ms of repeats, its iterations and ms per "
           "iteration.\n")
-    print("| horizon s | ds m | N | replans | plan() median | p95 | min | iterations (median) "
+    print("| intervals | N | replans | plan() median | p95 | min | iterations (median) "
           "| median / baseline | cold solve ms | cold iterations | ms / iteration |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     rows = {}
-    for h, ds in grid:
-        rows[(h, ds)] = replan_times(h, ds, runs, n_replans)
+    for n in grid:
+        rows[n] = replan_times(n, runs, n_replans)
     base = np.median(rows[BASE][1]) if BASE in rows else None
-    for (h, ds), (N, ms, its, (cms, cit)) in rows.items():
+    for n, (N, ms, its, (cms, cit)) in rows.items():
         ratio = f"{np.median(ms) / base:.2f}" if base else "-"
-        tag = " (baseline: default)" if (h, ds) == BASE else ""
-        print(f"| {h:.0f} | {ds} | {N} | {len(ms)} | {np.median(ms):.2f} | "
+        tag = " (baseline: default)" if n == BASE else ""
+        print(f"| {n} | {N} | {len(ms)} | {np.median(ms):.2f} | "
               f"{np.percentile(ms, 95):.2f} | {np.min(ms):.2f} | {np.median(its):.0f} | "
               f"{ratio}{tag} | {cms:.2f} | {cit} | {cms / max(cit, 1):.4f} |")
     Ns = [v[0] for v in rows.values()]
@@ -130,25 +144,25 @@ def section_a(grid, runs, n_replans):
         print(f"* {label}: least squares t = {a:.3g} ms + {b * 1e3:.3g} us x N (R^2 {r2:.3f}); "
               f"log-log fit t ~ {c:.3g} x N^{e:.2f}.")
     print(f"\nN from {min(Ns)} to {max(Ns)}. The warm replan needs about the same number of "
-          "iterations at every N, so its time is a fixed part (Python: classification, "
-          "corridor, assembly, verification) plus a part linear in N; the exponent of the "
+          "iterations at every N, so its time is a fixed part (Python: situation, orders, "
+          "assembly, verification) plus a part linear in N; the exponent of the "
           "per-iteration cost is the one to read for the banded KKT solve (1 = linear).\n")
 
 
 def final_qps(cases):
-    """The final QP (after re-linearisation) the planner solved for each case."""
+    """The last QP the planner solved for each case (after its relinearisation)."""
     out = {}
     for name, (layout, cars, ov) in cases.items():
         cfg = PlannerConfig(**ov)
         pl = OvertakePlanner(cfg, C.road(layout), C.EGO_LENGTH, C.EGO_WIDTH, C.SET_SPEED)
+        REC.last = None
         r = pl.plan(0.0, C.seed_ego(), C.snapshot(0.0, cars), None)
-        if not r.accepted or pl._last is None:
+        if not r.accepted or REC.last is None:
             print(f"  ({name}: no plan: {r.reason[:80]})")
             continue
-        last = pl._last
-        qp = LethargyQP(last.key[0], cfg.ds)
-        zbar = pl._zbar_loaded.get(last.key, last.sol.z)
-        out[name] = (cfg, qp, qp.assemble(last.data, np.asarray(zbar), cfg), r.extra["order"])
+        key, d, zbar = REC.last
+        qp = LethargyQP(key)
+        out[name] = (cfg, qp, qp.assemble(d, zbar, cfg), r.order)
     return out
 
 
@@ -199,7 +213,7 @@ def section_b(runs, timeout):
     print("### (b) The same QPs through every installed qpsolvers back-end\n")
     print(f"Back-ends: {', '.join(solvers)} (qpsolvers {qpsolvers.__version__}, default "
           "settings of each; proxqp with its sparse back-end), plus the planner's own OSQP "
-          "path (`planner osqp`: osqp API, set up once, eps 3e-3, solved cold each time), "
+          "path (`planner osqp`: osqp API, set up once, the planner's tolerances, solved cold each time), "
           f"the baseline of the ratios. Time: median of {runs} solves in ms, qpsolvers' "
           f"conversion included; a back-end still running after {timeout:.0f} s is stopped "
           "(`timeout`). rel. obj = (obj - best)/|best| over the back-ends that solved; the "
@@ -211,10 +225,10 @@ def section_b(runs, timeout):
         prob, P = _problem(qp, Px, q, Ax, l, u)
         res = {}
         be = OsqpBackend(PlannerConfig(fallback_solver=None))
-        be.solve(qp, Px, q, Ax, l, u)             # set-up (and first solve) not timed
+        be.solve(qp, Px, q, Ax, l, u)   # set-up (and first solve) not timed
         ts = []
         for _ in range(runs):
-            osq = be._cache[qp.key][0]
+            osq = be.problem(qp.key)
             osq.warm_start(x=np.zeros(qp.n), y=np.zeros(qp.m))
             t0 = time.perf_counter()
             r = osq.solve(raise_error=False)

@@ -15,8 +15,8 @@ class PlannerConfig:
     horizon: float = 40.0                 # s, T_h: the s-horizon covers T_h * (vref - vL)
     replan_period: float | None = 2.0     # s; None = optimise once (read by the driver)
     fine_time: float = 3.0                # s of nominal travel covered by the fine intervals
-    fine_intervals: int = 40              # grid intervals next to the ego (grid.py)
-    intervals: int = 160                  # grid intervals in all (one QP size for every plan)
+    fine_intervals: int = 30              # grid intervals next to the ego (grid.py)
+    intervals: int = 100                  # grid intervals in all (one QP size for every plan)
     # --- speed and input limits (C2-C6) -------------------------------------------------------
     v_max: float | None = None            # m/s; None = set speed + 2.78 (10 km/h); always capped
                                           # at the road's speed limit - speed_limit_margin
@@ -96,7 +96,8 @@ class PlannerConfig:
                                           # check found a limit broken (check.py)
     relin_tol: float = 0.10               # skip that pass if max |z - zbar|/zbar <= this
     fast_relin: bool = True               # if infeasible, retry linearised at full acceleration
-    max_slots: int = 16                   # cached solver objects (one per candidate order)
+    max_slots: int = 16                   # cached QP structures (solver objects) and remembered
+                                          # solutions (warm starts), least recently used out
     # --- verification and output (docs/planner.md "Verification") --------------------------
     tol_accel: float = 0.01               # m/s^2, tolerance on every acceleration limit
     tol_pos: float = 0.01                 # m, tolerance on every position constraint

@@ -13,6 +13,8 @@
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ego.prediction import Prediction
@@ -34,38 +36,48 @@ def _speed_profile(tg, v0, a, v_target):
     return xs, v, np.where(tg < t_sw, a, 0.0)
 
 
-def _quintic(tg, y0, v0, a0, y1, t_start, T):
-    """Quintic from (y0, v0, a0) at t_start to (y1, 0, 0) at t_start + T, held before and after
-    (before t_start the start values: use t_start > 0 only from rest) (position, speed, acceleration boundary values: the minimum-jerk move of Flash and Hogan,
-    1985, with the ego's present lateral speed and acceleration). Returns (y, vy, ay, jy)."""
+def _quintic_coeffs(y0, v0, a0, y1, T) -> np.ndarray:
+    """Coefficients c_0..c_5 of the quintic from (y0, v0, a0) at u = 0 to (y1, 0, 0) at u = T
+    (position, speed, acceleration boundary values: the minimum-jerk move of Flash and Hogan,
+    1985, started from the ego's present lateral speed and acceleration)."""
     c = np.zeros(6)
     c[0], c[1], c[2] = y0, v0, 0.5 * a0
     M = np.array([[T ** 3, T ** 4, T ** 5], [3 * T ** 2, 4 * T ** 3, 5 * T ** 4],
                   [6 * T, 12 * T ** 2, 20 * T ** 3]])
     rhs = np.array([y1 - (y0 + v0 * T + 0.5 * a0 * T ** 2), -(v0 + a0 * T), -a0])
     c[3:] = np.linalg.solve(M, rhs)
-    u = np.clip(tg - t_start, 0.0, T)
-    y = sum(c[k] * u ** k for k in range(6))
-    vy = sum(k * c[k] * u ** (k - 1) for k in range(1, 6))
-    ay = sum(k * (k - 1) * c[k] * u ** (k - 2) for k in range(2, 6))
-    jy = sum(k * (k - 1) * (k - 2) * c[k] * u ** (k - 3) for k in range(3, 6))
-    jy = np.where(tg > t_start + T, 0.0, jy)     # u is clipped: y, vy, ay are held outside
-    return y, vy, ay, jy
+    return c
+
+
+# derivatives 1..3 of tau^k (k = 0..5) on 61 points of the normalised move tau in [0, 1]
+_TAU = np.linspace(0.0, 1.0, 61)
+_K = np.arange(6)
+_D = [np.array([math.perm(k, d) for k in _K], float) * _TAU[:, None] ** np.maximum(_K - d, 0)
+      for d in (1, 2, 3)]
 
 
 def lateral_move(tg, y0, v0, a0, y1, t_start, v_min: float, cfg):
-    """The quickest quintic from (y0, v0, a0) to rest at y1 that keeps the abort
+    """The quickest quintic from (y0, v0, a0) at t_start to rest at y1 that keeps the abort
     limits (lateral speed, heading at the lowest speed v_min, lateral acceleration and jerk,
-    each at 90 %), found by lengthening T from 2 s in steps of 10 %; returns (y, vy, T)."""
-    vy_lim = 0.9 * min(cfg.vy_max, cfg.tan_heading * max(v_min, 1.0))
+    each at 90 %), found by lengthening T from 2 s in steps of 10 % (checked on 61 points of
+    the move); returns (y, vy, T) on the grid tg, held before t_start (start values: use
+    t_start > 0 only from rest) and after the move."""
+    vy_lim = max(0.9 * min(cfg.vy_max, cfg.tan_heading * max(v_min, 1.0)), abs(v0))
+    ay_lim = max(0.9 * cfg.abort_ay_max, abs(a0))
+    jy_lim = 0.9 * cfg.abort_jy_max
     T = 2.0
     for _ in range(40):
-        y, vy, ay, jy = _quintic(tg, y0, v0, a0, y1, t_start, T)
-        if (np.abs(vy).max() <= max(vy_lim, abs(v0))
-                and np.abs(ay).max() <= max(0.9 * cfg.abort_ay_max, abs(a0))
-                and np.abs(jy).max() <= 0.9 * cfg.abort_jy_max):
+        c = _quintic_coeffs(y0, v0, a0, y1, T)
+        b = c * T ** _K                          # coefficients in tau = u / T
+        vy, ay, jy = (_D[d] @ b / T ** (d + 1) for d in range(3))
+        if (np.abs(vy).max() <= vy_lim and np.abs(ay).max() <= ay_lim
+                and np.abs(jy).max() <= jy_lim):
             break
         T *= 1.1
+    u = np.clip(tg - t_start, 0.0, T)
+    y = np.polyval(c[::-1], u)
+    vy = np.polyval((c[1:] * _K[1:])[::-1], u)
+    vy = np.where(tg > t_start + T, 0.0, vy)
     return y, vy, T
 
 

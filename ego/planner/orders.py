@@ -80,6 +80,7 @@ class _Platoon:
     onc_r: list               # per oncoming car: (ramp if it stays ahead, if it passes first)
     unseen_r: object
     adj_r: list               # per adjacent car: (ramp if the ego follows it, if it leads it)
+    bounds: tuple             # kinematic_bounds of the grid (arrival times, screens.py)
 
 
 def candidate_orders(sit: Situation, fr: Frame, cfg) -> tuple[list[Candidate], list[Rejection]]:
@@ -190,7 +191,8 @@ def _platoon(j: int, sit: Situation, fr: Frame, cfg, z0: float, dv_at) -> _Plato
           oncoming_ramp(base, o, vL, fr.v_max, w, fr.ego_len, False, cfg)) for o in onc],
         unseen_r,
         [(adjacent_ramp(base, a, vL, fr.vref, w, fr.ego_len, True, cfg),
-          adjacent_ramp(base, a, vL, fr.vref, w, fr.ego_len, False, cfg)) for a in adj])
+          adjacent_ramp(base, a, vL, fr.vref, w, fr.ego_len, False, cfg)) for a in adj],
+        kinematic_bounds(s, z0, vL, fr.v_max, cfg))
 
 
 def _order(pl: _Platoon, io: int, ia: int, name: str, sit: Situation, fr: Frame, cfg,
@@ -207,21 +209,24 @@ def _order(pl: _Platoon, io: int, ia: int, name: str, sit: Situation, fr: Frame,
     s = pl.s
     if k_go == 0 and any(r.d[0] < sit.Y0 - 1e-6 for r in cor.ramps):
         return Rejection(name, "current_position", "the present position already violates the order")
-    ka = 0 if sit.in_left else k_go
-    occ = (ka, max(cor.k_hi, ka), fr.left_time_left) if cor.k_hi >= ka else None
+    # the footprint may cross into the left lane within the interval before k_go and leave
+    # it within the one after k_hi: both count towards the time in the left lane
+    ka = 0 if sit.in_left else max(k_go - 1, 0)
+    kb = min(cor.k_hi + 1, len(s) - 1)
+    occ = (ka, max(kb, ka), fr.left_time_left) if cor.k_hi >= (0 if sit.in_left else k_go) else None
     if occ is not None:
         # the shortest stay: full acceleration from the ego's speed now
-        lo_t = kinematic_bounds(s, z0, vL, fr.v_max, cfg)[0]
+        lo_t = pl.bounds[0]
         t_min = float(lo_t[occ[1]] - lo_t[ka])
         if t_min > fr.left_time_left:
             return Rejection(name, "occupancy", f"at least {t_min:.1f} s in the left lane "
                              f"(at most {fr.left_time_left:.1f} s)")
     if cfg.screen_orders:
-        code, _ = screen_times(cor, z0, vL, fr.v_max, cfg)
+        code, _ = screen_times(cor, pl.bounds, cfg)
         if code:
             return Rejection(name, code, "no time window for the order")
     if cfg.prune_ramps:
-        prune_ramps(cor, z0, vL, fr.v_max, cfg)
+        prune_ramps(cor, pl.bounds)
     dv_ref = fr.vref - vL
     data = QPData(s, vL, 1.0 / dv_ref, cor.z_lo, 1.0 / cfg.eps_speed, sit.Y0, z0, p0, q0,
                   sit.ay, 0.5 * fr.lane_width, cor.ymin, cor.ymax, cor.yref, cor.t_lo, cor.t_hi,

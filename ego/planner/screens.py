@@ -35,13 +35,14 @@ def kinematic_bounds(s: np.ndarray, z0: float, vL: float, v_max: float, cfg):
     return lo, hi, 1.0 / dv_top / sl
 
 
-def time_windows(cor: Corridor, z0: float, vL: float, v_max: float, cfg):
+def time_windows(cor: Corridor, bounds, cfg):
     """(lo, hi, src_lo, src_hi, K, code): bounds on t_k, what set each (a reason code), the
-    full-acceleration arrival times K, and a code if a ramp already forbids a node outright."""
+    full-acceleration arrival times K, and a code if a ramp already forbids a node outright.
+    bounds: kinematic_bounds of the corridor's grid (computed once per platoon)."""
     s = cor.s
     sl = 1.0 + cfg.screen_slack
     st = cfg.screen_slack_t
-    lo, hi, _ = kinematic_bounds(s, z0, vL, v_max, cfg)
+    lo, hi, _ = bounds
     K = lo.copy()
     src_lo = np.full(len(s), "", dtype=object)
     src_hi = np.full(len(s), "", dtype=object)
@@ -50,25 +51,37 @@ def time_windows(cor: Corridor, z0: float, vL: float, v_max: float, cfg):
     lo, src_lo = np.where(m, tl, lo), np.where(m, "next_leader", src_lo)
     m = th < hi
     hi, src_hi = np.where(m, th, hi), np.where(m, "next_leader", src_hi)
+    if not cor.ramps:
+        return lo, hi, src_lo, src_hi, K, ""
+    # all ramps at once: (R, N) rooms c_r t_k <= d_rk - ymin_k
+    c = np.array([r.c for r in cor.ramps])
+    room = np.array([r.d for r in cor.ramps]) - cor.ymin[None, :]
+    fin = np.isfinite(room)
+    codes = np.array([_ramp_code(r) for r in cor.ramps], dtype=object)
+    flat = np.abs(c) <= 1e-12
+    if flat.any():
+        bad = np.any(fin[flat] & (room[flat] < -1e-6), axis=1)
+        if bad.any():
+            return lo, hi, src_lo, src_hi, K, codes[flat][np.argmax(bad)]
     with np.errstate(invalid="ignore", divide="ignore"):
-        for r in cor.ramps:
-            room = r.d - cor.ymin                    # c t_k <= room
-            fin = np.isfinite(room)
-            code = _ramp_code(r)
-            if r.c > 1e-12:
-                b = np.where(fin, room / r.c * sl + st, np.inf)
-                m = b < hi
-                hi, src_hi = np.where(m, b, hi), np.where(m, code, src_hi)
-            elif r.c < -1e-12:
-                b = np.where(fin, room / r.c / sl - st, -np.inf)
-                m = b > lo
-                lo, src_lo = np.where(m, b, lo), np.where(m, code, src_lo)
-            elif np.any(fin & (room < -1e-6)):
-                return lo, hi, src_lo, src_hi, K, code
+        up = c > 1e-12
+        if up.any():
+            b = np.where(fin[up], room[up] / c[up, None] * sl + st, np.inf)
+            i = np.argmin(b, axis=0)
+            bmin = b[i, np.arange(len(s))]
+            m = bmin < hi
+            hi, src_hi = np.where(m, bmin, hi), np.where(m, codes[up][i], src_hi)
+        dn = c < -1e-12
+        if dn.any():
+            b = np.where(fin[dn], room[dn] / c[dn, None] / sl - st, -np.inf)
+            i = np.argmax(b, axis=0)
+            bmax = b[i, np.arange(len(s))]
+            m = bmax > lo
+            lo, src_lo = np.where(m, bmax, lo), np.where(m, codes[dn][i], src_lo)
     return lo, hi, src_lo, src_hi, K, ""
 
 
-def screen_times(cor: Corridor, z0: float, vL: float, v_max: float, cfg):
+def screen_times(cor: Corridor, bounds, cfg):
     """Necessary condition for a candidate (its QP is infeasible if this fails): with Y_k >=
     ymin_k each ramp row Y_k + c t_k <= d_k bounds t_k from one side (c > 0 an upper bound,
     c < 0 a lower one), the next-leader rows bound t_k, and so do the kinematics. From s_j on,
@@ -77,7 +90,7 @@ def screen_times(cor: Corridor, z0: float, vL: float, v_max: float, cfg):
     with K the full-acceleration arrival times; the order is impossible if L_k > hi_k somewhere.
     Returns (code, (lo, hi)): code "" if it passes, else the reason code of the bound that
     closed the window."""
-    lo, hi, src_lo, src_hi, K, code = time_windows(cor, z0, vL, v_max, cfg)
+    lo, hi, src_lo, src_hi, K, code = time_windows(cor, bounds, cfg)
     if code:
         return code, (lo, hi)
     base = lo - K
@@ -95,14 +108,14 @@ def _ramp_code(r: Ramp) -> str:
     return "oncoming_ahead" if r.kind == "ahead" else "oncoming_passing"
 
 
-def prune_ramps(cor: Corridor, z0: float, vL: float, v_max: float, cfg) -> None:
+def prune_ramps(cor: Corridor, bounds) -> None:
     """Drop ramp rows that cannot bind: a ramp never below ymax over the kinematically possible
     arrival times [lo_k, hi_k], or everywhere at least as loose as another ramp kept (both
     affine in t_k: compared at lo_k and hi_k). Exact: the feasible set is unchanged, the QP
     smaller."""
     if not cor.ramps:
         return
-    lo, hi, _ = kinematic_bounds(cor.s, z0, vL, v_max, cfg)
+    lo, hi, _ = bounds
     act = np.isfinite(cor.ramps[0].d)
     if not act.any():
         cor.ramps = []

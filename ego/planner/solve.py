@@ -82,18 +82,18 @@ class SolveStrategy:
         cfg, d = self.cfg, cand.data
         qp = self._qp(d.key())
         zbar, x0 = self._warm(cand.key, d, t, ego_x, leader)
-        sol = self._call(qp, d, zbar, x0, cand.key, budget)
+        sol = self._call(qp, d, zbar, x0, budget)
         if sol is None:
             return Outcome(None, None, "budget", "solver budget spent")
         if sol.status != "solved" and cand.needs_speed and cfg.fast_relin:
             # the tangent band of C3 is empty for speeds above 1.5x the linearisation point:
             # a plan that must speed up to v_max needs zbar near 1/(v_max - vL)
             zbar = self._fast_profile(d)
-            sol = self._call(qp, d, zbar, None, cand.key, budget)
+            sol = self._call(qp, d, zbar, None, budget)
             if sol is None:
                 return Outcome(None, None, "budget", "solver budget spent")
         if sol.status != "solved" and self.fallback is not None:
-            sol = self._call(qp, d, zbar, None, cand.key, budget, self.fallback)
+            sol = self._call(qp, d, zbar, None, budget, self.fallback)
             if sol is None:
                 return Outcome(None, None, "budget", "solver budget spent")
         if sol.status != "solved":
@@ -103,14 +103,16 @@ class SolveStrategy:
             znew = np.clip(sol.z, d.z_lo, d.z_hi)
             if chk.ok and np.max(np.abs(znew - zbar) / zbar) <= cfg.relin_tol:
                 break
-            sol2 = self._call(qp, d, znew, sol.x, cand.key, budget)
+            sol2 = self._call(qp, d, znew, sol.x, budget)
             if sol2 is None or sol2.status != "solved":
                 break
-            zbar, sol = znew, sol2
-            nd, chk = self._check(d, sol)
+            nd2, chk2 = self._check(d, sol2)
+            if chk.ok and not chk2.ok:
+                break          # the pass only refines: keep the solution that checked
+            zbar, sol, nd, chk = znew, sol2, nd2, chk2
         if not chk.ok and chk.kind in ("accel", "lateral", "corridor", "ramp", "time"):
             # solved only to OSQP's relative tolerance: refine to the absolute one first
-            sol2 = self._call(qp, d, zbar, sol.x, cand.key, budget, precise=True)
+            sol2 = self._call(qp, d, zbar, sol.x, budget, precise=True)
             if sol2 is not None and sol2.status == "solved":
                 sol = sol2
                 nd, chk = self._check(d, sol)
@@ -118,7 +120,7 @@ class SolveStrategy:
             if chk.ok or chk.ratios is None:
                 break
             d.tight = tightened(d.tight, chk.ratios, len(d.s))
-            sol2 = self._call(qp, d, np.clip(sol.z, d.z_lo, d.z_hi), sol.x, cand.key, budget)
+            sol2 = self._call(qp, d, np.clip(sol.z, d.z_lo, d.z_hi), sol.x, budget)
             if sol2 is None or sol2.status != "solved":
                 break
             sol = sol2
@@ -141,7 +143,7 @@ class SolveStrategy:
             self._qps.popitem(last=False)
         return qp
 
-    def _call(self, qp: LethargyQP, d: QPData, zbar, x0, slot, budget: Budget, backend=None,
+    def _call(self, qp: LethargyQP, d: QPData, zbar, x0, budget: Budget, backend=None,
               precise: bool = False):
         if budget.remaining < MIN_ITERATIONS:
             return None
@@ -150,7 +152,7 @@ class SolveStrategy:
         cap = min(self.cfg.osqp_max_iter, budget.remaining - SOLVE_CHARGE)
         if cap < MIN_ITERATIONS:
             return None
-        sol = b.solve(qp, Px, q, Ax, l, u, x0, slot=slot, max_iter=cap, precise=precise)
+        sol = b.solve(qp, Px, q, Ax, l, u, x0, max_iter=cap, precise=precise)
         budget.spend(max(int(sol.iters), 1) + SOLVE_CHARGE)
         return sol
 
@@ -197,5 +199,4 @@ class SolveStrategy:
         self._memory.pop(name, None)
         self._memory[name] = mem
         while len(self._memory) > self.cfg.max_slots:
-            old, _ = self._memory.popitem(last=False)
-            self.backend.forget(old)
+            self._memory.popitem(last=False)

@@ -1,9 +1,10 @@
-"""QP back-ends: OSQP directly (one set-up per solver slot, updated in place, warm-started) or
+"""QP back-ends: OSQP directly (one set-up per QP structure, updated in place, warm-started) or
 any qpsolvers back-end. Anything but "solved" counts as infeasible (docs/planner.md "Solving").
 Every solve is capped by an iteration count, never by wall time, so runs stay reproducible."""
 from __future__ import annotations
 
 import warnings
+from collections import OrderedDict
 
 import numpy as np
 import scipy.sparse as sp
@@ -14,25 +15,27 @@ from .qp import LethargyQP, Solution, objective
 
 
 class OsqpBackend:
-    """One osqp.OSQP object per slot (candidate order), set up once; the numbers are
-    replaced with update(), the matrices only when they changed (that refactorises)."""
+    """One osqp.OSQP object per QP structure (LethargyQP key: the same sparsity), set up once
+    (1.8 ms at N = 161) and shared by every candidate order of that structure: their numbers
+    are swapped in with update() (the matrices only when they changed: a numeric
+    refactorisation, 0.14 ms) and each solve starts from its own warm start."""
 
     name = "osqp"
 
     def __init__(self, cfg) -> None:
         self.cfg = cfg
-        self._cache: dict = {}     # slot -> (OSQP, key, Px, Ax, max_iter)
+        self._cache: OrderedDict = OrderedDict()   # QP key -> (OSQP, Px, Ax, max_iter)
 
-    def solve(self, qp: LethargyQP, Px, q, Ax, l, u, x0=None, slot=None,
+    def solve(self, qp: LethargyQP, Px, q, Ax, l, u, x0=None,
               max_iter: int | None = None, precise: bool = False) -> Solution:
         """precise: eps_rel = 0 for this solve, so that every row holds to eps_abs in its own
         units (OSQP's relative tolerance scales with the largest row value: on these QPs the
         time rows, tens of seconds, would otherwise loosen every row)."""
         cfg = self.cfg
         cap = int(max_iter if max_iter is not None else cfg.osqp_max_iter)
-        key = slot if slot is not None else qp.key
+        key = qp.key
         entry = self._cache.get(key)
-        if entry is None or entry[1] != qp.key:
+        if entry is None:
             prob = osqp.OSQP()
             P = qp.P.copy()
             P.data = Px
@@ -45,7 +48,7 @@ class OsqpBackend:
                        adaptive_rho_interval=cfg.osqp_adaptive_rho_interval,
                        scaling=cfg.osqp_scaling)
         else:
-            prob, _, Px_old, Ax_old, cap_old = entry
+            prob, Px_old, Ax_old, cap_old = entry
             kw = {}
             if not np.array_equal(Px, Px_old):
                 kw["Px"] = Px
@@ -54,8 +57,12 @@ class OsqpBackend:
             prob.update(q=q, l=l, u=u, **kw)
             if cap != cap_old:
                 prob.update_settings(max_iter=cap)
-        self._cache[key] = (prob, qp.key, Px.copy(), Ax.copy(), cap)
-        # no start given: from zero, as a fresh set-up (not from this slot's last iterate)
+        self._cache.pop(key, None)
+        self._cache[key] = (prob, Px.copy(), Ax.copy(), cap)
+        while len(self._cache) > cfg.max_slots:          # least recently used structure out
+            self._cache.popitem(last=False)
+        # no start given: from zero, as a fresh set-up (not from the last iterate, which may
+        # be another candidate's)
         x_start = np.zeros(qp.n) if x0 is None else qp.internal(x0)
         prob.warm_start(x=x_start, y=np.zeros(qp.m))
         if precise:
@@ -71,8 +78,9 @@ class OsqpBackend:
             raise FloatingPointError("non-finite solver output")
         return _solution(qp, x, float(res.info.obj_val), int(res.info.iter), status)
 
-    def forget(self, slot) -> None:
-        self._cache.pop(slot, None)
+    def problem(self, key: tuple) -> "osqp.OSQP":
+        """The osqp object of a QP structure (benchmarks re-solve it)."""
+        return self._cache[key][0]
 
 
 class QpsolversBackend:
@@ -87,7 +95,7 @@ class QpsolversBackend:
         self.cfg = cfg
         self.name = name
 
-    def solve(self, qp: LethargyQP, Px, q, Ax, l, u, x0=None, slot=None,
+    def solve(self, qp: LethargyQP, Px, q, Ax, l, u, x0=None,
               max_iter: int | None = None, precise: bool = False) -> Solution:
         import qpsolvers
 
@@ -99,9 +107,6 @@ class QpsolversBackend:
         x = np.asarray(sol.x, float) if sol.x is not None else np.full(qp.n, np.nan)
         obj = objective(Pu, q, x) if ok else np.nan
         return _solution(qp, x, obj, _extra_iters(sol), "solved" if ok else "infeasible")
-
-    def forget(self, slot) -> None:      # nothing cached
-        pass
 
 
 def _extra_iters(sol) -> int:

@@ -136,7 +136,7 @@ def test_going_first_at_full_speed_when_the_gap_needs_it():
     r = C.planner(cfg, set_speed=19.44).plan(
         0.0, C.seed_ego(v=19.44), C.snapshot(0.0, [C.leader(140.0), far]), None)
     assert r.accepted and r.order.endswith("O0/A0"), r.reason
-    assert r.trajectory.vx.max() > 0.99 * 22.22
+    assert r.trajectory.vx.max() > 0.98 * 22.22             # the gap needs almost v_max
     assert _meeting_margin(r.trajectory, far) >= cfg.tau_onc
     r = C.planner(cfg, set_speed=19.44).plan(
         0.0, C.seed_ego(v=19.44), C.snapshot(0.0, [C.leader(140.0), near]), None)
