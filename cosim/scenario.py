@@ -9,14 +9,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import yaml
 import dataclasses
+import reprlib
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator
 
 from .errors import InputError
-
-MAX_FILE_BYTES = 2_000_000   # a scenario or batch file larger than this is refused
+from .yaml_input import MAX_FILE_BYTES, read_yaml  # noqa: F401 - MAX_FILE_BYTES re-exported
 
 
 class _Strict(BaseModel):
@@ -226,8 +225,14 @@ def _loc(loc: tuple) -> str:
     return out or "(top level)"
 
 
+_SHORT = reprlib.Repr()
+_SHORT.maxstring = _SHORT.maxother = 60
+_SHORT.maxlong = 40
+
+
 def _describe(err: dict) -> str:
     kind, ctx, got = err["type"], err.get("ctx") or {}, err.get("input")
+    shown = _SHORT.repr(got)        # cut to a readable length: never repeat a huge value
     if kind == "missing":
         return "required field is missing"
     if kind == "extra_forbidden":
@@ -238,27 +243,27 @@ def _describe(err: dict) -> str:
         bound = next(iter(ctx.values()))
         if isinstance(bound, (int, float)):
             bound = f"{bound:g}"
-        return f"must be {op} {bound} (got {got!r})"
+        return f"must be {op} {bound} (got {shown})"
     if kind == "finite_number":
-        return f"must be a finite number (got {got!r})"
+        return f"must be a finite number (got {shown})"
     if kind in ("float_type", "float_parsing", "int_type", "int_parsing", "int_from_float"):
         want = "an integer" if kind.startswith("int") else "a number"
-        return f"must be {want} (got {got!r})"
+        return f"must be {want} (got {shown})"
     if kind == "literal_error":
-        return f"must be one of {ctx.get('expected')} (got {got!r})"
+        return f"must be one of {ctx.get('expected')} (got {shown})"
     if kind in ("string_type",):
-        return f"must be a string (got {got!r})"
+        return f"must be a string (got {shown})"
     if kind in ("list_type",):
         return f"must be a list (got {type(got).__name__})"
     if kind in ("model_type", "dict_type", "model_attributes_type"):
         return f"must be a mapping (got {type(got).__name__})"
     if kind == "string_pattern_mismatch":
-        return f"may contain only letters, digits, '_', '.', '-' (got {got!r})"
+        return f"may contain only letters, digits, '_', '.', '-' (got {shown})"
     if kind == "bool_type" or kind == "bool_parsing":
-        return f"must be true or false (got {got!r})"
+        return f"must be true or false (got {shown})"
     if kind == "value_error":
         return str(ctx.get("error", err["msg"]))
-    return err["msg"].lower() + (f" (got {got!r})" if got is not None and not isinstance(got, dict) else "")
+    return err["msg"].lower() + (f" (got {shown})" if got is not None and not isinstance(got, dict) else "")
 
 
 def _pydantic_problems(source: str, exc: ValidationError) -> list[str]:
@@ -272,29 +277,6 @@ def _pydantic_problems(source: str, exc: ValidationError) -> list[str]:
         seen.add(key)
         out.append(f"{source}: {_loc(key)}: {_describe(err)}")
     return out
-
-
-def read_yaml(path: str | Path) -> Any:
-    """Read a YAML file safely (no object construction from tags), UTF-8 only, size-limited."""
-    p = Path(path)
-    if not p.exists():
-        raise InputError(f"{p}: file not found")
-    if p.is_dir():
-        raise InputError(f"{p}: is a directory, not a file")
-    size = p.stat().st_size
-    if size > MAX_FILE_BYTES:
-        raise InputError(f"{p}: file too large ({size} bytes > {MAX_FILE_BYTES})")
-    try:
-        text = p.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as e:
-        raise InputError(f"{p}: not UTF-8 text (byte {e.start})") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-        raise InputError(f"{p}: invalid YAML: {where}{problem}") from None
 
 
 def load_scenario_dict(path: str | Path) -> dict:

@@ -1,5 +1,6 @@
 """Every kind of bad scenario file gets its own clear message: file, field, what is wrong;
 exit status 2 from `cosim validate` and `cosim run`, and no traceback."""
+import time
 from pathlib import Path
 
 import pytest
@@ -26,7 +27,9 @@ def is_batch_file(path: Path) -> bool:
 def test_bad_file_is_rejected_with_a_message_naming_file_and_field(path, command, capsys, tmp_path):
     out = tmp_path / "out"
     argv = [command, str(path)] + (["--out", str(out)] if command != "validate" else [])
+    t0 = time.monotonic()
     assert main(argv) == 2
+    assert time.monotonic() - t0 < 5.0          # hostile files end fast (memory: test_hostile_input)
     err = capsys.readouterr().err
     assert "Traceback" not in err
     lines = [ln for ln in err.splitlines() if ln.strip()]

@@ -1,0 +1,6 @@
+# expect: invalid YAML: line 6, column 14: month must be in 1..12
+name: bad
+road: {layout: two_way, length: 2000, lane_width: 3.5, speed_limit: 25.0}
+simulation: {duration: 20, step: 0.05, seed: 1}
+ego: {x: 100, speed: 20.0, set_speed: 22.0}
+description: 2001-13-45

@@ -1,0 +1,90 @@
+"""Hostile input ends within seconds with exit status 2 and a message naming the file and what
+is wrong; valid files that used to end in `error` (or ran with the wrong physics) run right.
+
+Small hostile files are in tests/data/bad/ (test_validation.py runs each through validate, run
+and batch); here: the whole corpus in one real process against the time and memory limits, and
+the inputs that cannot be files of the corpus (pipes, devices, unreadable and large files)."""
+import ctypes
+import os
+import shutil
+
+import pandas as pd
+import pytest
+
+from cosim.runner import run_scenario
+from cosim.scenario import parse_scenario
+from proc_helpers import run_cosim
+from test_validation import BAD, expected
+from tests.conftest import SCENARIOS, make_scenario
+
+LIMIT_S = 5.0
+LIMIT_MB = 500.0
+
+
+def test_the_whole_corpus_is_refused_within_the_time_and_memory_limits():
+    d = run_cosim(["validate", *BAD], timeout=60)
+    assert d.returncode == 2 and not d.killed and "Traceback" not in d.stderr
+    # every file of the corpus in one process: each one took less than all of them together
+    assert d.seconds < LIMIT_S and d.peak_mb < LIMIT_MB, (d.seconds, d.peak_mb)
+    for path in BAD:
+        assert any(ln.startswith(f"{path}: ") and expected(path) in ln
+                   for ln in d.stderr.splitlines()), path
+
+
+def special_file(kind: str, tmp_path):
+    if kind == "fifo":
+        path = tmp_path / "pipe.yaml"
+        os.mkfifo(path)           # nobody ever writes: reading it would block forever
+        return path
+    return kind
+
+
+@pytest.mark.parametrize("kind,command", [("fifo", "validate"), ("fifo", "run"), ("fifo", "batch"),
+                                          ("/dev/zero", "validate"), ("/dev/urandom", "validate")])
+def test_pipes_and_devices_are_refused_without_reading_them(kind, command, tmp_path):
+    path = special_file(kind, tmp_path)
+    args = [command, path] + (["--out", tmp_path / "out"] if command != "validate" else [])
+    d = run_cosim(args, timeout=30)
+    assert not d.killed and d.returncode == 2, d.stderr
+    assert d.seconds < LIMIT_S and d.peak_mb < LIMIT_MB
+    assert f"{path}: not a regular file" in d.stderr and "Traceback" not in d.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def _without_root_read_override():
+    """In the child: drop the capabilities that let root read any file (CAP_DAC_OVERRIDE,
+    CAP_DAC_READ_SEARCH) from its bounding set, so the exec'd command runs as an ordinary user
+    would as far as reading is concerned."""
+    libc = ctypes.CDLL(None, use_errno=True)
+    for cap in (1, 2):
+        if libc.prctl(24, cap, 0, 0, 0) != 0:       # PR_CAPBSET_DROP
+            os._exit(99)
+
+
+def test_a_file_without_read_permission_is_a_clear_error(tmp_path):
+    f = tmp_path / "secret.yaml"
+    shutil.copy(SCENARIOS / "free_road_cruise.yaml", f)
+    f.chmod(0)
+    preexec = _without_root_read_override if os.geteuid() == 0 else None
+    d = run_cosim(["validate", f], timeout=30, preexec_fn=preexec)
+    if d.returncode == 99:
+        pytest.skip("cannot drop root's read capabilities here")
+    assert d.returncode == 2 and f"{f}: cannot read the file (Permission denied)" in d.stderr
+    assert "Traceback" not in d.stderr
+
+
+@pytest.mark.parametrize("body,message", [
+    # about a million values: the pure-Python YAML loader took half a minute on it
+    ("description: [" + "0, " * 600_000 + "0]\n", "the document expands to more than 100000 values"),
+    # 900 000 levels of nesting: a RecursionError before (libyaml's parser stops at 1000 levels
+    # before our limit of 50 is reached, the 500-level file of the corpus meets ours)
+    ("description: " + "[" * 900_000 + "]" * 900_000 + "\n", "exceeded maximum nesting depth"),
+])
+def test_large_generated_documents_are_refused_fast(body, message, tmp_path):
+    f = tmp_path / "large.yaml"
+    f.write_text("name: large\n" + body)
+    assert 1_000_000 < f.stat().st_size < 2_000_000        # under the file size limit
+    d = run_cosim(["validate", f], timeout=60)
+    assert d.returncode == 2 and not d.killed and "Traceback" not in d.stderr
+    assert d.seconds < LIMIT_S and d.peak_mb < LIMIT_MB, (d.seconds, d.peak_mb)
+    assert f"{f}: " in d.stderr and message in d.stderr
