@@ -308,13 +308,34 @@ def parse_scenario(data: dict, source: str) -> Scenario:
 # --------------------------------------------------------------------------------------------
 # Checks across fields
 
+def _whole_ms(seconds: float) -> int | None:
+    """`seconds` as a whole number of milliseconds, None if it is not one."""
+    ms = seconds * 1000.0
+    return int(round(ms)) if abs(ms - round(ms)) <= 1e-9 * max(1.0, ms) else None
+
+
+def time_problems(sim: Simulation) -> list[tuple[str, str]]:
+    """SUMO keeps simulated time in whole milliseconds: it rounds --step-length to the nearest
+    millisecond (0.0125 s steps 0.013 s, 0.0005 s steps 0.001 s) and refuses steps below 1 ms.
+    Our clock counts k * step, so the step must be exactly what SUMO steps."""
+    if sim.step < 0.001:
+        return [("simulation.step", f"must be at least 0.001 s: SUMO's smallest step is one "
+                 f"millisecond (got {sim.step:g})")]
+    step_ms = _whole_ms(sim.step)
+    if step_ms is None:
+        return [("simulation.step", f"must be a whole number of milliseconds: SUMO keeps time in "
+                 f"milliseconds and would step {int(sim.step * 1000 + 0.5) / 1000:g} s instead of "
+                 f"{sim.step:g} s (got {sim.step:g})")]
+    dur_ms = _whole_ms(sim.duration)
+    if dur_ms is None or dur_ms % step_ms:
+        return [("simulation.duration", f"must be a multiple of simulation.step "
+                 f"({sim.step:g} s); got {sim.duration:g} s")]
+    return []
+
+
 def semantic_problems(s: Scenario) -> list[tuple[str, str]]:
-    out: list[tuple[str, str]] = []
     sim, road = s.simulation, s.road
-    n = sim.duration / sim.step
-    if abs(n - round(n)) > 1e-6 * max(1.0, n):
-        out.append(("simulation.duration", f"must be a multiple of simulation.step "
-                    f"({sim.step:g} s); got {sim.duration:g} s"))
+    out: list[tuple[str, str]] = time_problems(sim)
 
     from ego.vehicle import PRESETS, vehicle_params
 

@@ -88,3 +88,21 @@ def test_large_generated_documents_are_refused_fast(body, message, tmp_path):
     assert d.returncode == 2 and not d.killed and "Traceback" not in d.stderr
     assert d.seconds < LIMIT_S and d.peak_mb < LIMIT_MB, (d.seconds, d.peak_mb)
     assert f"{f}: " in d.stderr and message in d.stderr
+
+
+# ------------------------------------------------------------------ the step SUMO really takes
+
+@pytest.mark.parametrize("step", [0.001, 0.013, 0.04])
+def test_sumo_steps_exactly_the_scenario_step(step, tmp_path):
+    # SUMO keeps time in whole milliseconds: every step the validator accepts is one it takes
+    # exactly, so a constant-speed car is where x0 + v t says at every step
+    steps = 150
+    s = parse_scenario(make_scenario(
+        simulation={"duration": round(steps * step, 9), "step": step, "seed": 1},
+        ego={"x": 100, "speed": 10.0, "set_speed": 10.0},
+        traffic=[{"id": "lead", "lane": "ego", "x": 300, "speed": 10.0}]), "test.yaml")
+    assert run_scenario(s, tmp_path)["error"] == ""
+    lead = pd.read_csv(tmp_path / "traffic.csv").query("id == 'lead'")
+    assert len(lead) == steps + 1
+    assert (lead.t.to_numpy() == [k * step for k in range(steps + 1)]).all()
+    assert abs(lead.x - (300.0 + 10.0 * lead.t)).max() < 1e-6
