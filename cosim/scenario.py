@@ -17,6 +17,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 from .errors import InputError
 from .yaml_input import MAX_FILE_BYTES, read_yaml  # noqa: F401 - MAX_FILE_BYTES re-exported
 
+MAX_SPEED = 70.0    # m/s, the fastest any vehicle may drive (SUMO's vehicle types are capped there)
+
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=False)
@@ -42,8 +44,8 @@ class Simulation(_Strict):
 
 class Ego(_Strict):
     x: float                                                        # m, CoG
-    speed: NonNeg                                                   # m/s
-    set_speed: Pos                                                  # m/s
+    speed: Annotated[float, Field(ge=0, le=70)]                     # m/s
+    set_speed: Pos                                                  # m/s, at most road.speed_limit
     vehicle: str = "volvo_s60"
     driver: Literal["planner", "sumo"] = "planner"
     sensor_range: Annotated[float, Field(gt=0, le=5000)] = 1000.0   # m, radius of the context subscription
@@ -69,6 +71,7 @@ class _PlannerBase(_Strict):
     horizon: Pos | None = None
     replan_period: Pos | None = None     # null = optimise once at t = 0
     solver: str | None = None
+    fallback_solver: str | None = None   # null: no fallback
     ds: Pos | None = None
     v_max: Pos | None = None
     eps_speed: Pos | None = None
@@ -93,7 +96,7 @@ class _PlannerBase(_Strict):
     min_speed_advantage: NonNeg | None = None
     detection_range: Pos | None = None
 
-    @field_validator("solver")
+    @field_validator("solver", "fallback_solver")
     @classmethod
     def _known_solver(cls, v: str | None) -> str | None:
         if v is None:
@@ -144,7 +147,7 @@ def control_settings(block: BaseModel) -> dict[str, Any]:
 
 class SpeedChange(_Strict):
     at: NonNeg          # s
-    speed: NonNeg       # m/s
+    speed: Annotated[float, Field(ge=0, le=70)]    # m/s
     accel: Pos = 3.0    # m/s^2, magnitude limit of the change
 
 
@@ -339,6 +342,10 @@ def semantic_problems(s: Scenario) -> list[tuple[str, str]]:
 
     from ego.vehicle import PRESETS, vehicle_params
 
+    if s.ego.set_speed > road.speed_limit:
+        out.append(("ego.set_speed", f"must be <= road.speed_limit ({road.speed_limit:g} m/s); "
+                    f"got {s.ego.set_speed:g}"))
+
     params = None
     if s.ego.vehicle not in PRESETS:
         out.append(("ego.vehicle", f"unknown vehicle preset {s.ego.vehicle!r}; known: "
@@ -390,6 +397,18 @@ def semantic_problems(s: Scenario) -> list[tuple[str, str]]:
             out.append((f"flows[{i}].end", f"must be >= begin ({f.begin:g}); got {end:g}"))
         if f.width > road.lane_width:
             out.append((f"flows[{i}].width", f"wider than a lane ({f.width:g} m > {road.lane_width:g} m)"))
+        fastest = f.speed_mean + 3.0 * f.speed_std      # draws are cut at mean + 3 std
+        if fastest > MAX_SPEED:
+            out.append((f"flows[{i}].speed", f"its fastest draw, mean + 3 std = {fastest:g} m/s, is "
+                        f"above {MAX_SPEED:g} m/s, the fastest a vehicle may drive"))
+    # a flow names its vehicles FLOW.0, FLOW.1, ... (cosim.traffic): no scripted vehicle may
+    # take one of those ids
+    for i, v in enumerate(s.traffic):
+        for j, f in enumerate(s.flows):
+            head, _, n = v.id.rpartition(".")
+            if head == f.id and n.isdigit():
+                out.append((f"traffic[{i}].id", f"{v.id!r} is the id of a vehicle of flows[{j}] "
+                            f"(flow {f.id!r} names its vehicles {f.id}.0, {f.id}.1, ...)"))
 
     for field, vid, _lane, lo, hi in spans:
         if lo < 0 or hi > road.length:

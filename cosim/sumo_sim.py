@@ -24,6 +24,7 @@ _POS, _SPEED, _ANGLE, _LANE, _LEN, _WID = VARS
 VAR_POSITION, VAR_SPEED, VAR_ANGLE = _POS, _SPEED, _ANGLE
 
 EGO_ID = "ego"
+MAX_SPEED = 70.0     # m/s, every vehicle type's maximum speed
 
 
 def sumo_version() -> str:
@@ -54,6 +55,7 @@ class SumoSim:
         ] + list(extra_args or [])
         self._types: dict[tuple[float, float], str] = {}
         self._started = False
+        self._ego_factor: float | None = None   # the baseline ego's speed factor, set once inserted
 
     # ---- life cycle -------------------------------------------------------------------------
     def start(self) -> None:
@@ -92,13 +94,15 @@ class SumoSim:
             libsumo.vehicletype.copy("DEFAULT_VEHTYPE", tid)
             libsumo.vehicletype.setLength(tid, length)
             libsumo.vehicletype.setWidth(tid, width)
-            libsumo.vehicletype.setMaxSpeed(tid, 70.0)
+            libsumo.vehicletype.setMaxSpeed(tid, MAX_SPEED)
             # sumo-notes §4: DEFAULT_VEHTYPE has speedDev 0.1 and sigma 0.5; make them explicit
             libsumo.vehicletype.setSpeedDeviation(tid, 0.0)
             libsumo.vehicletype.setImperfection(tid, 0.0)
-            # SUMO refuses a departSpeed above speedFactor * limit; each vehicle's own desired
-            # speed is then set with setSpeedFactor (sumo driver) or setSpeed (constant driver)
-            libsumo.vehicletype.setSpeedFactor(tid, 3.0)
+            # SUMO refuses a departSpeed above speedFactor * limit, and a constant driver's
+            # commanded speed is capped there: allow up to MAX_SPEED even on a slow road. Each
+            # vehicle's own desired speed is then set with setSpeedFactor (sumo driver) or
+            # setSpeed (constant driver)
+            libsumo.vehicletype.setSpeedFactor(tid, max(3.0, 1.01 * MAX_SPEED / self.speed_limit))
             self._types[key] = tid
         return tid
 
@@ -151,12 +155,14 @@ class SumoSim:
         libsumo.vehicletype.copy("DEFAULT_VEHTYPE", "ego_type")
         libsumo.vehicletype.setLength("ego_type", length)
         libsumo.vehicletype.setWidth("ego_type", width)
-        libsumo.vehicletype.setMaxSpeed("ego_type", 70.0)
+        libsumo.vehicletype.setMaxSpeed("ego_type", MAX_SPEED)
         libsumo.vehicletype.setSpeedDeviation("ego_type", 0.0)
         libsumo.vehicletype.setImperfection("ego_type", 0.0)
+        if speed > self.speed_limit:    # SUMO refuses a departSpeed above speedFactor * limit
+            libsumo.vehicletype.setSpeedFactor("ego_type", 1.01 * speed / self.speed_limit)
         x_front, _ = frames.centre_to_front(x, y, psi, length)
         libsumo.vehicle.add(EGO_ID, "r_ego_lane", "ego_type", depart="0", departLane="0",
-                            departPos=repr(x_front), departSpeed=repr(min(speed, 70.0)))
+                            departPos=repr(x_front), departSpeed=repr(min(speed, MAX_SPEED)))
         libsumo.vehicle.setSpeedMode(EGO_ID, 0)
         libsumo.vehicle.setLaneChangeMode(EGO_ID, 0)
         self.ego_length = length
@@ -170,7 +176,13 @@ class SumoSim:
         libsumo.vehicletype.copy(self._vtype(length, width), "ego_type")
         libsumo.vehicle.add(EGO_ID, "r_ego_lane", "ego_type", depart="0", departLane="0",
                             departPos=repr(x + 0.5 * length), departSpeed=repr(speed))
-        libsumo.vehicle.setSpeedFactor(EGO_ID, set_speed / self.speed_limit)
+        if speed > set_speed:
+            # SUMO refuses a departSpeed above speedFactor * limit: insert it at its speed, then
+            # (first step) give it its set speed, down to which it brakes
+            libsumo.vehicle.setSpeedFactor(EGO_ID, 1.01 * speed / self.speed_limit)
+            self._ego_factor = set_speed / self.speed_limit
+        else:
+            libsumo.vehicle.setSpeedFactor(EGO_ID, set_speed / self.speed_limit)
         self.ego_length = length
         libsumo.vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, sensor_range, VARS)
 
@@ -191,6 +203,9 @@ class SumoSim:
     # ---- stepping and reading ---------------------------------------------------------------
     def step(self) -> None:
         libsumo.simulationStep()
+        if self._ego_factor is not None:
+            libsumo.vehicle.setSpeedFactor(EGO_ID, self._ego_factor)
+            self._ego_factor = None
 
     def read_context(self) -> dict:
         """{vehID: {var: value}} of the vehicles within the sensor range, the ego included."""

@@ -106,3 +106,29 @@ def test_sumo_steps_exactly_the_scenario_step(step, tmp_path):
     assert len(lead) == steps + 1
     assert (lead.t.to_numpy() == [k * step for k in range(steps + 1)]).all()
     assert abs(lead.x - (300.0 + 10.0 * lead.t)).max() < 1e-6
+
+
+# ------------------------------------------------------------ valid files that used to fail
+
+def run(tmp_path, **blocks):
+    summary = run_scenario(parse_scenario(make_scenario(**blocks), "test.yaml"), tmp_path)
+    return summary, pd.read_csv(tmp_path / "trace.csv"), pd.read_csv(tmp_path / "traffic.csv")
+
+
+@pytest.mark.parametrize("driver", ["planner", "sumo"])
+def test_an_ego_starting_above_the_speed_limit_brakes_to_its_set_speed(driver, tmp_path):
+    s, tr, _ = run(tmp_path, ego={"x": 100, "speed": 30.0, "set_speed": 22.0, "driver": driver},
+                   planner={}, simulation={"duration": 30, "step": 0.05, "seed": 1})
+    assert s["error"] == "" and s["outcome"] == "no_overtake"
+    assert tr.vx.iloc[0] == 30.0 and (tr.vx[tr.t <= 1.0].diff().dropna() < 0).all()
+    assert tr.vx[tr.t > 20].between(21.9, 22.1).all()
+
+
+def test_a_car_faster_than_three_times_the_speed_limit_drives_at_its_speed(tmp_path):
+    s, _, tf = run(tmp_path, road={"layout": "two_way", "length": 3000, "lane_width": 3.5, "speed_limit": 10.0},
+                   ego={"x": 100, "speed": 9.0, "set_speed": 9.0},
+                   traffic=[{"id": "fast", "lane": "left", "x": 1000, "speed": 60.0}])
+    assert s["error"] == ""
+    fast = tf[tf.id == "fast"]
+    v = -(fast.x.diff() / fast.t.diff()).dropna()
+    assert len(fast) > 100 and abs(v - 60.0).max() < 1e-6 and (fast.speed == 60.0).all()
