@@ -13,6 +13,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Literal
@@ -22,9 +23,12 @@ from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, Validat
 
 from .errors import InputError
 from .scenario import _pydantic_problems, read_yaml
-from .sampling import Discrete, Distribution, Normal, Uniform, grid_cells, int_values, range_values
+from .sampling import (Discrete, Distribution, IntUniform, Normal, Uniform, grid_size, range_count,
+                       range_values)
 
 DIST_KINDS = ("uniform", "normal", "int_uniform", "choice", "range")
+MAX_RUNS = 100_000          # runs of one batch (each is planned, written and journalled)
+MAX_VALUES = 100_000        # listed values of one range
 # paths the batch sets itself, per run
 RESERVED_PATHS = {"simulation.seed": "each run's seed is derived from the batch `seed`; vary that instead"}
 
@@ -152,6 +156,10 @@ def _is_num(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+def _finite(*vs: Any) -> bool:
+    return all(math.isfinite(v) for v in vs)
+
+
 def parse_distribution(spec: Any, where: str) -> tuple[Distribution | None, list[str]]:
     """A distribution from its batch-file form; (None, problems) if it is wrong."""
     kinds = ", ".join(DIST_KINDS)
@@ -163,13 +171,15 @@ def parse_distribution(spec: Any, where: str) -> tuple[Distribution | None, list
         if not (isinstance(arg, list) and len(arg) == 2 and all(_is_num(a) for a in arg)):
             return None, [f"{w}: must be [lo, hi], two numbers (got {arg!r})"]
         lo, hi = arg
+        if not _finite(lo, hi):
+            return None, [f"{w}: lo and hi must be finite numbers (got {arg!r})"]
         if lo > hi:
             return None, [f"{w}: lo > hi ({lo} > {hi})"]
         if kind == "uniform":
             return Uniform(float(lo), float(hi)), []
         if not all(isinstance(a, int) for a in arg):
             return None, [f"{w}: lo and hi must be integers (got {arg!r})"]
-        return Discrete(tuple(int_values(lo, hi)), "int_uniform"), []
+        return IntUniform(lo, hi), []
     if kind == "normal":
         if not isinstance(arg, dict):
             return None, [f"{w}: must be {{mean: M, std: S}} (got {arg!r})"]
@@ -185,6 +195,9 @@ def parse_distribution(spec: Any, where: str) -> tuple[Distribution | None, list
                 problems.append(f"{w}.{k}: must be a number (got {arg[k]!r})")
         if problems:
             return None, problems
+        bad = [k for k in ("mean", "std", "min", "max") if k in arg and not _finite(arg[k])]
+        if bad:
+            return None, [f"{w}.{k}: must be a finite number (got {arg[k]!r})" for k in bad]
         if arg["std"] < 0:
             return None, [f"{w}.std: must be >= 0 (got {arg['std']})"]
         if "min" in arg and "max" in arg and arg["min"] > arg["max"]:
@@ -193,20 +206,76 @@ def parse_distribution(spec: Any, where: str) -> tuple[Distribution | None, list
     if kind == "choice":
         if not isinstance(arg, list) or not arg:
             return None, [f"{w}: must be a non-empty list of values (got {arg!r})"]
+        bad = [i for i, v in enumerate(arg) if isinstance(v, float) and not math.isfinite(v)]
+        if bad:
+            return None, [f"{w}[{i}]: must be a finite number (got {arg[i]!r})" for i in bad]
         return Discrete(tuple(arg), "choice"), []
     if kind == "range":
         if not (isinstance(arg, list) and len(arg) == 3 and all(_is_num(a) for a in arg)):
             return None, [f"{w}: must be [lo, hi, step], three numbers (got {arg!r})"]
         lo, hi, step = arg
+        if not _finite(lo, hi, step):
+            return None, [f"{w}: lo, hi and step must be finite numbers (got {arg!r})"]
         if step <= 0:
             return None, [f"{w}: step must be > 0 (got {step})"]
         if lo > hi:
             return None, [f"{w}: lo > hi ({lo} > {hi})"]
-        values = range_values(lo, hi, step)
-        if len(values) > 100_000:
-            return None, [f"{w}: {len(values)} values, too many"]
-        return Discrete(tuple(values), "range"), []
+        n = range_count(lo, hi, step)
+        if n > MAX_VALUES:
+            return None, [f"{w}: {n:.3g} values, more than {MAX_VALUES}: use a larger step"]
+        return Discrete(tuple(range_values(lo, hi, step)), "range"), []
     return None, [f"{where}: unknown distribution {kind!r} (one of {kinds})"]
+
+
+# pydantic errors that say a value has the wrong kind (not a number, not one of the names, not
+# finite...): a varied value with one of these makes every run that draws it invalid. A value out
+# of bounds (a negative speed) or inconsistent with the rest (an overlap) stays a run that fails.
+TYPE_ERRORS = frozenset({
+    "float_type", "float_parsing", "int_type", "int_parsing", "int_from_float", "finite_number",
+    "string_type", "bool_type", "bool_parsing", "literal_error", "list_type", "dict_type",
+    "model_type", "model_attributes_type", "string_pattern_mismatch", "extra_forbidden"})
+MAX_TRIALS = 1000           # distinct non-numeric choice values checked
+
+
+def _stand_ins(kind: str, d: Distribution, spec_arg: Any) -> list[tuple[str, Any]]:
+    """(where, value) pairs that stand for every kind of value `d` can give: its ends and a
+    fractional draw for numeric distributions; for a choice, one value of each numeric kind
+    and every distinct other value."""
+    if kind != "choice":
+        vals = [d.from_unit(0.0), d.from_unit(1.0 - 1e-12), d.from_unit(1 / math.pi)]
+        return [("", v) for v in dict.fromkeys(vals)]
+    out, seen = [], set()
+    for i, v in enumerate(spec_arg):
+        if _is_num(v):
+            key: Any = (type(v), float(v).is_integer())
+        else:
+            try:
+                key = (type(v), v)
+                hash(key)
+            except TypeError:
+                key = (type(v), i)
+        if key not in seen and len(seen) < MAX_TRIALS:
+            seen.add(key)
+            out.append((f"[{i}]", v))
+    return out
+
+
+def type_problem(base: dict, path: str, stand_ins: list[tuple[str, Any]], where: str) -> str | None:
+    """The problem of a varied path whose distribution gives a value of the wrong kind for it
+    (None if every stand-in has the right kind)."""
+    from .scenario import Scenario, _describe
+
+    for at, v in stand_ins:
+        try:
+            Scenario.model_validate(with_values(base, {path: v}))
+        except ValidationError as e:
+            err = next((er for er in e.errors() if er["type"] in TYPE_ERRORS), None)
+            if err is not None:
+                what = _describe(err)
+                if err["type"] == "extra_forbidden":
+                    what += f" {err['loc'][-1]!r}"
+                return f"{where}{at}: {what}"
+    return None
 
 
 def looks_like_batch(data: Any) -> bool:
@@ -221,10 +290,12 @@ def load_batch(path: str | Path,
 
     `load_scenario` and `parse` default to cosim.scenario.load_scenario_dict / parse_scenario.
     """
+    from .scenario import parse_scenario
+
     if load_scenario is None:
         from .scenario import load_scenario_dict as load_scenario
     if parse is None:
-        from .scenario import parse_scenario as parse
+        parse = parse_scenario
     path = Path(path)
     src = str(path)
     raw = read_yaml(path)
@@ -260,29 +331,49 @@ def load_batch(path: str | Path,
             continue
         if d is None:
             continue
+        (kind, arg), = spec.items()
+        stand_ins = _stand_ins(kind, d, arg)
         if value is MISSING:
             # an optional field the base scenario leaves out (e.g. ego.mass): accept it if the
-            # scenario schema does
-            trial = with_values(base, {p: d.from_unit(0.5)})
-            try:
-                parse(trial, str(scenario_path))
-            except InputError as e:
+            # scenario schema does for one of the values
+            first = None
+            for _, v in stand_ins:
+                try:
+                    parse(with_values(base, {p: v}), str(scenario_path))
+                    break
+                except InputError as e:
+                    first = first or e.problems[0]
+            else:
                 problems.append(f"{where}: addresses nothing in the base scenario {scenario_path} "
-                                f"(no key {key!r}; setting it gives: {e.problems[0]})")
+                                f"(no key {key!r}; setting it gives: {first})")
+                continue
+        if parse is parse_scenario:
+            bad = type_problem(base, p, stand_ins, f"{where}.{kind}")
+            if bad:
+                problems.append(bad)
                 continue
         dists[p] = d
 
     if m.sampling == "grid":
-        bad = [p for p, d in dists.items() if d.grid_values() is None]
-        for p in bad:
-            problems.append(f"{src}: vary[{p}]: {dists[p].describe()} has no grid values; "
-                            f"with sampling: grid use range, choice or int_uniform")
-        cells = len(grid_cells([d for p, d in dists.items() if p not in bad])) if dists else 1
+        for p, d in dists.items():
+            if d.count() is None:
+                problems.append(f"{src}: vary[{p}]: {d.describe()} has no grid values; "
+                                f"with sampling: grid use range, choice or int_uniform")
+            elif d.count() > MAX_VALUES:
+                problems.append(f"{src}: vary[{p}]: {d.describe()}, more than the {MAX_VALUES} "
+                                f"values a grid may list")
+        cells = grid_size([d for d in dists.values() if d.count() is not None])
+        if m.runs is None and cells > MAX_RUNS:
+            problems.append(f"{src}: sampling: grid: {cells:.3g} grid cells, more than the {MAX_RUNS} "
+                            f"runs a batch may have (set runs, or vary fewer values)")
         runs = m.runs if m.runs is not None else cells
     else:
         if m.runs is None:
             problems.append(f"{src}: runs: required (with sampling: {m.sampling})")
         runs = m.runs or 0
+    if m.runs is not None and m.runs > MAX_RUNS:
+        problems.append(f"{src}: runs: at most {MAX_RUNS} runs per batch (got {m.runs}); "
+                        f"split the family into several batches with different seeds")
 
     for i, g in enumerate(m.group_by):
         if g not in m.vary:

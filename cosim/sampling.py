@@ -53,6 +53,9 @@ class Uniform:
     def describe(self) -> str:
         return f"uniform [{self.lo}, {self.hi}]"
 
+    def count(self) -> int | None:
+        return None          # continuous: no grid values
+
 
 @dataclass(frozen=True)
 class Normal:
@@ -79,6 +82,9 @@ class Normal:
     def describe(self) -> str:
         return f"normal mean {self.mean} std {self.std}"
 
+    def count(self) -> int | None:
+        return None          # continuous: no grid values
+
 
 @dataclass(frozen=True)
 class Discrete:
@@ -97,21 +103,51 @@ class Discrete:
     def describe(self) -> str:
         return f"{self.kind} of {len(self.values)} values"
 
+    def count(self) -> int:
+        return len(self.values)
 
-Distribution = Uniform | Normal | Discrete
+
+@dataclass(frozen=True)
+class IntUniform:
+    """int_uniform: the integers lo..hi, equally likely, never listed unless a grid needs them
+    (a range of 10**12 integers is a fine random draw). Same values as Discrete(lo..hi)."""
+
+    lo: int
+    hi: int
+
+    def from_unit(self, u: float) -> int:
+        n = self.count()
+        return self.lo + min(int(math.floor(u * n)), n - 1)
+
+    def grid_values(self) -> list | None:
+        return list(range(self.lo, self.hi + 1))
+
+    def describe(self) -> str:
+        return f"int_uniform of {self.count()} values"
+
+    def count(self) -> int:
+        return self.hi - self.lo + 1
+
+
+Distribution = Uniform | Normal | Discrete | IntUniform
+
+
+def range_count(lo: float, hi: float, step: float) -> float:
+    """How many values range_values(lo, hi, step) has (inf if too many to count), computed
+    without listing them."""
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in (lo, hi, step)):
+        return (hi - lo) // step + 1
+    n = (hi - lo) / step + 1e-9
+    return math.floor(n) + 1 if math.isfinite(n) else math.inf
 
 
 def range_values(lo: float, hi: float, step: float) -> list:
     """lo, lo+step, ... up to hi included (with a tolerance for float steps); ints stay ints."""
     if all(isinstance(v, int) and not isinstance(v, bool) for v in (lo, hi, step)):
         return list(range(lo, hi + 1, step))
-    n = int(math.floor((hi - lo) / step + 1e-9)) + 1
+    n = range_count(lo, hi, step)
     # round away the accumulated float noise (0.1 + 0.2 ...), keeping 12 significant digits
     return [float(f"{lo + k * step:.12g}") for k in range(n)]
-
-
-def int_values(lo: int, hi: int) -> list:
-    return list(range(int(lo), int(hi) + 1))
 
 
 # ---------------------------------------------------------------------------------- seeds
@@ -131,15 +167,33 @@ def _rng(batch_seed: int, *key: int) -> np.random.Generator:
 
 # ---------------------------------------------------------------------------------- designs
 
-def grid_cells(dists: Sequence[Distribution]) -> list[tuple]:
-    """The full factorial product of the distributions' grid values (first path varies slowest)."""
+def grid_size(dists: Sequence[Distribution]) -> int:
+    """The number of cells of the full factorial grid, computed without listing them."""
+    return math.prod(d.count() for d in dists)
+
+
+def _grid_values(dists: Sequence[Distribution]) -> list[list]:
     values = []
     for d in dists:
         gv = d.grid_values()
         if gv is None:
             raise ValueError(f"{d.describe()} has no grid values")
         values.append(gv)
-    return list(itertools.product(*values))
+    return values
+
+
+def grid_cells(dists: Sequence[Distribution]) -> list[tuple]:
+    """The full factorial product of the distributions' grid values (first path varies slowest)."""
+    return list(itertools.product(*_grid_values(dists)))
+
+
+def grid_cell(values: Sequence[Sequence], i: int) -> tuple:
+    """Cell i of the product of `values` in grid_cells' order, without listing the others."""
+    cell = []
+    for vs in reversed(values):
+        i, j = divmod(i, len(vs))
+        cell.append(vs[j])
+    return tuple(reversed(cell))
 
 
 def lhs_unit(n: int, d: int, batch_seed: int) -> np.ndarray:
@@ -167,8 +221,8 @@ def sample(dists: dict[str, Distribution], method: str, runs: int, batch_seed: i
     if not paths:
         return [{} for _ in range(runs)]
     if method == "grid":
-        cells = grid_cells(ds)
-        return [dict(zip(paths, cells[i % len(cells)])) for i in range(runs)]
+        values, size = _grid_values(ds), grid_size(ds)
+        return [dict(zip(paths, grid_cell(values, i % size))) for i in range(runs)]
     if method == "lhs":
         units = lhs_unit(runs, len(ds), batch_seed)
     else:

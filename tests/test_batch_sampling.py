@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from cosim.sampling import (Discrete, Normal, Uniform, grid_cells, lhs_unit, range_values, run_seed,
-                            sample)
+from cosim.sampling import (Discrete, IntUniform, Normal, Uniform, grid_cell, grid_cells, grid_size,
+                            lhs_unit, range_values, run_seed, sample)
 
 DISTS = {"a": Uniform(10.0, 20.0), "b": Discrete((1, 2, 3)), "c": Normal(5.0, 1.0)}
 
@@ -65,3 +65,26 @@ def test_normal_clip_and_inverse_cdf():
     assert Normal(3.0, 0.0).from_unit(0.3) == 3.0
     vals = [r["c"] for r in sample(DISTS, "random", 4000, 3)]
     assert np.mean(vals) == pytest.approx(5.0, abs=0.1) and np.std(vals) == pytest.approx(1.0, abs=0.1)
+
+
+def test_int_uniform_gives_the_values_of_its_listed_form_without_listing_them():
+    lazy, listed = IntUniform(3, 17), Discrete(tuple(range(3, 18)), "int_uniform")
+    us = [k / 997 for k in range(997)] + [1.0 - 1e-12]
+    assert [lazy.from_unit(u) for u in us] == [listed.from_unit(u) for u in us]
+    assert lazy.grid_values() == listed.grid_values() and lazy.count() == 15
+    huge = IntUniform(0, 10**12)            # listing it would take terabytes
+    vals = [r["n"] for r in sample({"n": huge}, "random", 200, 4)]
+    assert all(0 <= v <= 10**12 for v in vals) and len(set(vals)) == 200
+
+
+def test_grid_cells_are_indexed_without_listing_the_grid():
+    d = [Discrete(tuple(range_values(0, 600, 100)), "range"), Discrete((20, 22, 25)), IntUniform(1, 4)]
+    cells = grid_cells(d)
+    values = [x.grid_values() for x in d]
+    assert [grid_cell(values, i) for i in range(len(cells))] == cells
+    assert grid_size(d) == len(cells) == 84
+    # a grid of 10**15 cells, of which a batch with `runs: 5` uses the first five
+    big = {p: Discrete(tuple(range(100_000)), "range") for p in "abc"}
+    rows = sample(big, "grid", 5, 1)
+    assert [tuple(r.values()) for r in rows] == [(0, 0, k) for k in range(5)]
+    assert grid_size(list(big.values())) == 10**15

@@ -132,3 +132,15 @@ def test_a_car_faster_than_three_times_the_speed_limit_drives_at_its_speed(tmp_p
     fast = tf[tf.id == "fast"]
     v = -(fast.x.diff() / fast.t.diff()).dropna()
     assert len(fast) > 100 and abs(v - 60.0).max() < 1e-6 and (fast.speed == 60.0).all()
+
+
+def test_valid_batch_values_with_a_scalar_and_a_mapping_flow_speed(tmp_path):
+    # a choice may mix the two forms a flow speed accepts: no false alarm from the type check
+    from batch_helpers import write_base, write_batch
+    from cosim.batch_file import load_batch
+
+    write_base(tmp_path)
+    b = load_batch(write_batch(tmp_path, {"scenario": "base.yaml", "runs": 2, "vary": {
+        "flows.oncoming.speed": {"choice": [20, {"mean": 18, "std": 2}]},
+        "planner.max_gaps": {"int_uniform": [1, 5]}, "ego.set_speed": {"uniform": [18, 22]}}}))
+    assert list(b.vary) == ["flows.oncoming.speed", "planner.max_gaps", "ego.set_speed"]
