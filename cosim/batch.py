@@ -354,6 +354,9 @@ class DaskEngine:
             self.client = self.scheduler
             return
         from distributed import Client
+
+        from .scheduler_probe import check_scheduler
+        check_scheduler(self.scheduler)      # a server that is not Dask would make Client hang
         try:
             self.client = Client(self.scheduler, timeout="15s")
         except Exception as e:   # noqa: BLE001

@@ -3,10 +3,14 @@ is wrong; valid files that used to end in `error` (or ran with the wrong physics
 
 Small hostile files are in tests/data/bad/ (test_validation.py runs each through validate, run
 and batch); here: the whole corpus in one real process against the time and memory limits, and
-the inputs that cannot be files of the corpus (pipes, devices, unreadable and large files)."""
+the inputs that cannot be files of the corpus (pipes, devices, unreadable and large files, a
+--scheduler address that is not Dask)."""
+import contextlib
 import ctypes
 import os
 import shutil
+import socket
+import threading
 
 import pandas as pd
 import pytest
@@ -144,3 +148,47 @@ def test_valid_batch_values_with_a_scalar_and_a_mapping_flow_speed(tmp_path):
         "flows.oncoming.speed": {"choice": [20, {"mean": 18, "std": 2}]},
         "planner.max_gaps": {"int_uniform": [1, 5]}, "ego.set_speed": {"uniform": [18, 22]}}}))
     assert list(b.vary) == ["flows.oncoming.speed", "planner.max_gaps", "ego.set_speed"]
+
+
+# ------------------------------------------------------------------ a scheduler that is not Dask
+
+@contextlib.contextmanager
+def tcp_server(answer: bytes | None):
+    """A real TCP server on localhost that accepts every connection and either never says a
+    word (answer None) or replies `answer` to what it receives, keeping the connection open."""
+    srv = socket.create_server(("127.0.0.1", 0))
+    held = []
+
+    def serve():
+        while True:
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                return
+            held.append(conn)
+            if answer is not None:
+                conn.recv(4096)
+                conn.sendall(answer)
+
+    threading.Thread(target=serve, daemon=True).start()
+    try:
+        yield srv.getsockname()[1]
+    finally:
+        srv.close()
+        for c in held:
+            c.close()
+
+
+@pytest.mark.parametrize("answer,message", [
+    (None, "no Dask scheduler answered within 10 s"),
+    (b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n", "not a Dask scheduler"),
+])
+def test_a_scheduler_that_is_not_dask_ends_the_batch_with_exit_2(answer, message, tmp_path):
+    out = tmp_path / "out"
+    with tcp_server(answer) as port:
+        address = f"tcp://127.0.0.1:{port}"
+        d = run_cosim(["batch", SCENARIOS / "batch_seed_family.yaml", "--out", out,
+                       "--scheduler", address], timeout=120)
+    assert d.returncode == 2 and not d.killed and d.seconds < 30, (d.seconds, d.stderr)
+    assert f"--scheduler {address}: {message}" in d.stderr and "Traceback" not in d.stderr
+    assert not out.exists()
