@@ -23,7 +23,6 @@ import multiprocessing as mp
 import multiprocessing.connection as mpc
 import os
 import platform
-import shutil
 import signal
 import sys
 import threading
@@ -34,6 +33,7 @@ from typing import Any, Callable, Iterable
 
 import yaml
 
+from . import outdir
 from .batch_file import Batch, load_batch, with_values
 from .errors import InputError
 from .sampling import run_seed, sample
@@ -43,9 +43,9 @@ from .tables import (error_row, result_row, runs_table, summarise, to_markdown, 
 DEFAULT_RUN_TIMEOUT = 600.0
 JOURNAL = "runs.jsonl"
 SCENARIO_DIR = "scenarios"
-# files and folders a batch writes (removed by force=True)
-BATCH_FILES = ("runs.jsonl", "runs.parquet", "runs.csv", "summary.csv", "summary.md", "batch.json")
-BATCH_DIRS = ("scenarios", "plots")
+# files a batch writes besides its scenario files
+BATCH_FILES = ("runs.jsonl", "runs.parquet", "runs.csv", "summary.csv", "summary.md", "batch.json",
+               "comparison.csv", "comparison.md")
 TABLE_EVERY_S = 10.0
 
 # a run: (run index, resolved scenario dict, source name for messages)
@@ -511,15 +511,9 @@ def _trim_journal(path: Path) -> None:
 
 
 def _prepare_dir(out: Path, batch: Batch, resume: bool, force: bool) -> None:
-    if out.exists() and not out.is_dir():
-        raise InputError(f"{out}: output path exists and is not a directory")
-    nonempty = out.is_dir() and any(out.iterdir())
-    if not nonempty:
-        from .outputs import prepare_out_dir   # creates it, checks it is writable
-
-        prepare_out_dir(out, force=False)
-        return
-    if resume:
+    """Make the (locked) output directory ready: cosim.outdir.prepare, after checking that a
+    directory to resume holds this batch."""
+    if resume and outdir.files_in(out):
         meta_path = out / "batch.json"
         if not meta_path.is_file() and not (out / JOURNAL).is_file():
             raise InputError(f"{out}: not a batch directory (no batch.json or {JOURNAL}); cannot resume")
@@ -532,18 +526,8 @@ def _prepare_dir(out: Path, batch: Batch, resume: bool, force: bool) -> None:
             if fp and fp != batch.fingerprint():
                 raise InputError(f"{out}: was made by a different batch (batch file or base scenario "
                                  f"changed); cannot resume it with {batch.path} (use --force to start again)")
-        return
-    if force:
-        for name in BATCH_FILES:
-            try:
-                (out / name).unlink()
-            except FileNotFoundError:
-                pass
-        for name in BATCH_DIRS:
-            shutil.rmtree(out / name, ignore_errors=True)
-        return
-    raise InputError(f"{out}: output directory is not empty (use --force to overwrite it, "
-                     f"or --resume to continue its batch)")
+    writes = [*BATCH_FILES, *(f"{SCENARIO_DIR}/run_{i:05d}.yaml" for i in range(batch.runs))]
+    outdir.prepare(out, writes, force, resume=resume, hint=", or --resume to continue its batch")
 
 
 @dataclass
@@ -579,8 +563,9 @@ def run_batch(batch: Batch | str | Path, out_dir: str | Path | None = None, *,
     else:
         engine = LocalEngine(workers, run_fn, run_timeout, start_method)
     try:
-        return _run_batch(batch, out, engine, resume, force, run_timeout, run_fn, parse,
-                          progress, stop_after)
+        with outdir.locked(out):     # a second batch into `out` is refused while this one runs
+            return _run_batch(batch, out, engine, resume, force, run_timeout, run_fn, parse,
+                              progress, stop_after)
     finally:
         if isinstance(engine, DaskEngine):
             engine.close()

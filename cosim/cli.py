@@ -68,14 +68,15 @@ def _print_summary(summary: dict, out: Path) -> None:
 
 
 def cmd_run(args) -> int:
-    from .outputs import prepare_out_dir
+    from . import outdir
     from .runner import run_scenario
     from .scenario import load_scenario
 
     scn = load_scenario(args.scenario)
-    out = args.out or Path("runs") / scn.name
-    prepare_out_dir(out, args.force)
-    summary = run_scenario(scn, out, plot=args.plot, driver=args.driver)
+    out = args.out or Path("runs") / outdir.run_dir_name(scn.name)
+    with outdir.locked(out):
+        outdir.prepare(out, outdir.RUN_FILES + (outdir.PLOT_FILES if args.plot else ()), args.force)
+        summary = run_scenario(scn, out, plot=args.plot, driver=args.driver)
     _print_summary(summary, out)
     return 0
 

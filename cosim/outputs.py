@@ -10,25 +10,6 @@ from typing import Any, Callable
 
 import pandas as pd
 
-from .errors import InputError
-
-
-def prepare_out_dir(out: Path, force: bool) -> Path:
-    """Create `out`, refusing a non-empty one unless `force` (contract: never overwrite)."""
-    if out.exists():
-        if not out.is_dir():
-            raise InputError(f"{out}: output path exists and is not a directory")
-        if any(out.iterdir()) and not force:
-            raise InputError(f"{out}: output directory is not empty (use --force to overwrite)")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as e:
-        raise InputError(f"{out}: output directory is not writable ({e.strerror})") from None
-    return out
-
 
 def atomic_write(path: Path, write: Callable[[Path], Any]) -> None:
     """Call write(tmp) on a temporary file beside `path`, flush it to disk, rename it to `path`."""

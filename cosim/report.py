@@ -69,8 +69,12 @@ def report_command(args) -> int:
     if comparison is not None:      # grouped by ego.driver: the drivers side by side
         sys.stdout.write("\n" + FORMATS[fmt](comparison))
     if getattr(args, "plot", False):
+        from . import outdir
         from .batch_plots import make_plots
         df, meta = load_batch_dir(d)
-        for f in make_plots(df, varied_columns(df, meta), d / "plots"):
+        with outdir.locked(d):         # not while a batch writes there
+            files = make_plots(df, varied_columns(df, meta), d / "plots")
+            outdir.Manifest(d).record(f.relative_to(d).as_posix() for f in files)
+        for f in files:
             print(f"wrote {f}", file=sys.stderr)
     return 0
