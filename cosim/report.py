@@ -13,8 +13,9 @@ from .tables import FORMATS, SUMMARY_KEYS, read_runs, runs_table, side_by_side, 
 
 
 def load_batch_dir(d: Path) -> tuple[pd.DataFrame, dict]:
-    """(runs table, batch.json) of a batch directory. Falls back to the journal runs.jsonl when
-    the tables were never written (a batch killed hard)."""
+    """(runs table, batch.json) of a batch directory. The journal runs.jsonl is the truth: the
+    tables are rewritten from it only every few seconds, so after a hard kill they hold fewer
+    runs; they are read only when there is no journal."""
     d = Path(d)
     if not d.is_dir():
         raise InputError(f"{d}: not a directory")
@@ -24,14 +25,18 @@ def load_batch_dir(d: Path) -> tuple[pd.DataFrame, dict]:
             meta = json.loads((d / "batch.json").read_text(encoding="utf-8"))
         except (OSError, ValueError) as e:
             raise InputError(f"{d / 'batch.json'}: unreadable: {e}") from None
+    from .batch import read_journal
+
+    try:
+        rows = read_journal(d, meta.get("runs"))
+    except OSError as e:
+        raise InputError(f"{d / 'runs.jsonl'}: cannot read the journal ({e.strerror or e})") from None
+    if rows:
+        return runs_table(rows.values(), meta.get("varied", [])), meta
     try:
         df = read_runs(d)
     except FileNotFoundError:
-        from .batch import read_journal
-        rows = read_journal(d)
-        if not rows:
-            raise InputError(f"{d}: not a batch directory (no runs.parquet, runs.csv or runs.jsonl)") from None
-        df = runs_table(rows.values(), meta.get("varied", []))
+        raise InputError(f"{d}: not a batch directory (no runs.jsonl, runs.parquet or runs.csv)") from None
     except Exception as e:   # noqa: BLE001 - a damaged table is bad input
         raise InputError(f"{d}: cannot read the runs table: {e}") from None
     return df, meta

@@ -263,3 +263,20 @@ def test_numpy_summaries_resume_to_the_same_table(family, tmp_path):
     res = run_batch(family, tmp_path / "part", workers=1, run_fn=H.numpy_run, resume=True)
     pd.testing.assert_frame_equal(res.table, full.table)
     assert full.table["plans"].dtype == "int64" and full.table["extra_flag"].all()
+
+
+def test_report_counts_the_journal_not_a_stale_table_after_a_hard_kill(family, tmp_path):
+    import io
+
+    from proc_helpers import run_cosim
+    full = tmp_path / "full"
+    run_batch(family, full, workers=1, run_fn=H.fake_run)
+    # a batch killed hard: its tables were last rewritten after 7 runs, its journal holds 11
+    out = tmp_path / "killed"
+    run_batch(family, out, workers=1, run_fn=H.fake_run, stop_after=7)
+    lines = (full / "runs.jsonl").read_text().splitlines(keepends=True)
+    (out / "runs.jsonl").write_text("".join(lines[:11]))
+    assert len(read_runs(out)) == 7
+    d = run_cosim(["report", out, "--format", "csv"], timeout=60)
+    assert d.returncode == 0, d.stderr
+    assert pd.read_csv(io.StringIO(d.stdout))["runs"].sum() == 11
