@@ -4,18 +4,30 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
+import secrets
 from pathlib import Path
 from typing import Any, Callable
 
 import pandas as pd
 
 
+def temp_beside(path: Path) -> Path:
+    """A new empty file beside `path`, for writing it atomically. Created with mode 0666 less
+    the umask, as the user's own programs create files (mkstemp would make it 0600, unreadable
+    to the colleagues the umask lets in)."""
+    while True:
+        tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
+        try:
+            os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666))
+            return tmp
+        except FileExistsError:
+            continue
+
+
 def atomic_write(path: Path, write: Callable[[Path], Any]) -> None:
     """Call write(tmp) on a temporary file beside `path`, flush it to disk, rename it to `path`."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
+    tmp = temp_beside(path)
     try:
         write(Path(tmp))
         with open(tmp, "rb+") as f:

@@ -132,3 +132,22 @@ def test_a_scenario_name_cannot_escape_runs(tmp_path):
     assert made == sorted(["_.._outside", str(outside).replace("/", "_"), "run"])
     for d in made:
         assert (work / "runs" / d / "summary.json").is_file()
+
+
+def test_result_files_respect_the_umask(tmp_path):
+    # a shared server: umask 027 lets the group read every result, 077 nobody else
+    write(tmp_path / "base.yaml", SHORT)
+    batch = write(tmp_path / "b.yaml", {"scenario": "base.yaml", "sampling": "grid", "seed": 1,
+                                        "vary": {"ego.driver": {"choice": ["planner", "sumo"]}}})
+    for umask in (0o027, 0o077):
+        run_dir, batch_dir = tmp_path / f"run{umask:o}", tmp_path / f"batch{umask:o}"
+        keep = dict(preexec_fn=lambda: os.umask(umask))
+        ok(run_cosim(["run", tmp_path / "base.yaml", "--out", run_dir, "--plot"], **keep))
+        ok(run_cosim(["batch", batch, "--out", batch_dir, "--workers", "1"], **keep))
+        ok(run_cosim(["report", batch_dir, "--plot"], **keep))
+        files = {p.relative_to(d).as_posix(): p for d in (run_dir, batch_dir) for p in d.rglob("*")}
+        assert {"summary.json", "trace.csv", "traffic.csv", "inputs.png", "runs.jsonl", "runs.parquet",
+                "runs.csv", "batch.json", "scenarios/run_00001.yaml", "plots/distributions.png"} <= set(files)
+        for p in files.values():
+            want = (0o777 if p.is_dir() else 0o666) & ~umask
+            assert p.stat().st_mode & 0o777 == want, (p, oct(p.stat().st_mode))
