@@ -1,18 +1,23 @@
 """Long runs: memory and per-step cost stay flat.
 
-1. One long simulated run (default 1 h) with a slow leader and an oncoming flow, planner on:
+1. Peak memory of one run against its length: the same traffic for 4 and for 40 simulated
+   minutes, each in a fresh process (its VmHWM), with the run files written (`cosim run`) and
+   without (a batch run). Target: 40 min at most 30 MB above 4 min.
+2. One long simulated run (default 1 h) with a slow leader and an oncoming flow, planner on:
    resident memory and wall time per step in windows of simulated time. The ratio of the last
    window's per-step cost to the first one's should stay near 1.
-2. Many consecutive runs in one process (default 1000 short runs): resident memory after each
+3. Many consecutive runs in one process (default 1000 short runs): resident memory after each
    hundred runs.
 
-    .venv/bin/python bench/bench_soak.py [--hours 1] [--runs 1000]
+    .venv/bin/python bench/bench_soak.py [--short-min 4] [--long-min 40] [--hours 1] [--runs 1000]
 """
 from __future__ import annotations
 
 import argparse
 import os
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -54,12 +59,49 @@ def short_scenario(seed: int):
     }, "<soak>")
 
 
+def peak_mb() -> float:
+    """This process's peak resident memory (VmHWM of its own address space)."""
+    with open("/proc/self/status") as f:
+        return int(next(ln for ln in f if ln.startswith("VmHWM:")).split()[1]) / 1024
+
+
+def one_run(minutes: float, files: bool) -> None:
+    """(in a fresh process) run the long scenario for `minutes`; print the peak memory."""
+    with tempfile.TemporaryDirectory() as out:
+        run_scenario(long_scenario(minutes * 60.0), Path(out) if files else None)
+        print(f"{peak_mb():.1f}")
+
+
+def peaks(short: float, long: float) -> None:
+    print(f"peak memory of one run in a fresh process (VmHWM, MB), the same traffic for "
+          f"{short:g} and {long:g} simulated minutes")
+    print(f"{'':32} {f'{short:g} min':>8} {f'{long:g} min':>8} {'difference':>11}")
+    for files, label in ((True, "run files written (cosim run)"), (False, "no run files (a batch run)")):
+        mb = []
+        for minutes in (short, long):
+            out = subprocess.run([sys.executable, __file__, "--one-run", str(minutes)]
+                                 + (["--files"] if files else []),
+                                 capture_output=True, text=True, check=True).stdout
+            mb.append(float(out.split()[-1]))
+        print(f"{label:32} {mb[0]:>8.1f} {mb[1]:>8.1f} {mb[1] - mb[0]:>+10.1f}   (target <= +30)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
+    ap.add_argument("--short-min", type=float, default=4.0, help="simulated minutes, short run")
+    ap.add_argument("--long-min", type=float, default=40.0, help="simulated minutes, long run")
     ap.add_argument("--hours", type=float, default=1.0)
     ap.add_argument("--runs", type=int, default=1000)
     ap.add_argument("--window-s", type=float, default=600.0, help="simulated seconds per window")
+    ap.add_argument("--one-run", type=float, default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--files", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.one_run is not None:
+        one_run(a.one_run, a.files)
+        return
+
+    peaks(a.short_min, a.long_min)
+    print()
 
     s = long_scenario(a.hours * 3600.0)
     per_window = int(round(a.window_s / s.simulation.step))
@@ -72,8 +114,7 @@ def main() -> None:
             marks.append((k + 1, time.perf_counter(), rss_mb(), libsumo.vehicle.getIDCount()))
 
     t0, m0 = time.perf_counter(), rss_mb()
-    summary, _, plans = Run(s, record_traffic=False, on_step=on_step,
-                            keep_plan_trajectories=False).execute()
+    summary, _, plans = Run(s, on_step=on_step, keep_plan_trajectories=False).execute()
     print(f"long run: {a.hours:g} h simulated, outcome {summary['outcome']}, {len(plans)} planner calls, "
           f"wall {time.perf_counter() - t0:.1f} s")
     print(f"{'sim time (min)':>15} {'us/step':>9} {'RSS (MB)':>9} {'SUMO vehicles':>14}")

@@ -23,6 +23,7 @@ from . import frames
 from .referee import Referee
 from .sumo_sim import EGO_ID, VAR_ANGLE, VAR_POSITION, VAR_SPEED, SumoSim, context_columns
 from .traffic import SpeedScript
+from .traffic_log import TrafficLog
 
 TRACE_COLUMNS = ["t", "x", "y", "psi", "vx", "vy", "yaw_rate", "accel_cmd", "steer_cmd",
                  "beta", "gamma", "gamma_ref", "y_ref"]
@@ -35,7 +36,6 @@ class RunRecord:
 
     trace: np.ndarray                 # (rows, len(TRACE_COLUMNS))
     modes: list[str]
-    traffic_rows: list[tuple]         # (t, id, x, y, speed, lane, sumo_lane)
     lat_accel_peak: float
     tracking_sq_sum: float
     tracking_n: int
@@ -49,7 +49,7 @@ class ClosedLoop:
     def __init__(self, sim: SumoSim, driver: EgoDriver | None, params: VehicleParams,
                  referee: Referee, road_length: float, dt: float, steps: int,
                  scripts: dict[str, tuple[SpeedScript, Callable[[str, float], bool]]],
-                 stop_after_collision: float, record_traffic: bool = True,
+                 stop_after_collision: float, traffic: TrafficLog | None = None,
                  on_step: Callable[[int], None] | None = None):
         self.sim = sim
         self.driver = driver          # None: SUMO drives the ego (baseline)
@@ -60,7 +60,7 @@ class ClosedLoop:
         self.steps = steps
         self.scripts = scripts
         self.stop_after = stop_after_collision
-        self.record_traffic = record_traffic
+        self.traffic = traffic        # where the traffic rows go as they come (None: nowhere)
         self.on_step = on_step        # called with the step index after each step (benchmarks)
 
     def _sumo_ego(self, rec: dict, prev: EgoState | None) -> tuple[EgoState, Command]:
@@ -82,7 +82,6 @@ class ClosedLoop:
         sim, driver, p, ref, dt = self.sim, self.driver, self.p, self.referee, self.dt
         trace = np.full((self.steps + 1, len(TRACE_COLUMNS)), np.nan)
         modes: list[str] = []
-        traffic_rows: list[tuple] = []
         lat_peak, trk_sq, trk_n, trk_max = 0.0, 0.0, 0, 0.0
         end_reason, error = "duration", ""
         half_len = 0.5 * p.length
@@ -101,10 +100,8 @@ class ClosedLoop:
                 break
             ids, xs, ys, vxs, psis, ls, ws, lanes, speeds = context_columns(res)
             snap = TrafficSnapshot(t, ids, xs, ys, vxs, psis, ls, ws)
-            if self.record_traffic:
-                for i, vid in enumerate(ids):
-                    traffic_rows.append((t, vid, xs[i], ys[i], speeds[i],
-                                         "left" if ys[i] > 0.0 else "ego", lanes[i]))
+            if self.traffic is not None:
+                self.traffic.add(t, ids, xs, ys, speeds, lanes)
             # 2. driving stack: ours, or (baseline) SUMO's, whose result we read back
             if driver is None:
                 prev = state
@@ -159,5 +156,4 @@ class ClosedLoop:
             sim.step()
             if self.on_step is not None:
                 self.on_step(k)
-        return RunRecord(trace[:rows], modes, traffic_rows, lat_peak, trk_sq, trk_n, trk_max,
-                         end_reason, error)
+        return RunRecord(trace[:rows], modes, lat_peak, trk_sq, trk_n, trk_max, end_reason, error)

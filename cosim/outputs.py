@@ -50,5 +50,6 @@ def write_json(path: Path, obj) -> None:
 
 
 def write_csv(path: Path, df: pd.DataFrame) -> None:
-    # repr-exact floats: the same run gives the same file byte for byte
-    atomic_write_text(path, df.to_csv(index=False, float_format=None, lineterminator="\n"))
+    # repr-exact floats: the same run gives the same file byte for byte; written by pandas in
+    # chunks, never as one string
+    atomic_write(path, lambda p: df.to_csv(p, index=False, float_format=None, lineterminator="\n"))

@@ -20,6 +20,7 @@ from .referee import Referee
 from .scenario import Scenario, control_settings
 from .sumo_sim import SumoSim
 from .traffic import SpeedScript, initial_spawns
+from .traffic_log import TrafficLog
 
 SUMMARY_KEYS = ["scenario", "outcome", "overtakes", "collisions", "sumo_collisions", "min_gap_m",
                 "min_ttc_s", "time_in_left_lane_s", "max_abs_steer_rad", "max_abs_accel_mps2",
@@ -49,11 +50,11 @@ def _round(x: float | None, nd: int = 6):
 class Run:
     """A prepared run; `execute()` runs it and returns (summary, record, plans)."""
 
-    def __init__(self, s: Scenario, driver: str | None = None, record_traffic: bool = True,
+    def __init__(self, s: Scenario, driver: str | None = None, traffic: TrafficLog | None = None,
                  on_step=None, keep_plan_trajectories: bool = True):
         self.s = s
         self.keep_plan_trajectories = keep_plan_trajectories
-        self.record_traffic = record_traffic
+        self.traffic = traffic          # traffic.csv, written as the run goes (None: not kept)
         self.on_step = on_step
         self.driver_kind = driver or s.ego.driver
         self.params = vehicle_params(s.ego.vehicle, **s.ego.overrides())
@@ -105,7 +106,7 @@ class Run:
             dropped = sim.drop_not_inserted({sp.id for sp in spawns if sp.depart == 0.0})
             loop = ClosedLoop(sim, driver, p, referee, s.road.length, dt,
                               s.steps, scripts, s.simulation.stop_after_collision_s,
-                              record_traffic=self.record_traffic, on_step=self.on_step)
+                              traffic=self.traffic, on_step=self.on_step)
             record = loop.run(state)
         record.extras["not_inserted_at_start"] = dropped
         wall = time.perf_counter() - wall0
@@ -158,14 +159,10 @@ def plans_frame(plans) -> pd.DataFrame:
         columns=["t", "status", "accepted", "solve_ms", "iterations", "reason"])
 
 
-def traffic_frame(rec: RunRecord) -> pd.DataFrame:
-    return pd.DataFrame(rec.traffic_rows, columns=["t", "id", "x", "y", "speed", "lane", "sumo_lane"])
-
-
-def write_run_files(out: Path, summary: dict, rec: RunRecord, plans) -> None:
+def write_run_files(out: Path, summary: dict, rec: RunRecord, plans, traffic: TrafficLog) -> None:
     outputs.write_csv(out / "trace.csv", trace_frame(rec))
     outputs.write_csv(out / "plans.csv", plans_frame(plans))
-    outputs.write_csv(out / "traffic.csv", traffic_frame(rec))
+    traffic.commit()
     outputs.write_json(out / "summary.json", summary)   # last: its presence marks a complete run
 
 
@@ -176,7 +173,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = F
     A failure inside the run (SUMO, solver, numerics) gives outcome "error" with its message,
     never an exception; invalid input raises InputError before SUMO starts.
     """
-    run = Run(scenario, driver, keep_plan_trajectories=plot)   # only plots draw the plans
+    traffic = TrafficLog(Path(out_dir) / "traffic.csv") if out_dir is not None else None
+    run = Run(scenario, driver, traffic, keep_plan_trajectories=plot)   # only plots draw the plans
     try:
         summary, rec, plans = run.execute()
     except Exception as e:   # noqa: BLE001 - a run that fails is a result, not a crash
@@ -189,9 +187,10 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = F
         return summary
     if out_dir is not None:
         out = Path(out_dir)
-        write_run_files(out, summary, rec, plans)
+        write_run_files(out, summary, rec, plans, traffic)
         if plot:
             from .plots import plot_run
 
-            plot_run(out, scenario, trace_frame(rec), plans, traffic_frame(rec))
+            plot_run(out, scenario, trace_frame(rec), plans,
+                     pd.read_csv(out / "traffic.csv", dtype={"id": str, "sumo_lane": str}))
     return summary
