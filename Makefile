@@ -26,7 +26,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/run_all.py
 
-## soak: the long robustness checks: 300 random scenarios, a 1 h run, 1000 runs in one process
+## soak: the long robustness checks: 300 random scenarios, peak memory of 4 and 40 min runs, a 1 h run, 1000 runs in one process
 soak: $(STAMP)
 	COSIM_HYPOTHESIS_EXAMPLES=300 $(BIN)/python -m pytest -q tests/test_properties.py
 	$(BIN)/python bench/bench_soak.py --hours 1 --runs 1000
