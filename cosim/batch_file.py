@@ -22,7 +22,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, ValidationError
 
 from .errors import InputError
-from .scenario import _pydantic_problems, read_yaml
+from .scenario import Scenario, _describe, _pydantic_problems, parse_scenario, read_yaml
 from .sampling import (Discrete, Distribution, IntUniform, Normal, Uniform, grid_size, range_count,
                        range_values)
 
@@ -263,8 +263,6 @@ def _stand_ins(kind: str, d: Distribution, spec_arg: Any) -> list[tuple[str, Any
 def type_problem(base: dict, path: str, stand_ins: list[tuple[str, Any]], where: str) -> str | None:
     """The problem of a varied path whose distribution gives a value of the wrong kind for it
     (None if every stand-in has the right kind)."""
-    from .scenario import Scenario, _describe
-
     for at, v in stand_ins:
         try:
             Scenario.model_validate(with_values(base, {path: v}))
@@ -290,8 +288,6 @@ def load_batch(path: str | Path,
 
     `load_scenario` and `parse` default to cosim.scenario.load_scenario_dict / parse_scenario.
     """
-    from .scenario import parse_scenario
-
     if load_scenario is None:
         from .scenario import load_scenario_dict as load_scenario
     if parse is None:

@@ -106,7 +106,8 @@ class Manifest:
         manifests existed also lists that version's files, so that they stay cosim's."""
         if not self.path.exists():
             names = [*sorted(owned(self.path.parent, files_in(self.path.parent))), *names]
-        new = [n for n in dict.fromkeys(names) if n not in self.entries()]
+        have = self.entries()
+        new = [n for n in dict.fromkeys(names) if n not in have]
         if new:
             with open(self.path, "a", encoding="utf-8") as f:
                 f.write("".join(n + "\n" for n in new))
@@ -154,7 +155,7 @@ def _blocked(out: Path, writes: Iterable[str], mine: set[str]) -> list[str]:
 
 
 def prepare(out: Path, writes: Iterable[str], force: bool, resume: bool = False,
-            hint: str = "") -> Manifest:
+            hint: str = "") -> None:
     """Make the locked directory OUT ready for a command that writes `writes` (relative paths):
     see the module docstring. `resume` keeps everything (a batch goes on where it stopped);
     `hint` ends the message that refuses a non-empty directory."""
@@ -164,7 +165,7 @@ def prepare(out: Path, writes: Iterable[str], force: bool, resume: bool = False,
     present = files_in(out)
     if resume:
         manifest.record(writes)
-        return manifest
+        return
     if present and not force:
         raise InputError(f"{out}: output directory is not empty (use --force to overwrite it{hint})")
     mine = owned(out, present)
@@ -180,7 +181,6 @@ def prepare(out: Path, writes: Iterable[str], force: bool, resume: bool = False,
             (out / rel).rmdir()            # only if nothing else is left in it
     manifest.reset()
     manifest.record(writes)
-    return manifest
 
 
 def run_dir_name(name: str) -> str:

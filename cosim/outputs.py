@@ -29,7 +29,7 @@ def atomic_write(path: Path, write: Callable[[Path], Any]) -> None:
     path = Path(path)
     tmp = temp_beside(path)
     try:
-        write(Path(tmp))
+        write(tmp)
         with open(tmp, "rb+") as f:
             os.fsync(f.fileno())
         os.replace(tmp, path)
