@@ -47,6 +47,9 @@ SCENARIO_DIR = "scenarios"
 BATCH_FILES = ("runs.jsonl", "runs.parquet", "runs.csv", "summary.csv", "summary.md", "batch.json",
                "comparison.csv", "comparison.md")
 TABLE_EVERY_S = 10.0
+# libyaml's safe dumper and loader when installed: the same documents, several times faster
+_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 # a run: (run index, resolved scenario dict, source name for messages)
 Task = tuple[int, dict, str]
@@ -127,8 +130,8 @@ def plan_runs(batch: Batch, out_dir: Path | None = None,
         source = str(scenario_file(out_dir, i)) if out_dir is not None else f"{batch.path}#run{i}"
         header = (f"# run {i} of batch {batch.path} (seed {batch.seed}, {batch.sampling}); "
                   f"sampled: {json.dumps(vals, default=str)}\n")
-        text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
-        data = yaml.safe_load(text)     # exactly what `cosim run` of that file reads
+        text = yaml.dump(data, Dumper=_DUMPER, sort_keys=False, allow_unicode=True)
+        data = yaml.load(text, Loader=_LOADER)     # exactly what `cosim run` of that file reads
         if out_dir is not None and write:
             write_text_atomic(Path(source), header + text)
         err = ""
