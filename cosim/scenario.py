@@ -1,8 +1,9 @@
 """Scenario files (contract "Scenario file"): loading, validation, one message per problem.
 
 Everything a run needs is checked here, before SUMO starts: unknown keys, missing keys, wrong
-types, non-finite or non-physical numbers, vehicles off the road or overlapping at t = 0, a
-duration that is not a multiple of the step, unknown vehicle presets and solvers.
+types, non-finite or non-physical numbers, vehicles off the road or overlapping at t = 0, a step
+SUMO cannot take exactly, a duration that is not a multiple of the step, a set speed above the
+speed limit, ids that clash with a flow's vehicles, unknown vehicle presets and solvers.
 """
 from __future__ import annotations
 
@@ -44,7 +45,7 @@ class Simulation(_Strict):
 
 class Ego(_Strict):
     x: float                                                        # m, CoG
-    speed: Annotated[float, Field(ge=0, le=70)]                     # m/s
+    speed: Annotated[float, Field(ge=0, le=MAX_SPEED)]              # m/s
     set_speed: Pos                                                  # m/s, at most road.speed_limit
     vehicle: str = "volvo_s60"
     driver: Literal["planner", "sumo"] = "planner"
@@ -147,7 +148,7 @@ def control_settings(block: BaseModel) -> dict[str, Any]:
 
 class SpeedChange(_Strict):
     at: NonNeg          # s
-    speed: Annotated[float, Field(ge=0, le=70)]    # m/s
+    speed: Annotated[float, Field(ge=0, le=MAX_SPEED)]    # m/s
     accel: Pos = 3.0    # m/s^2, magnitude limit of the change
 
 
