@@ -170,7 +170,7 @@ def traffic_families(seeds: int) -> None:
         ms, calls, iters, events, ok = [], [], [], 0, 0
         for d in cases:
             s = parse_scenario(d, d["name"])
-            summ, _, plans = Run(s, None, record_traffic=False, keep_plan_trajectories=False).execute()
+            summ, _, plans = Run(s, None, keep_plan_trajectories=False).execute()
             ok += summ["outcome"] == "overtake"
             for p in plans:
                 ms.append(p.solve_ms)

@@ -4,40 +4,32 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
+import secrets
 from pathlib import Path
 from typing import Any, Callable
 
 import pandas as pd
 
-from .errors import InputError
 
-
-def prepare_out_dir(out: Path, force: bool) -> Path:
-    """Create `out`, refusing a non-empty one unless `force` (never overwrite: docs/formats.md
-    "The cosim command")."""
-    if out.exists():
-        if not out.is_dir():
-            raise InputError(f"{out}: output path exists and is not a directory")
-        if any(out.iterdir()) and not force:
-            raise InputError(f"{out}: output directory is not empty (use --force to overwrite)")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as e:
-        raise InputError(f"{out}: output directory is not writable ({e.strerror})") from None
-    return out
+def temp_beside(path: Path) -> Path:
+    """A new empty file beside `path`, for writing it atomically. Created with mode 0666 less
+    the umask, as the user's own programs create files (mkstemp would make it 0600, unreadable
+    to the colleagues the umask lets in)."""
+    while True:
+        tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
+        try:
+            os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666))
+            return tmp
+        except FileExistsError:
+            continue
 
 
 def atomic_write(path: Path, write: Callable[[Path], Any]) -> None:
     """Call write(tmp) on a temporary file beside `path`, flush it to disk, rename it to `path`."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
+    tmp = temp_beside(path)
     try:
-        write(Path(tmp))
+        write(tmp)
         with open(tmp, "rb+") as f:
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -58,5 +50,6 @@ def write_json(path: Path, obj) -> None:
 
 
 def write_csv(path: Path, df: pd.DataFrame) -> None:
-    # repr-exact floats: the same run gives the same file byte for byte
-    atomic_write_text(path, df.to_csv(index=False, float_format=None, lineterminator="\n"))
+    # repr-exact floats: the same run gives the same file byte for byte; written by pandas in
+    # chunks, never as one string
+    atomic_write(path, lambda p: df.to_csv(p, index=False, float_format=None, lineterminator="\n"))

@@ -1,22 +1,24 @@
 """Scenario files (docs/formats.md "Scenario file"): loading, validation, one message per problem.
 
 Everything a run needs is checked here, before SUMO starts: unknown keys, missing keys, wrong
-types, non-finite or non-physical numbers, vehicles off the road or overlapping at t = 0, a
-duration that is not a multiple of the step, unknown vehicle presets and solvers.
+types, non-finite or non-physical numbers, vehicles off the road or overlapping at t = 0, a step
+SUMO cannot take exactly, a duration that is not a multiple of the step, a set speed above the
+speed limit, ids that clash with a flow's vehicles, unknown vehicle presets and solvers.
 """
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import yaml
 import dataclasses
+import reprlib
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator
 
 from .errors import InputError
+from .yaml_input import MAX_FILE_BYTES, read_yaml  # noqa: F401 - MAX_FILE_BYTES re-exported
 
-MAX_FILE_BYTES = 2_000_000   # a scenario or batch file larger than this is refused
+MAX_SPEED = 70.0    # m/s, the fastest any vehicle may drive (SUMO's vehicle types are capped there)
 
 
 class _Strict(BaseModel):
@@ -43,8 +45,8 @@ class Simulation(_Strict):
 
 class Ego(_Strict):
     x: float                                                        # m, CoG
-    speed: NonNeg                                                   # m/s
-    set_speed: Pos                                                  # m/s
+    speed: Annotated[float, Field(ge=0, le=MAX_SPEED)]              # m/s
+    set_speed: Pos                                                  # m/s, at most road.speed_limit
     vehicle: str = "volvo_s60"
     driver: Literal["planner", "sumo"] = "planner"
     sensor_range: Annotated[float, Field(gt=0, le=5000)] = 1000.0   # m, radius of the context subscription
@@ -70,6 +72,7 @@ class _PlannerBase(_Strict):
     horizon: Pos | None = None
     replan_period: Pos | None = None     # null = optimise once at t = 0
     solver: str | None = None
+    fallback_solver: str | None = None   # null: no fallback
     v_max: Pos | None = None
     eps_speed: Pos | None = None
     ax_min: Annotated[float, Field(lt=0)] | None = None
@@ -90,7 +93,7 @@ class _PlannerBase(_Strict):
     min_speed_advantage: NonNeg | None = None
     detection_range: Pos | None = None
 
-    @field_validator("solver")
+    @field_validator("solver", "fallback_solver")
     @classmethod
     def _known_solver(cls, v: str | None) -> str | None:
         if v is None:
@@ -144,7 +147,7 @@ def control_settings(block: BaseModel) -> dict[str, Any]:
 
 class SpeedChange(_Strict):
     at: NonNeg          # s
-    speed: NonNeg       # m/s
+    speed: Annotated[float, Field(ge=0, le=MAX_SPEED)]    # m/s
     accel: Pos = 3.0    # m/s^2, magnitude limit of the change
 
 
@@ -225,8 +228,14 @@ def _loc(loc: tuple) -> str:
     return out or "(top level)"
 
 
+_SHORT = reprlib.Repr()
+_SHORT.maxstring = _SHORT.maxother = 60
+_SHORT.maxlong = 40
+
+
 def _describe(err: dict) -> str:
     kind, ctx, got = err["type"], err.get("ctx") or {}, err.get("input")
+    shown = _SHORT.repr(got)        # cut to a readable length: never repeat a huge value
     if kind == "missing":
         return "required field is missing"
     if kind == "extra_forbidden":
@@ -237,27 +246,27 @@ def _describe(err: dict) -> str:
         bound = next(iter(ctx.values()))
         if isinstance(bound, (int, float)):
             bound = f"{bound:g}"
-        return f"must be {op} {bound} (got {got!r})"
+        return f"must be {op} {bound} (got {shown})"
     if kind == "finite_number":
-        return f"must be a finite number (got {got!r})"
+        return f"must be a finite number (got {shown})"
     if kind in ("float_type", "float_parsing", "int_type", "int_parsing", "int_from_float"):
         want = "an integer" if kind.startswith("int") else "a number"
-        return f"must be {want} (got {got!r})"
+        return f"must be {want} (got {shown})"
     if kind == "literal_error":
-        return f"must be one of {ctx.get('expected')} (got {got!r})"
+        return f"must be one of {ctx.get('expected')} (got {shown})"
     if kind in ("string_type",):
-        return f"must be a string (got {got!r})"
+        return f"must be a string (got {shown})"
     if kind in ("list_type",):
         return f"must be a list (got {type(got).__name__})"
     if kind in ("model_type", "dict_type", "model_attributes_type"):
         return f"must be a mapping (got {type(got).__name__})"
     if kind == "string_pattern_mismatch":
-        return f"may contain only letters, digits, '_', '.', '-' (got {got!r})"
+        return f"may contain only letters, digits, '_', '.', '-' (got {shown})"
     if kind == "bool_type" or kind == "bool_parsing":
-        return f"must be true or false (got {got!r})"
+        return f"must be true or false (got {shown})"
     if kind == "value_error":
         return str(ctx.get("error", err["msg"]))
-    return err["msg"].lower() + (f" (got {got!r})" if got is not None and not isinstance(got, dict) else "")
+    return err["msg"].lower() + (f" (got {shown})" if got is not None and not isinstance(got, dict) else "")
 
 
 def _pydantic_problems(source: str, exc: ValidationError) -> list[str]:
@@ -271,29 +280,6 @@ def _pydantic_problems(source: str, exc: ValidationError) -> list[str]:
         seen.add(key)
         out.append(f"{source}: {_loc(key)}: {_describe(err)}")
     return out
-
-
-def read_yaml(path: str | Path) -> Any:
-    """Read a YAML file safely (no object construction from tags), UTF-8 only, size-limited."""
-    p = Path(path)
-    if not p.exists():
-        raise InputError(f"{p}: file not found")
-    if p.is_dir():
-        raise InputError(f"{p}: is a directory, not a file")
-    size = p.stat().st_size
-    if size > MAX_FILE_BYTES:
-        raise InputError(f"{p}: file too large ({size} bytes > {MAX_FILE_BYTES})")
-    try:
-        text = p.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as e:
-        raise InputError(f"{p}: not UTF-8 text (byte {e.start})") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-        raise InputError(f"{p}: invalid YAML: {where}{problem}") from None
 
 
 def load_scenario_dict(path: str | Path) -> dict:
@@ -325,15 +311,40 @@ def parse_scenario(data: dict, source: str) -> Scenario:
 # --------------------------------------------------------------------------------------------
 # Checks across fields
 
+def _whole_ms(seconds: float) -> int | None:
+    """`seconds` as a whole number of milliseconds, None if it is not one."""
+    ms = seconds * 1000.0
+    return int(round(ms)) if abs(ms - round(ms)) <= 1e-9 * max(1.0, ms) else None
+
+
+def time_problems(sim: Simulation) -> list[tuple[str, str]]:
+    """SUMO keeps simulated time in whole milliseconds: it rounds --step-length to the nearest
+    millisecond (0.0125 s steps 0.013 s, 0.0005 s steps 0.001 s) and refuses steps below 1 ms.
+    Our clock counts k * step, so the step must be exactly what SUMO steps."""
+    if sim.step < 0.001:
+        return [("simulation.step", f"must be at least 0.001 s: SUMO's smallest step is one "
+                 f"millisecond (got {sim.step:g})")]
+    step_ms = _whole_ms(sim.step)
+    if step_ms is None:
+        return [("simulation.step", f"must be a whole number of milliseconds: SUMO keeps time in "
+                 f"milliseconds and would step {int(sim.step * 1000 + 0.5) / 1000:g} s instead of "
+                 f"{sim.step:g} s (got {sim.step:g})")]
+    dur_ms = _whole_ms(sim.duration)
+    if dur_ms is None or dur_ms % step_ms:
+        return [("simulation.duration", f"must be a multiple of simulation.step "
+                 f"({sim.step:g} s); got {sim.duration:g} s")]
+    return []
+
+
 def semantic_problems(s: Scenario) -> list[tuple[str, str]]:
-    out: list[tuple[str, str]] = []
     sim, road = s.simulation, s.road
-    n = sim.duration / sim.step
-    if abs(n - round(n)) > 1e-6 * max(1.0, n):
-        out.append(("simulation.duration", f"must be a multiple of simulation.step "
-                    f"({sim.step:g} s); got {sim.duration:g} s"))
+    out: list[tuple[str, str]] = time_problems(sim)
 
     from ego.vehicle import PRESETS, vehicle_params
+
+    if s.ego.set_speed > road.speed_limit:
+        out.append(("ego.set_speed", f"must be <= road.speed_limit ({road.speed_limit:g} m/s); "
+                    f"got {s.ego.set_speed:g}"))
 
     params = None
     if s.ego.vehicle not in PRESETS:
@@ -386,6 +397,18 @@ def semantic_problems(s: Scenario) -> list[tuple[str, str]]:
             out.append((f"flows[{i}].end", f"must be >= begin ({f.begin:g}); got {end:g}"))
         if f.width > road.lane_width:
             out.append((f"flows[{i}].width", f"wider than a lane ({f.width:g} m > {road.lane_width:g} m)"))
+        fastest = f.speed_mean + 3.0 * f.speed_std      # draws are cut at mean + 3 std
+        if fastest > MAX_SPEED:
+            out.append((f"flows[{i}].speed", f"its fastest draw, mean + 3 std = {fastest:g} m/s, is "
+                        f"above {MAX_SPEED:g} m/s, the fastest a vehicle may drive"))
+    # a flow names its vehicles FLOW.0, FLOW.1, ... (cosim.traffic): no scripted vehicle may
+    # take one of those ids
+    for i, v in enumerate(s.traffic):
+        for j, f in enumerate(s.flows):
+            head, _, n = v.id.rpartition(".")
+            if head == f.id and n.isdigit():
+                out.append((f"traffic[{i}].id", f"{v.id!r} is the id of a vehicle of flows[{j}] "
+                            f"(flow {f.id!r} names its vehicles {f.id}.0, {f.id}.1, ...)"))
 
     for field, vid, _lane, lo, hi in spans:
         if lo < 0 or hi > road.length:
