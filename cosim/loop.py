@@ -12,8 +12,6 @@ import math
 from dataclasses import dataclass, field
 from typing import Callable
 
-import numpy as np
-
 from ego import bicycle
 from ego.driver import EgoDriver
 from ego.types import Command, EgoState, TrafficSnapshot
@@ -23,6 +21,7 @@ from . import frames
 from .referee import Referee
 from .sumo_sim import EGO_ID, VAR_ANGLE, VAR_POSITION, VAR_SPEED, SumoSim, context_columns
 from .traffic import SpeedScript
+from .csv_log import CsvLog
 from .traffic_log import TrafficLog
 
 TRACE_COLUMNS = ["t", "x", "y", "psi", "vx", "vy", "yaw_rate", "accel_cmd", "steer_cmd",
@@ -32,10 +31,13 @@ SUMO_LEADER_RANGE = 150.0   # m: the baseline ego is "following" with a SUMO lea
 
 @dataclass
 class RunRecord:
-    """Everything one run produced, before it is written to files."""
+    """What one run produced besides the rows it streamed to its files (trace.csv,
+    traffic.csv): the peaks and sums the summary needs, so that a run of any length keeps
+    nothing per step in memory."""
 
-    trace: np.ndarray                 # (rows, len(TRACE_COLUMNS))
-    modes: list[str]
+    t_end: float                      # s, time of the last recorded step (-1 if none)
+    steer_peak: float | None          # rad, max |steer command| (None: no steer, SUMO's ego)
+    accel_peak: float                 # m/s^2, max |acceleration command|
     lat_accel_peak: float
     tracking_sq_sum: float
     tracking_n: int
@@ -50,7 +52,7 @@ class ClosedLoop:
                  referee: Referee, road_length: float, dt: float, steps: int,
                  scripts: dict[str, tuple[SpeedScript, Callable[[str, float], bool]]],
                  stop_after_collision: float, traffic: TrafficLog | None = None,
-                 on_step: Callable[[int], None] | None = None):
+                 trace: CsvLog | None = None, on_step: Callable[[int], None] | None = None):
         self.sim = sim
         self.driver = driver          # None: SUMO drives the ego (baseline)
         self.p = params
@@ -61,6 +63,7 @@ class ClosedLoop:
         self.scripts = scripts
         self.stop_after = stop_after_collision
         self.traffic = traffic        # where the traffic rows go as they come (None: nowhere)
+        self.trace = trace            # where the ego's rows go (TRACE_COLUMNS + mode; None: nowhere)
         self.on_step = on_step        # called with the step index after each step (benchmarks)
 
     def _sumo_ego(self, rec: dict, prev: EgoState | None) -> tuple[EgoState, Command]:
@@ -80,12 +83,11 @@ class ClosedLoop:
 
     def run(self, state: EgoState) -> RunRecord:
         sim, driver, p, ref, dt = self.sim, self.driver, self.p, self.referee, self.dt
-        trace = np.full((self.steps + 1, len(TRACE_COLUMNS)), np.nan)
-        modes: list[str] = []
         lat_peak, trk_sq, trk_n, trk_max = 0.0, 0.0, 0, 0.0
+        t_end, steer_peak, accel_peak = -1.0, -1.0, 0.0
         end_reason, error = "duration", ""
         half_len = 0.5 * p.length
-        rows = 0
+        trace = self.trace
         prev: EgoState | None = None
         for k in range(self.steps + 1):
             t = k * dt
@@ -116,10 +118,15 @@ class ClosedLoop:
                 beta = bicycle.beta(cmd.steer, p)
             # 3. referee (our own geometry; SUMO's collision list as second opinion)
             ref.update(t, state, snap, sim.ego_collisions())
-            trace[k] = (t, state.x, state.y, state.psi, state.vx, state.vy, state.yaw_rate,
-                        cmd.accel, cmd.steer, beta, state.psi + beta, cmd.gamma_ref, cmd.y_ref)
-            modes.append(cmd.mode)
-            rows = k + 1
+            if trace is not None:
+                trace.writerow_with_nan((t, state.x, state.y, state.psi, state.vx, state.vy,
+                                         state.yaw_rate, cmd.accel, cmd.steer, beta,
+                                         state.psi + beta, cmd.gamma_ref, cmd.y_ref, cmd.mode))
+            t_end = t
+            if abs(cmd.accel) > accel_peak:
+                accel_peak = abs(cmd.accel)
+            if abs(cmd.steer) > steer_peak:             # False for NaN (SUMO's ego)
+                steer_peak = abs(cmd.steer)
             if driver is not None and cmd.mode == "overtake":
                 err = abs(state.y - cmd.y_ref)
                 trk_sq += err * err
@@ -156,4 +163,5 @@ class ClosedLoop:
             sim.step()
             if self.on_step is not None:
                 self.on_step(k)
-        return RunRecord(trace[:rows], modes, lat_peak, trk_sq, trk_n, trk_max, end_reason, error)
+        return RunRecord(t_end, steer_peak if steer_peak >= 0.0 else None, accel_peak, lat_peak,
+                         trk_sq, trk_n, trk_max, end_reason, error)

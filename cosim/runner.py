@@ -15,13 +15,16 @@ from ego.vehicle import VehicleParams, vehicle_params
 from sumo_net import RoadSpec, build_network
 
 from . import outputs
+from .csv_log import CsvLog
 from .keys import SAFETY_KEYS, SUMMARY_KEYS
 from .loop import TRACE_COLUMNS, ClosedLoop, RunRecord
 from .referee import Referee
 from .scenario import Scenario, control_settings
 from .sumo_sim import SumoSim
 from .traffic import SpeedScript, initial_spawns
+from .plan_record import PlanRecord
 from .traffic_log import TrafficLog
+
 
 def road_geometry(s: Scenario) -> RoadGeometry:
     r = s.road
@@ -43,13 +46,17 @@ def _round(x: float | None, nd: int = 6):
 
 
 class Run:
-    """A prepared run; `execute()` runs it and returns (summary, record, plans)."""
+    """A prepared run; `execute()` runs it and returns (summary, record, plans): plans is the
+    list of PlanResults if the PlanRecord keeps them (the default), else empty."""
 
     def __init__(self, s: Scenario, driver: str | None = None, traffic: TrafficLog | None = None,
-                 on_step=None, keep_plan_trajectories: bool = True):
+                 on_step=None, keep_plan_trajectories: bool = True, trace: CsvLog | None = None,
+                 plans: PlanRecord | None = None):
         self.s = s
         self.keep_plan_trajectories = keep_plan_trajectories
         self.traffic = traffic          # traffic.csv, written as the run goes (None: not kept)
+        self.trace = trace              # trace.csv, likewise
+        self.plans = plans if plans is not None else PlanRecord(keep=True)   # plans.csv too
         self.on_step = on_step
         self.driver_kind = driver or s.ego.driver
         self.params = vehicle_params(s.ego.vehicle, **s.ego.overrides())
@@ -69,7 +76,8 @@ class Run:
         if self.driver_kind == "planner":
             driver = EgoDriver(p, road_geometry(s), control, s.ego.set_speed, dt,
                                planner=planner, replan_period=replan,
-                               keep_plan_trajectories=self.keep_plan_trajectories)
+                               keep_plan_trajectories=self.keep_plan_trajectories,
+                               plan_sink=self.plans)
         state = EgoState(x=s.ego.x, y=-0.5 * s.road.lane_width, psi=0.0, vx=s.ego.speed,
                          vy=0.0, yaw_rate=0.0)
         referee = Referee(s.road.lane_width, p.length, p.width, dt)
@@ -101,36 +109,32 @@ class Run:
             dropped = sim.drop_not_inserted({sp.id for sp in spawns if sp.depart == 0.0})
             loop = ClosedLoop(sim, driver, p, referee, s.road.length, dt,
                               s.steps, scripts, s.simulation.stop_after_collision_s,
-                              traffic=self.traffic, on_step=self.on_step)
+                              traffic=self.traffic, trace=self.trace, on_step=self.on_step)
             record = loop.run(state)
         record.extras["not_inserted_at_start"] = dropped
         wall = time.perf_counter() - wall0
-        plans = driver.plans if driver is not None else []
-        return self._summary(record, plans, referee, wall), record, plans
+        return self._summary(record, self.plans, referee, wall), record, self.plans.kept
 
-    def _summary(self, rec: RunRecord, plans: list, ref: Referee, wall: float) -> dict:
+    def _summary(self, rec: RunRecord, plans: PlanRecord, ref: Referee, wall: float) -> dict:
         s = self.s
-        tr = rec.trace
-        col = {c: i for i, c in enumerate(TRACE_COLUMNS)}
-        ms = [pl.solve_ms for pl in plans]
+        ms = plans.solve_ms
         summary = {"scenario": s.name}
         summary.update(ref.summary())
         summary.update({
-            "max_abs_steer_rad": _round(np.nanmax(np.abs(tr[:, col["steer_cmd"]])))
-            if len(tr) and not np.all(np.isnan(tr[:, col["steer_cmd"]])) else None,
-            "max_abs_accel_mps2": _round(np.max(np.abs(tr[:, col["accel_cmd"]])) if len(tr) else 0.0),
+            "max_abs_steer_rad": _round(rec.steer_peak) if rec.steer_peak is not None else None,
+            "max_abs_accel_mps2": _round(rec.accel_peak),
             "max_abs_lat_accel_mps2": _round(rec.lat_accel_peak),
             "rms_tracking_error_m": _round(math.sqrt(rec.tracking_sq_sum / rec.tracking_n))
             if rec.tracking_n else None,
             "max_tracking_error_m": _round(rec.tracking_max) if rec.tracking_n else None,
             "plans": len(plans),
-            "plan_failures": sum(1 for pl in plans if not pl.accepted),
+            "plan_failures": plans.failures,
             "plan_ms_median": _round(float(np.median(ms)), 3) if ms else None,
             "plan_ms_max": _round(float(np.max(ms)), 3) if ms else None,
             "plan_ms_p99": _round(float(np.percentile(ms, 99)), 3) if ms else None,
-            "no_overtake_reason": no_overtake_reason(plans) if ref.outcome() == "no_overtake" else None,
-            "event_replans": sum(1 for pl in plans if pl.trigger != "periodic"),
-            "sim_time_s": _round(float(tr[-1, 0]) if len(tr) else 0.0),
+            "no_overtake_reason": plans.no_overtake_reason() if ref.outcome() == "no_overtake" else None,
+            "event_replans": plans.event_replans,
+            "sim_time_s": _round(max(rec.t_end, 0.0)),
             "wall_time_s": round(wall, 4),
             "seed": s.simulation.seed,
             "driver": self.driver_kind,
@@ -146,37 +150,13 @@ class Run:
         return {**{k: summary[k] for k in keys}, **summary}
 
 
-def no_overtake_reason(plans) -> str | None:
-    """The most frequent reason code of the planner calls that gave no plan (ties: the
-    earliest), None without such calls (docs/planner.md "Reason codes")."""
-    codes = [pl.code for pl in plans if not pl.accepted and pl.code]
-    if not codes:
-        return None
-    counts: dict[str, int] = {}
-    for c in codes:
-        counts[c] = counts.get(c, 0) + 1
-    return max(counts, key=lambda c: (counts[c], -codes.index(c)))
+TRACE_FILE_COLUMNS = [*TRACE_COLUMNS, "mode"]
 
 
-def trace_frame(rec: RunRecord) -> pd.DataFrame:
-    df = pd.DataFrame(rec.trace, columns=TRACE_COLUMNS)
-    df["mode"] = rec.modes
-    return df
-
-
-PLAN_COLUMNS = ["t", "status", "accepted", "solve_ms", "iterations", "reason", "code",
-                "trigger", "order", "solver_calls"]
-
-
-def plans_frame(plans) -> pd.DataFrame:
-    return pd.DataFrame(
-        [(p.t, p.status, p.accepted, p.solve_ms, p.iterations, p.reason, p.code, p.trigger,
-          p.order, p.solver_calls) for p in plans], columns=PLAN_COLUMNS)
-
-
-def write_run_files(out: Path, summary: dict, rec: RunRecord, plans, traffic: TrafficLog) -> None:
-    outputs.write_csv(out / "trace.csv", trace_frame(rec))
-    outputs.write_csv(out / "plans.csv", plans_frame(plans))
+def write_run_files(out: Path, summary: dict, plans: PlanRecord, trace: CsvLog,
+                    traffic: TrafficLog) -> None:
+    trace.commit()
+    plans.commit()
     traffic.commit()
     outputs.write_json(out / "summary.json", summary)   # last: its presence marks a complete run
 
@@ -189,9 +169,12 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = F
     never an exception; invalid input raises InputError before SUMO starts.
     """
     traffic = TrafficLog(Path(out_dir) / "traffic.csv") if out_dir is not None else None
-    run = Run(scenario, driver, traffic, keep_plan_trajectories=plot)   # only plots draw the plans
+    trace = CsvLog(Path(out_dir) / "trace.csv", TRACE_FILE_COLUMNS) if out_dir is not None else None
+    plans = PlanRecord(Path(out_dir) / "plans.csv" if out_dir is not None else None, keep=plot)
+    run = Run(scenario, driver, traffic, keep_plan_trajectories=plot,   # only plots draw plans
+              trace=trace, plans=plans)
     try:
-        summary, rec, plans = run.execute()
+        summary, _, kept = run.execute()
     except Exception as e:   # noqa: BLE001 - a run that fails is a result, not a crash
         summary = {k: None for k in SUMMARY_KEYS + SAFETY_KEYS}
         summary.update({"scenario": scenario.name, "outcome": "error", "seed": scenario.simulation.seed,
@@ -202,10 +185,10 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = F
         return summary
     if out_dir is not None:
         out = Path(out_dir)
-        write_run_files(out, summary, rec, plans, traffic)
+        write_run_files(out, summary, plans, trace, traffic)
         if plot:
             from .plots import plot_run
 
-            plot_run(out, scenario, trace_frame(rec), plans,
+            plot_run(out, scenario, pd.read_csv(out / "trace.csv", dtype={"mode": str}), kept,
                      pd.read_csv(out / "traffic.csv", dtype={"id": str, "sumo_lane": str}))
     return summary

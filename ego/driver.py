@@ -25,6 +25,7 @@ import bisect
 import logging
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -141,14 +142,15 @@ class EgoDriver:
 
     Attributes for logging after each step: ``mode``, ``beta`` (rad, §1.3.2 of the commanded
     steer), ``gamma`` (rad, eq. 16: psi + beta of the commanded steer), ``leader`` (Leader|None),
-    ``guard`` (True while the safety guard brakes), ``plans`` (every PlanResult, in call order),
-    ``reference`` (the tracked Trajectory or None).
+    ``guard`` (True while the safety guard brakes), ``plans`` (every PlanResult, in call order,
+    unless a ``plan_sink`` takes them), ``reference`` (the tracked Trajectory or None).
     """
 
     def __init__(self, params: VehicleParams, road: RoadGeometry, cfg: ControlConfig | None,
                  set_speed: float, dt: float, planner: Planner | None = None,
                  replan_period: float | None = 2.0, *, catch_planner_errors: bool = True,
-                 keep_plan_trajectories: bool = True) -> None:
+                 keep_plan_trajectories: bool = True,
+                 plan_sink: Callable[[PlanResult], None] | None = None) -> None:
         if dt <= 0.0:
             raise ValueError("dt must be > 0")
         if replan_period is not None and replan_period <= 0.0:
@@ -166,6 +168,9 @@ class EgoDriver:
         # False: plans[] keeps each call's status and timing but not its trajectory, corridor
         # and prediction (only plots need them; a long run would grow by ~50 kB per replan)
         self.keep_plan_trajectories = keep_plan_trajectories
+        # given: every PlanResult goes there instead of into plans[] (a run of any length keeps
+        # no per-call record in memory)
+        self.plan_sink = plan_sink
 
         self.cruise = CruiseControl(self.cfg)
         self.spacing = SpacingControl(self.cfg)
@@ -212,7 +217,6 @@ class EgoDriver:
             res = PlanResult(t=t, status="error", accepted=False, solve_ms=float("nan"),
                              iterations=0, reason=f"{type(exc).__name__}: {exc}", code="error")
         res.trigger = trigger
-        self.plans.append(res)
         if res.accepted:
             if res.trajectory is None:
                 log.warning("planner accepted a plan without trajectory at t=%.3f; ignored", t)
@@ -228,6 +232,10 @@ class EgoDriver:
             res.trajectory = None
             res.corridor = None
             res.prediction = None
+        if self.plan_sink is not None:
+            self.plan_sink(res)
+        else:
+            self.plans.append(res)
         # the periodic calls stay on the grid t0 + k*period (no drift, robust to events)
         if trigger == "periodic":
             if self.replan_period is None:

@@ -1,6 +1,7 @@
-"""Run files written as the run goes: traffic.csv is streamed to disk (none of it kept in
-memory, none at all in batch runs), byte for byte what pandas wrote for the same rows, and a run
-that fails leaves no partial file. Memory: a 3x longer run peaks within a few MB."""
+"""Run files written as the run goes: trace.csv, plans.csv and traffic.csv are streamed to disk
+(none of them kept in memory, none at all in batch runs), byte for byte what pandas writes for
+the same rows, and a run that fails leaves no partial file. Memory: a 3x longer run peaks
+within a few MB."""
 import csv
 import io
 import os
@@ -36,6 +37,33 @@ def test_traffic_csv_is_what_pandas_writes_for_its_rows(tmp_path):
     assert frame.to_csv(index=False, float_format=None, lineterminator="\n").encode() == written
 
 
+def test_trace_and_plans_csv_are_what_pandas_writes_for_their_rows(tmp_path):
+    """The ego's rows (floats, NaN-free here, modes) and the planner's rows (booleans, empty
+    codes and orders, reasons with commas and quotes) round-trip through pandas to the same
+    bytes; the summary's plan figures agree with plans.csv."""
+    s = parse_scenario(make_scenario(
+        simulation={"duration": 30, "step": 0.05, "seed": 3},
+        ego={"x": 100, "speed": 20.0, "set_speed": 22.0}, planner={},
+        traffic=[{"id": "lead", "lane": "ego", "x": 160, "speed": 15.0}],
+        flows=[{"id": "onc", "lane": "left", "rate": 400, "speed": 20.0}]), "test.yaml")
+    summary = run_scenario(s, tmp_path)
+    for name, dtypes in (("trace.csv", {"mode": str}),
+                         ("plans.csv", {"status": str, "reason": str, "code": str,
+                                        "trigger": str, "order": str})):
+        written = (tmp_path / name).read_bytes()
+        frame = pd.read_csv(io.BytesIO(written), dtype=dtypes, keep_default_na=False,
+                            na_values={c: [""] for c in ("solve_ms",)})
+        again = frame.to_csv(index=False, float_format=None, lineterminator="\n").encode()
+        assert again == written, name
+    trace = pd.read_csv(tmp_path / "trace.csv")
+    assert len(trace) == 601 and set(trace["mode"]) <= {"overtake", "follow", "cruise"}
+    plans = pd.read_csv(tmp_path / "plans.csv", keep_default_na=False)
+    assert len(plans) == summary["plans"] > 5
+    assert summary["plan_failures"] == int((plans["accepted"].astype(str) == "False").sum())
+    assert summary["event_replans"] == int((plans["trigger"] != "periodic").sum())
+    assert abs(summary["max_abs_accel_mps2"] - trace["accel_cmd"].abs().max()) < 1e-6
+
+
 def test_a_run_that_fails_leaves_no_partial_files(monkeypatch, tmp_path):
     def boom(*a, **k):
         raise RuntimeError("SUMO went away")
@@ -69,6 +97,6 @@ def test_a_three_times_longer_run_peaks_within_a_few_mb(tmp_path):
         peaks[minutes] = d.peak_mb
         rows = sum(1 for _ in open(tmp_path / f"out{minutes}" / "traffic.csv")) - 1
         assert rows > minutes * 60 * 20 * 3          # several vehicles in range every step
-    # traffic rows kept in memory and written through pandas made it +50 MB; what remains is
-    # the trace (104 bytes a step) and pandas' formatting of it
-    assert peaks[12] - peaks[4] < 20, peaks
+    # traffic rows kept in memory and written through pandas made it +50 MB; with the trace
+    # and the plans streamed too, nothing per step or per call stays in memory
+    assert peaks[12] - peaks[4] < 10, peaks

@@ -1,0 +1,49 @@
+"""Run files written row by row as the run goes (trace.csv, traffic.csv), so that a long run
+keeps none of them in memory.
+
+The bytes are those pandas' to_csv gives for the same rows: each float as Python's shortest
+round-trip repr, NaN as an empty field, strings as they are (minimal quoting), '\n' line ends.
+The rows go to a temporary file beside the target that `commit()` renames into place; a log
+dropped without commit (the run failed or was interrupted) removes its temporary file, so no
+partial file is ever left.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import os
+import weakref
+from pathlib import Path
+from typing import IO, Iterable, Sequence
+
+from .outputs import temp_beside
+
+
+def _drop(file: IO, tmp: Path) -> None:
+    file.close()
+    tmp.unlink(missing_ok=True)
+
+
+class CsvLog:
+    def __init__(self, path: Path, columns: Sequence[str]):
+        self.path = Path(path)
+        self._tmp = temp_beside(self.path)
+        self._file = open(self._tmp, "w", encoding="utf-8", newline="", buffering=1 << 20)
+        self._drop = weakref.finalize(self, _drop, self._file, self._tmp)
+        self._rows = csv.writer(self._file, lineterminator="\n")
+        self._rows.writerow(columns)
+
+    def writerows(self, rows: Iterable[Sequence]) -> None:
+        self._rows.writerows(rows)
+
+    def writerow_with_nan(self, row: Sequence) -> None:
+        """One row whose floats may be NaN (written as an empty field, as pandas does)."""
+        self._rows.writerow(["" if isinstance(v, float) and math.isnan(v) else v for v in row])
+
+    def commit(self) -> None:
+        """Flush to disk and rename into place."""
+        self._drop.detach()
+        self._file.flush()
+        os.fsync(self._file.fileno())
+        self._file.close()
+        os.replace(self._tmp, self.path)
