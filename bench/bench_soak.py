@@ -3,13 +3,17 @@
 1. Peak memory of one run against its length: the same traffic for 4 and for 40 simulated
    minutes, each in a fresh process (its VmHWM), with the run files written (`cosim run`) and
    without (a batch run). Target: 40 min at most 30 MB above 4 min.
-2. One long simulated run (default 1 h) with a slow leader and an oncoming flow, planner on:
+2. Peak memory of a day: the same road with a convoy crawling at 1 m/s (so that 24 h fit on
+   it) for 1 h and for 24 h, each in a fresh process with its run files written. Target: the
+   24 h run fits in the memory of the 1 h run.
+3. One long simulated run (default 1 h) with a slow leader and an oncoming flow, planner on:
    resident memory and wall time per step in windows of simulated time. The ratio of the last
    window's per-step cost to the first one's should stay near 1.
-3. Many consecutive runs in one process (default 1000 short runs): resident memory after each
+4. Many consecutive runs in one process (default 1000 short runs): resident memory after each
    hundred runs.
 
-    .venv/bin/python bench/bench_soak.py [--short-min 4] [--long-min 40] [--hours 1] [--runs 1000]
+    .venv/bin/python bench/bench_soak.py [--short-min 4] [--long-min 40] [--day-hours 24]
+                                         [--hours 1] [--runs 1000]
 """
 from __future__ import annotations
 
@@ -48,6 +52,21 @@ def long_scenario(duration: float):
     }, "<soak>")
 
 
+def crawl_scenario(duration: float):
+    """A day-long run on the same road: a convoy crawling at 1 m/s (the ego, set speed 1.2 m/s,
+    behind a 1 m/s leader: every planner call is made and recorded, none can overtake) while
+    the oncoming stream goes by at its usual speed; 24 h take 86 km."""
+    return parse_scenario({
+        "name": "soak-crawl",
+        "road": {"layout": "two_way", "length": 100_000.0, "lane_width": 3.5, "speed_limit": 25.0},
+        "simulation": {"duration": duration, "step": 0.05, "seed": 1},
+        "ego": {"x": 100.0, "speed": 1.0, "set_speed": 1.2},
+        "traffic": [{"id": "lead", "lane": "ego", "x": 120.0, "speed": 1.0}],
+        "flows": [{"id": "onc", "lane": "left", "rate": 200, "speed": {"mean": 22, "std": 1.5},
+                   "driver": "sumo", "prefill": True}],
+    }, "<soak>")
+
+
 def short_scenario(seed: int):
     return parse_scenario({
         "name": "soak-short",
@@ -65,11 +84,13 @@ def peak_mb() -> float:
         return int(next(ln for ln in f if ln.startswith("VmHWM:")).split()[1]) / 1024
 
 
-def one_run(minutes: float, files: bool) -> None:
-    """(in a fresh process) run the long scenario for `minutes`; print the peak memory."""
+def one_run(minutes: float, files: bool, crawl: bool = False) -> None:
+    """(in a fresh process) run the long (or the crawl) scenario for `minutes`; print the
+    simulated time reached and the peak memory."""
+    make = crawl_scenario if crawl else long_scenario
     with tempfile.TemporaryDirectory() as out:
-        run_scenario(long_scenario(minutes * 60.0), Path(out) if files else None)
-        print(f"{peak_mb():.1f}")
+        summary = run_scenario(make(minutes * 60.0), Path(out) if files else None)
+        print(f"{summary['sim_time_s']} {peak_mb():.1f}")
 
 
 def peaks(short: float, long: float) -> None:
@@ -86,6 +107,22 @@ def peaks(short: float, long: float) -> None:
         print(f"{label:32} {mb[0]:>8.1f} {mb[1]:>8.1f} {mb[1] - mb[0]:>+10.1f}   (target <= +30)")
 
 
+def day(hours: float) -> None:
+    print(f"peak memory of one run in a fresh process (VmHWM, MB) with its run files written: "
+          f"a convoy crawling at 1 m/s beside an oncoming stream, 1 h and {hours:g} h simulated")
+    mb, reached = [], []
+    for h in (1.0, hours):
+        out = subprocess.run([sys.executable, __file__, "--one-run", str(h * 60.0), "--files",
+                              "--crawl"], capture_output=True, text=True, check=True).stdout
+        t, m = out.split()[-2:]
+        reached.append(float(t) / 3600.0)
+        mb.append(float(m))
+    print(f"{'1 h':>8} {f'{hours:g} h':>8} {'difference':>11}   (simulated: {reached[0]:.2f} h and "
+          f"{reached[1]:.2f} h)")
+    print(f"{mb[0]:>8.1f} {mb[1]:>8.1f} {mb[1] - mb[0]:>+10.1f}   (target: the {hours:g} h run fits "
+          f"in the memory of the 1 h run)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--short-min", type=float, default=4.0, help="simulated minutes, short run")
@@ -95,12 +132,16 @@ def main() -> None:
     ap.add_argument("--window-s", type=float, default=600.0, help="simulated seconds per window")
     ap.add_argument("--one-run", type=float, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--files", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--crawl", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--day-hours", type=float, default=24.0, help="simulated hours of the crawl run")
     a = ap.parse_args()
     if a.one_run is not None:
-        one_run(a.one_run, a.files)
+        one_run(a.one_run, a.files, a.crawl)
         return
 
     peaks(a.short_min, a.long_min)
+    print()
+    day(a.day_hours)
     print()
 
     s = long_scenario(a.hours * 3600.0)

@@ -25,7 +25,7 @@ BENCHES = [
     ("bench_scenarios", "Whole runs of the bundled scenarios: real-time factor", [], ["--reps", "2"]),
     ("bench_scaling", "Planner against horizon sampling N, and every installed QP solver", [], ["--quick"]),
     ("bench_batch", "Batch throughput", [], ["--runs", "40"]),
-    ("bench_soak", "Long runs: memory and per-step cost", [], ["--hours", "0.25", "--runs", "200"]),
+    ("bench_soak", "Long runs: memory and per-step cost", [], ["--hours", "0.25", "--runs", "200", "--day-hours", "4"]),
 ]
 
 
