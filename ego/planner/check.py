@@ -21,9 +21,11 @@ from .qp import QPData
 class CheckResult:
     ok: bool
     worst: str = ""        # the worst violation, e.g. "ay 2.31 m/s2 > 2.00"
-    kind: str = ""         # "accel" | "lateral" | "speed" | "corridor" | "ramp" | "time"
+    kind: str = ""         # "accel" | "lateral" | "speed" | "corridor" | "ramp" | "time" |
+                           # "occupancy"
     ratios: dict | None = None   # value / limit of ax (per interval), ay (per interval of the
                                  # node speeds) and jy (per inner node), for the repair passes
+    stay_excess: float = 0.0     # s, the true stay in the left lane beyond the Occ row's bound
 
 
 def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max: float) -> CheckResult:
@@ -68,9 +70,16 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
             over((Y + c * n.t - dr)[fin] / np.sqrt(1.0 + c * c), 0.0, tp, "ramp violated by", "m", "ramp")
     over((d.t_lo - n.t)[np.isfinite(d.t_lo)], 0.0, 0.01, "early by", "s", "time")
     over((n.t - d.t_hi)[np.isfinite(d.t_hi)], 0.0, 0.01, "late by", "s", "time")
+    stay_excess = 0.0
     if d.occ is not None:
         ka, kb, T = d.occ
         over(np.array([n.t[kb] - n.t[ka]]), T, 0.01, "time in the left lane", "s", "time")
+        # the true stay: the footprint crosses the lane line between nodes (linear in time,
+        # as the trajectory is)
+        stay = left_stay(n.t, Y, d.y_left)
+        if stay > T + 0.01:
+            stay_excess = stay - T
+            bad.append((stay_excess / T, f"{stay:.2f} s in the left lane > {T:.2f}", "occupancy"))
     if not bad:
         return CheckResult(True)
     _, what, kind = max(bad)
@@ -80,7 +89,21 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
     ay_r[0] = 0.0
     jy_r = np.abs(jy) / cfg.jy_max
     jy_r[:1] = 0.0
-    return CheckResult(False, what, kind, {"ax": ax_r, "ay": ay_r, "jy": jy_r})
+    return CheckResult(False, what, kind, {"ax": ax_r, "ay": ay_r, "jy": jy_r}, stay_excess)
+
+
+def left_stay(t: np.ndarray, Y: np.ndarray, y_left: float) -> float:
+    """Longest continuous time (s) with Y above y_left, Y linear in time between the nodes."""
+    above = Y > y_left
+    if not above.any():
+        return 0.0
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], above.astype(np.int8), [0]])))
+    best = 0.0
+    for i, j in zip(edges[0::2], edges[1::2] - 1):      # runs of nodes i..j above
+        start = t[i] if i == 0 else np.interp(y_left, [Y[i - 1], Y[i]], [t[i - 1], t[i]])
+        end = t[j] if j == len(t) - 1 else np.interp(y_left, [Y[j + 1], Y[j]], [t[j + 1], t[j]])
+        best = max(best, float(end - start))
+    return best
 
 
 def tightened(tight: dict | None, ratios: dict, n_nodes: int) -> dict:

@@ -209,11 +209,10 @@ def _order(pl: _Platoon, io: int, ia: int, name: str, sit: Situation, fr: Frame,
     s = pl.s
     if k_go == 0 and any(r.d[0] < sit.Y0 - 1e-6 for r in cor.ramps):
         return Rejection(name, "current_position", "the present position already violates the order")
-    # the footprint may cross into the left lane within the interval before k_go and leave
-    # it within the one after k_hi: both count towards the time in the left lane
-    ka = 0 if sit.in_left else max(k_go - 1, 0)
-    kb = min(cor.k_hi + 1, len(s) - 1)
-    occ = (ka, max(kb, ka), fr.left_time_left) if cor.k_hi >= (0 if sit.in_left else k_go) else None
+    # the Occ row bounds the time between the window's nodes; the footprint crosses the lane
+    # line between nodes, and the exact check (check.py) measures the true stay
+    ka = 0 if sit.in_left else k_go
+    occ = (ka, max(cor.k_hi, ka), fr.left_time_left) if cor.k_hi >= ka else None
     if occ is not None:
         # the shortest stay: full acceleration from the ego's speed now
         lo_t = pl.bounds[0]
@@ -230,7 +229,9 @@ def _order(pl: _Platoon, io: int, ia: int, name: str, sit: Situation, fr: Frame,
     dv_ref = fr.vref - vL
     data = QPData(s, vL, 1.0 / dv_ref, cor.z_lo, 1.0 / cfg.eps_speed, sit.Y0, z0, p0, q0,
                   sit.ay, 0.5 * fr.lane_width, cor.ymin, cor.ymax, cor.yref, cor.t_lo, cor.t_hi,
-                  [r.c for r in cor.ramps], [r.d for r in cor.ramps], 10.0 * dv_ref, cor.wy, occ)
+                  [r.c for r in cor.ramps], [r.d for r in cor.ramps], 10.0 * dv_ref, cor.wy, occ,
+                  # the footprint turned by a 3 deg course angle reaches 0.15 m further out
+                  y_left=fr.lane_width - 0.5 * fr.ego_wid - 0.15)
     needs_speed = io < len(pl.onc_r) or ia > 0 or not (pl.onc_r or pl.adj_r)
     onc_ids = [o.id for o in sit.oncoming]
     adj_ids = [a.id for a in sit.adjacent]

@@ -27,6 +27,12 @@ from .solve import Budget, SolveStrategy
 from .verify import verify
 
 
+# s: the ego crosses the lane line a little after its reference on the way out and on the way
+# back (the lateral tracking lag): the stay it drives exceeds the planned one by up to 0.4 s
+# (measured in scenarios/batch_compare_seed.yaml), so plans keep this much below the limit
+TRACKING_ALLOWANCE = 0.5
+
+
 class OvertakePlanner:
     """Implements ego.planner_protocol.Planner: plan(t, ego, traffic, previous) -> PlanResult."""
 
@@ -43,6 +49,7 @@ class OvertakePlanner:
         self.v_max = float(min(v_max, road.speed_limit - config.speed_limit_margin))
         self.strategy = SolveStrategy(config, self.v_max, road.lane_width)
         self._overtaking: tuple = ()        # leader ids of the last accepted plan
+        self._left_since: float | None = None   # s, when the ego's stay in the left lane began
         self._issued: tuple = (None, None)  # last trajectory returned and its horizon end
         self._timers: dict = {}
 
@@ -70,6 +77,8 @@ class OvertakePlanner:
         sit = read_situation(t, ego, traffic, previous, self.road, self.lE, self.wE, self.vref,
                              self._overtaking, cfg)
         self._timers["situation"] += time.perf_counter() - tc
+        if not sit.in_left:
+            self._left_since = None
         if not sit.leaders:
             return self._fallback(sit, "no_leader", "no leader ahead in the ego lane")
         vL = sit.leaders[0].v
@@ -145,17 +154,23 @@ class OvertakePlanner:
                           candidates=n_cands, reason=reason)
 
     def _left_time_left(self, sit: Situation) -> float:
-        """Seconds the ego may still spend in the left lane: max_time_in_left minus the time
-        it already spent there (since the reference it tracks entered the left lane)."""
+        """Seconds the ego may still spend in the left lane: max_time_in_left less the tracking
+        allowance, minus the time it already spent there (since the reference it tracked when
+        the stay began entered the left lane; kept across calls until the ego is back)."""
+        limit = self.cfg.max_time_in_left - TRACKING_ALLOWANCE
         if not sit.in_left:
-            return self.cfg.max_time_in_left
-        prev, since = sit.previous, sit.t
-        if prev is not None and len(prev.t):
-            _, hy = half_extents(0.0, self.lE, self.wE)
-            left = np.flatnonzero((prev.y + hy > 0.0) & (prev.t <= sit.t + 1e-9))
-            if len(left):
-                since = float(prev.t[left[0]])
-        return max(0.0, self.cfg.max_time_in_left - (sit.t - since))
+            return limit
+        if self._left_since is None or self._left_since > sit.t:
+            # entered since the last call: when the tracked reference entered the left lane
+            since = sit.t
+            prev = sit.previous
+            if prev is not None and len(prev.t):
+                _, hy = half_extents(0.0, self.lE, self.wE)
+                left = np.flatnonzero((prev.y + hy > 0.0) & (prev.t <= sit.t + 1e-9))
+                if len(left):
+                    since = float(prev.t[left[0]])
+            self._left_since = since
+        return max(0.0, limit - (sit.t - self._left_since))
 
     def _fallback(self, sit: Situation, code: str, reason: str, status: str | None = None,
                   emergency=None, candidates: int = 0) -> PlanResult:

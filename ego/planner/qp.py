@@ -57,6 +57,8 @@ class QPData:
     occ: tuple | None = None   # (ka, kb, T): time between nodes ka and kb at most T s
     tight: dict | None = None  # per-row scale (<= 1) of the C3 ("ax"), C6 ("ay"), C7 ("jy")
                                # limits, set where the exact check found them broken
+    y_left: float = INF        # m, Y above which the ego's footprint is in the left lane (the
+                               # exact check of the time there)
 
     def key(self) -> tuple:
         has_tb = bool(np.isfinite(self.t_lo).any() or np.isfinite(self.t_hi).any())

@@ -119,6 +119,11 @@ class SolveStrategy:
         for _ in range(cfg.repair_passes):
             if chk.ok or chk.ratios is None:
                 break
+            if chk.stay_excess > 0.0:
+                # the lane-line crossings fall between nodes: shorten the Occ row's bound by
+                # the excess (and 10 % more)
+                ka, kb, T = d.occ
+                d.occ = (ka, kb, max(T - 1.1 * chk.stay_excess, 0.1))
             d.tight = tightened(d.tight, chk.ratios, len(d.s))
             sol2 = self._call(qp, d, np.clip(sol.z, d.z_lo, d.z_hi), sol.x, budget)
             if sol2 is None or sol2.status != "solved":
@@ -126,7 +131,8 @@ class SolveStrategy:
             sol = sol2
             nd, chk = self._check(d, sol)
         if not chk.ok:
-            return Outcome(None, None, "limits", f"plan breaks a limit: {chk.worst}")
+            code = "occupancy" if chk.kind == "occupancy" else "limits"
+            return Outcome(None, None, code, f"plan breaks a limit: {chk.worst}")
         self._remember(cand.key, _Memory(t, ego_x, d.vL, leader, d.s, sol.Y.copy(), sol.z.copy()))
         return Outcome(sol, nd, "", "")
 

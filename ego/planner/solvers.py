@@ -13,6 +13,8 @@ import osqp
 
 from .qp import LethargyQP, Solution, objective
 
+OSQP_RHO = 0.1           # OSQP's default initial step size rho
+
 
 class OsqpBackend:
     """One osqp.OSQP object per QP structure (LethargyQP key: the same sparsity), set up once
@@ -46,7 +48,7 @@ class OsqpBackend:
                        polishing=cfg.osqp_polish, warm_starting=True,
                        check_termination=cfg.osqp_check_termination,
                        adaptive_rho_interval=cfg.osqp_adaptive_rho_interval,
-                       scaling=cfg.osqp_scaling)
+                       scaling=cfg.osqp_scaling, rho=OSQP_RHO)
         else:
             prob, Px_old, Ax_old, cap_old = entry
             kw = {}
@@ -57,6 +59,10 @@ class OsqpBackend:
             prob.update(q=q, l=l, u=u, **kw)
             if cap != cap_old:
                 prob.update_settings(max_iter=cap)
+            # every solve starts from OSQP's default step size, whatever the last solve of this
+            # structure (another candidate's, maybe one that hit its cap) adapted it to: a
+            # call's result depends on its own problem and warm start only
+            prob.update_settings(rho=OSQP_RHO)
         self._cache.pop(key, None)
         self._cache[key] = (prob, Px.copy(), Ax.copy(), cap)
         while len(self._cache) > cfg.max_slots:          # least recently used structure out
