@@ -4,12 +4,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test bench soak clean
+.PHONY: setup demo test docs bench soak clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[test,docs]'
 	touch $(STAMP)
 
 setup: $(STAMP)
@@ -22,6 +22,12 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+## docs: the documentation site (docs/ and the API reference from the docstrings) into site/;
+## strict: any warning, a broken link or anchor included, fails the build
+## (NO_MKDOCS_2_WARNING: the theme's banner about MkDocs 2, see pyproject.toml)
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site
+
 ## bench: every benchmark; rewrites bench/RESULTS.md
 bench: $(STAMP)
 	$(BIN)/python bench/run_all.py
@@ -32,4 +38,4 @@ soak: $(STAMP)
 	$(BIN)/python bench/bench_soak.py --hours 1 --runs 1000
 
 clean:
-	rm -rf $(VENV) runs .pytest_cache
+	rm -rf $(VENV) runs site .pytest_cache
