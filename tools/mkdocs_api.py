@@ -74,7 +74,8 @@ def _link(target: Module, src: Module | None) -> str:
 def markdown(m: Module, mods: list[Module]) -> str:
     name = ".".join(m)
     if not _is_package(m):
-        return f"# `{name}`\n\n::: {name}\n"
+        # the page's title names the module: no second heading for it
+        return f"# `{name}`\n\n::: {name}\n    options:\n      show_root_heading: false\n"
     # a package: its docstring, then its modules (what it re-exports is documented where it is
     # defined, not twice)
     text = (f"# `{name}`\n\n::: {name}\n    options:\n      members: false\n"
@@ -106,7 +107,7 @@ def _nav(m: Module, mods: list[Module]) -> dict:
     items: list = [page(m)]
     for c in _children(m, mods):
         items.append(_nav(c, mods) if _is_package(c) else {c[-1]: page(c)})
-    return {".".join(m): items}
+    return {m[-1]: items}
 
 
 def on_config(config, **kwargs):
