@@ -24,9 +24,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from cosim.batch import run_batch  # noqa: E402
-from cosim.batch_file import load_batch  # noqa: E402
-from cosim.tables import TIMING_COLUMNS  # noqa: E402
+from cosim.batch.batch_file import load_batch  # noqa: E402
+from cosim.batch.runner import run_batch  # noqa: E402
+from cosim.batch.tables import TIMING_COLUMNS  # noqa: E402
 
 
 def source_hash() -> str:

@@ -96,13 +96,13 @@ def cmd_validate(args) -> int:
 
 
 def cmd_batch(args) -> int:
-    from .batch import batch_command
+    from .batch.command import batch_command
 
     return batch_command(args)
 
 
 def cmd_report(args) -> int:
-    from .report import report_command
+    from .batch.report import report_command
 
     return report_command(args)
 

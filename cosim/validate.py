@@ -16,7 +16,7 @@ def validate_file(path: Path) -> list[str]:
     try:
         data = read_yaml(path)
         if is_batch(data):
-            from .batch_file import load_batch
+            from .batch.batch_file import load_batch
 
             load_batch(path)
         else:

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import yaml
 
-from cosim.tables import SUMMARY_KEYS
+from cosim.batch.tables import SUMMARY_KEYS
 
 BASE = {
     "name": "batch-test",
@@ -114,7 +114,7 @@ def real_or_kill(data: dict, source: str) -> dict:
     lead = next((v for v in data.get("traffic", []) if v["id"] == "lead"), {})
     if lead.get("speed") == 14.0:
         os._exit(9)
-    from cosim.batch import run_scenario_data
+    from cosim.batch.run_guard import run_scenario_data
     return run_scenario_data(data, source)
 
 

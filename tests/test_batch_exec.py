@@ -12,11 +12,14 @@ import pandas as pd
 import pytest
 
 import batch_helpers as H
-from cosim.batch import batch_command, plan_runs, read_journal, run_batch
-from cosim.batch_file import load_batch
+from cosim.batch.batch_file import load_batch
+from cosim.batch.command import batch_command
+from cosim.batch.journal import read_journal
+from cosim.batch.plan import plan_runs
+from cosim.batch.runner import run_batch
 from cosim.errors import InputError
 from cosim.scenario import load_scenario_dict
-from cosim.tables import read_runs
+from cosim.batch.tables import read_runs
 
 FAMILY = {
     "scenario": "base.yaml",
@@ -100,7 +103,7 @@ def test_failing_runs_are_error_rows(tmp_path, workers):
 
 
 def test_workers_that_cannot_start_stop_the_batch(family, tmp_path):
-    from cosim.batch import WorkerStartError
+    from cosim.batch.local_engine import WorkerStartError
     with pytest.raises(WorkerStartError, match="exited with code 5"):
         run_batch(family, tmp_path / "o", workers=2, run_fn=H.DiesOnUnpickle())
     assert read_journal(tmp_path / "o") == {}
@@ -200,7 +203,7 @@ def test_ctrl_c_keeps_finished_runs_and_resume_completes(family, tmp_path):
     code = textwrap.dedent(f"""
         import sys; sys.path.insert(0, {str(Path(__file__).parent)!r})
         import batch_helpers as H
-        from cosim.batch import run_batch
+        from cosim.batch.runner import run_batch
         res = run_batch({str(family)!r}, {str(out)!r}, workers=2, run_fn=H.slow_run)
         print("DONE", res.done, res.interrupted, flush=True)
         sys.exit(130 if res.interrupted else 0)
@@ -245,7 +248,7 @@ def test_plan_is_deterministic(family, tmp_path):
 
 def test_report_from_the_journal_alone(family, tmp_path, capsys):
     import argparse
-    from cosim.report import report_command
+    from cosim.batch.report import report_command
     run_batch(family, tmp_path / "o", workers=1, run_fn=H.fake_run)
     for name in ("runs.parquet", "runs.csv"):
         (tmp_path / "o" / name).unlink()

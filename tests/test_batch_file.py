@@ -2,7 +2,7 @@
 import pytest
 
 from batch_helpers import BASE, write_base, write_batch
-from cosim.batch_file import get_path, load_batch, looks_like_batch, set_path, with_values
+from cosim.batch.batch_file import get_path, load_batch, looks_like_batch, set_path, with_values
 from cosim.errors import InputError
 
 GOOD = {

@@ -8,9 +8,10 @@ import pandas as pd
 import pytest
 
 import batch_helpers as H
-from cosim.batch import read_journal, run_batch
-from cosim.report import report_command
-from cosim.tables import TIMING_COLUMNS, read_runs
+from cosim.batch.journal import read_journal
+from cosim.batch.report import report_command
+from cosim.batch.runner import run_batch
+from cosim.batch.tables import TIMING_COLUMNS, read_runs
 
 FAMILY = {
     "scenario": "base.yaml",
@@ -140,7 +141,7 @@ def test_disk_full_mid_batch_keeps_finished_rows_and_resume_completes(family, se
     import errno
     import os
 
-    import cosim.batch as B
+    import cosim.batch.command as B
 
     out = tmp_path / "out"
     real_fsync, calls = os.fsync, [0]
@@ -153,13 +154,13 @@ def test_disk_full_mid_batch_keeps_finished_rows_and_resume_completes(family, se
             raise OSError(errno.ENOSPC, "No space left on device")
         return real_fsync(fd)
 
-    monkeypatch.setattr(B.os, "fsync", full_after_three)
+    monkeypatch.setattr(os, "fsync", full_after_three)
     args = argparse.Namespace(batch=str(family), out=str(out), workers=1, scheduler=None,
                               resume=False, force=False, run_timeout=120.0)
     assert B.batch_command(args) == 1
     err = capsys.readouterr().err
     assert "No space left on device" in err and "--resume" in err and "Traceback" not in err
-    monkeypatch.setattr(B.os, "fsync", real_fsync)
+    monkeypatch.setattr(os, "fsync", real_fsync)
     assert len(read_journal(out)) >= 3              # the rows written before the disk filled
     res = run_batch(family, out, workers=1, resume=True)
     assert not res.interrupted

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from cosim.sampling import (Discrete, IntUniform, Normal, Uniform, grid_cell, grid_cells, grid_size,
+from cosim.batch.sampling import (Discrete, IntUniform, Normal, Uniform, grid_cell, grid_cells, grid_size,
                             lhs_unit, range_values, run_seed, sample)
 
 DISTS = {"a": Uniform(10.0, 20.0), "b": Discrete((1, 2, 3)), "c": Normal(5.0, 1.0)}

@@ -4,10 +4,10 @@ import math
 import pandas as pd
 import yaml
 
-from cosim.batch import run_batch
+from cosim.batch.runner import run_batch
 from cosim.runner import run_scenario
 from cosim.scenario import load_scenario
-from cosim.tables import side_by_side, summarise
+from cosim.batch.tables import side_by_side, summarise
 from tests.conftest import SCENARIOS
 
 

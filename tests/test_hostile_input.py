@@ -141,7 +141,7 @@ def test_a_car_faster_than_three_times_the_speed_limit_drives_at_its_speed(tmp_p
 def test_valid_batch_values_with_a_scalar_and_a_mapping_flow_speed(tmp_path):
     # a choice may mix the two forms a flow speed accepts: no false alarm from the type check
     from batch_helpers import write_base, write_batch
-    from cosim.batch_file import load_batch
+    from cosim.batch.batch_file import load_batch
 
     write_base(tmp_path)
     b = load_batch(write_batch(tmp_path, {"scenario": "base.yaml", "runs": 2, "vary": {

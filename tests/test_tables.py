@@ -3,7 +3,7 @@ import math
 import pandas as pd
 import pytest
 
-from cosim.tables import (SUMMARY_COLUMNS, SUMMARY_KEYS, error_row, result_row, runs_table,
+from cosim.batch.tables import (SUMMARY_COLUMNS, SUMMARY_KEYS, error_row, result_row, runs_table,
                           summarise, to_latex, to_markdown, wilson_interval, read_runs, write_runs)
 
 

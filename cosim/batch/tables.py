@@ -8,9 +8,8 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 import pandas as pd
 
-from .keys import SUMMARY_KEYS
-from .outputs import atomic_write as _atomic
-from .outputs import atomic_write_text as write_text_atomic
+from ..keys import SUMMARY_KEYS
+from ..outputs import atomic_write, atomic_write_text
 
 OUTCOMES = ("overtake", "no_overtake", "aborted", "collision", "off_road", "error")
 # columns that measure the machine, not the simulation: they differ between identical runs
@@ -103,8 +102,8 @@ def _tidy_object_column(s: pd.Series) -> pd.Series:
 def write_runs(df: pd.DataFrame, out_dir: Path) -> None:
     """runs.parquet and runs.csv, each written atomically."""
     out_dir = Path(out_dir)
-    _atomic(out_dir / "runs.parquet", lambda p: df.to_parquet(p, index=False))
-    _atomic(out_dir / "runs.csv", lambda p: df.to_csv(p, index=False))
+    atomic_write(out_dir / "runs.parquet", lambda p: df.to_parquet(p, index=False))
+    atomic_write(out_dir / "runs.csv", lambda p: df.to_csv(p, index=False))
 
 
 def read_runs(out_dir: Path) -> pd.DataFrame:
@@ -300,9 +299,9 @@ def side_by_side(summary: pd.DataFrame, column: str = COMPARE_COLUMN) -> pd.Data
 
 def write_summary(summary: pd.DataFrame, out_dir: Path) -> None:
     out_dir = Path(out_dir)
-    write_text_atomic(out_dir / "summary.csv", to_csv(summary))
-    write_text_atomic(out_dir / "summary.md", to_markdown(summary))
+    atomic_write_text(out_dir / "summary.csv", to_csv(summary))
+    atomic_write_text(out_dir / "summary.md", to_markdown(summary))
     comparison = side_by_side(summary)
     if comparison is not None:
-        write_text_atomic(out_dir / "comparison.csv", to_csv(comparison))
-        write_text_atomic(out_dir / "comparison.md", to_markdown(comparison))
+        atomic_write_text(out_dir / "comparison.csv", to_csv(comparison))
+        atomic_write_text(out_dir / "comparison.md", to_markdown(comparison))

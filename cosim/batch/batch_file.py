@@ -22,8 +22,8 @@ from typing import Any, Callable, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, ValidationError
 
-from .errors import InputError
-from .scenario import Scenario, _describe, _pydantic_problems, parse_scenario, read_yaml
+from ..errors import InputError
+from ..scenario import Scenario, _describe, _pydantic_problems, parse_scenario, read_yaml
 from .sampling import (Discrete, Distribution, IntUniform, Normal, Uniform, grid_size, range_count,
                        range_values)
 
@@ -290,7 +290,7 @@ def load_batch(path: str | Path,
     `load_scenario` and `parse` default to cosim.scenario.load_scenario_dict / parse_scenario.
     """
     if load_scenario is None:
-        from .scenario import load_scenario_dict as load_scenario
+        from ..scenario import load_scenario_dict as load_scenario
     if parse is None:
         parse = parse_scenario
     path = Path(path)
@@ -303,7 +303,6 @@ def load_batch(path: str | Path,
     except ValidationError as e:
         raise InputError(_pydantic_problems(src, e)) from None
 
-    problems: list[str] = []
     scenario_path = (path.parent / m.scenario)
     if not scenario_path.is_file():
         raise InputError(f"{src}: scenario: file not found: {scenario_path}")
@@ -313,8 +312,27 @@ def load_batch(path: str | Path,
     except InputError as e:
         raise InputError([f"{src}: scenario: the base scenario {scenario_path} is invalid"] + e.problems) from None
 
+    dists, problems = _distributions(m.vary, base, scenario_path, parse, src)
+    runs, more = _run_count(m, dists, src)
+    problems += more
+    for i, g in enumerate(m.group_by):
+        if g not in m.vary:
+            problems.append(f"{src}: group_by[{i}]: {g!r} is not a varied path"
+                            + (f" (varied: {', '.join(m.vary)})" if m.vary else " (nothing is varied)"))
+    if problems:
+        raise InputError(problems)
+    name = m.name or path.stem
+    return Batch(path=path, raw=raw, scenario_path=scenario_path, base=base, runs=runs,
+                 seed=m.seed, sampling=m.sampling, vary=dists, group_by=list(m.group_by), name=name)
+
+
+def _distributions(vary: dict[str, Any], base: dict, scenario_path: Path,
+                   parse: Callable[[dict, str], Any], src: str
+                   ) -> tuple[dict[str, Distribution], list[str]]:
+    """({path: distribution} of the valid `vary` entries, the problems of the others)."""
+    problems: list[str] = []
     dists: dict[str, Distribution] = {}
-    for p, spec in m.vary.items():
+    for p, spec in vary.items():
         where = f"{src}: vary[{p}]"
         if p in RESERVED_PATHS:
             problems.append(f"{where}: cannot be varied: {RESERVED_PATHS[p]}")
@@ -350,7 +368,12 @@ def load_batch(path: str | Path,
                 problems.append(bad)
                 continue
         dists[p] = d
+    return dists, problems
 
+
+def _run_count(m: _BatchModel, dists: dict[str, Distribution], src: str) -> tuple[int, list[str]]:
+    """(number of runs, problems of `runs` and of a grid)."""
+    problems: list[str] = []
     if m.sampling == "grid":
         for p, d in dists.items():
             if d.count() is None:
@@ -371,13 +394,4 @@ def load_batch(path: str | Path,
     if m.runs is not None and m.runs > MAX_RUNS:
         problems.append(f"{src}: runs: at most {MAX_RUNS} runs per batch (got {m.runs}); "
                         f"split the family into several batches with different seeds")
-
-    for i, g in enumerate(m.group_by):
-        if g not in m.vary:
-            problems.append(f"{src}: group_by[{i}]: {g!r} is not a varied path"
-                            + (f" (varied: {', '.join(m.vary)})" if m.vary else " (nothing is varied)"))
-    if problems:
-        raise InputError(problems)
-    name = m.name or path.stem
-    return Batch(path=path, raw=raw, scenario_path=scenario_path, base=base, runs=runs,
-                 seed=m.seed, sampling=m.sampling, vary=dists, group_by=list(m.group_by), name=name)
+    return runs, problems

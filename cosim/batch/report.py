@@ -8,8 +8,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from .errors import InputError
-from .tables import FORMATS, SUMMARY_KEYS, read_runs, runs_table, side_by_side, summarise
+from ..errors import InputError
+from ..keys import SUMMARY_KEYS
+from .journal import read_journal
+from .tables import FORMATS, read_runs, runs_table, side_by_side, summarise
 
 
 def load_batch_dir(d: Path) -> tuple[pd.DataFrame, dict]:
@@ -25,8 +27,6 @@ def load_batch_dir(d: Path) -> tuple[pd.DataFrame, dict]:
             meta = json.loads((d / "batch.json").read_text(encoding="utf-8"))
         except (OSError, ValueError) as e:
             raise InputError(f"{d / 'batch.json'}: unreadable: {e}") from None
-    from .batch import read_journal
-
     try:
         rows = read_journal(d, meta.get("runs"))
     except OSError as e:
@@ -74,8 +74,8 @@ def report_command(args) -> int:
     if comparison is not None:      # grouped by ego.driver: the drivers side by side
         sys.stdout.write("\n" + FORMATS[fmt](comparison))
     if getattr(args, "plot", False):
-        from . import outdir
-        from .batch_plots import make_plots
+        from .. import outdir
+        from .plots import make_plots
         df, meta = load_batch_dir(d)
         with outdir.locked(d):         # not while a batch writes there
             files = make_plots(df, varied_columns(df, meta), d / "plots")

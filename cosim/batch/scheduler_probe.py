@@ -10,7 +10,7 @@ from __future__ import annotations
 import asyncio
 import reprlib
 
-from .errors import InputError
+from ..errors import InputError
 
 TIMEOUT_S = 10.0
 

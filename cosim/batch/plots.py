@@ -15,7 +15,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from .tables import OUTCOMES, _atomic, wilson_interval
+from ..outputs import atomic_write
+from .tables import OUTCOMES, wilson_interval
 
 MAX_LEVELS = 12      # a parameter with at most this many values is plotted per value, else binned
 MAP_BINS = 8
@@ -28,7 +29,7 @@ def _safe(name: str) -> str:
 
 
 def _save(fig: Figure, path: Path) -> Path:
-    _atomic(path, lambda p: fig.savefig(p, format="png", dpi=110, bbox_inches="tight"))
+    atomic_write(path, lambda p: fig.savefig(p, format="png", dpi=110, bbox_inches="tight"))
     return path
 
 

@@ -1,0 +1,109 @@
+"""The output directory of a batch: the files it holds, the check that a directory to resume
+holds this batch, and batch.json, the batch as run with its versions, times, engine and
+sessions (docs/formats.md "Batch results", "batch.json")."""
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import platform
+from pathlib import Path
+from typing import Any
+
+from .. import outdir
+from ..errors import InputError
+from ..outputs import atomic_write_text
+from .batch_file import Batch
+from .journal import JOURNAL, json_default
+from .plan import scenario_files
+
+META = "batch.json"
+# files a batch writes besides its scenario files
+BATCH_FILES = ("runs.jsonl", "runs.parquet", "runs.csv", "summary.csv", "summary.md", "batch.json",
+               "comparison.csv", "comparison.md")
+
+
+def prepare_dir(out: Path, batch: Batch, resume: bool, force: bool) -> None:
+    """Make the (locked) output directory ready: cosim.outdir.prepare, after checking that a
+    directory to resume holds this batch."""
+    if resume and outdir.files_in(out):
+        meta_path = out / META
+        if not meta_path.is_file() and not (out / JOURNAL).is_file():
+            raise InputError(f"{out}: not a batch directory (no batch.json or {JOURNAL}); cannot resume")
+        if meta_path.is_file():
+            fp = read_meta(out).get("fingerprint")
+            if fp and fp != batch.fingerprint():
+                raise InputError(f"{out}: was made by a different batch (batch file or base scenario "
+                                 f"changed); cannot resume it with {batch.path} (use --force to start again)")
+    writes = [*BATCH_FILES, *scenario_files(batch.runs)]
+    outdir.prepare(out, writes, force, resume=resume, hint=", or --resume to continue its batch")
+
+
+def now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def project_version() -> str | None:
+    try:
+        from importlib.metadata import version
+        return version("overtake-cosim")
+    except Exception:   # noqa: BLE001
+        return None
+
+
+def sumo_version() -> str | None:
+    try:
+        import libsumo
+        v = getattr(libsumo, "__version__", None)
+        if v:
+            return str(v)
+        return str(libsumo.getVersion()[1])
+    except Exception:   # noqa: BLE001
+        return None
+
+
+def read_meta(out: Path) -> dict:
+    """DIR/batch.json ({} if it is missing or unreadable)."""
+    try:
+        return json.loads((Path(out) / META).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+
+
+def start_meta(batch: Batch, engine: dict, run_timeout: float | None, previous: dict) -> dict:
+    """batch.json at the start of a session; `previous` is the batch.json of the sessions
+    before (a resumed batch), else {}."""
+    start = now()
+    session = {"start_time": start, "end_time": None, **engine, "run_timeout_s": run_timeout}
+    return {
+        "batch_file": str(batch.path),
+        "batch": batch.raw,
+        "scenario_file": str(batch.scenario_path),
+        "base_scenario": batch.base,
+        "fingerprint": batch.fingerprint(),
+        "runs": batch.runs,
+        "seed": batch.seed,
+        "sampling": batch.sampling,
+        "varied": list(batch.vary),
+        "group_by": batch.group_by,
+        "project_version": project_version(),
+        "sumo_version": sumo_version(),
+        "python_version": platform.python_version(),
+        "host": platform.node(),
+        "start_time": previous.get("start_time", start),
+        "end_time": None,
+        "status": "running",
+        **engine,
+        "run_timeout_s": run_timeout,
+        "sessions": list(previous.get("sessions", [])) + [session],
+    }
+
+
+def end_meta(meta: dict, status: str, runs_done: int, errors: int) -> None:
+    """Close the session of `meta` (its last) in place."""
+    end = now()
+    meta["sessions"][-1]["end_time"] = end
+    meta.update(end_time=end, status=status, runs_done=runs_done, errors=errors)
+
+
+def write_meta(out: Path, meta: dict) -> None:
+    atomic_write_text(Path(out) / META, json.dumps(meta, indent=2, default=json_default) + "\n")

@@ -1,0 +1,56 @@
+"""`cosim batch BATCH [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume] [--force]
+[--run-timeout S]` (docs/formats.md "The cosim command"): its checks, the batch, what it prints
+and its exit status."""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from ..errors import InputError
+from .batch_file import load_batch
+from .engine import DEFAULT_RUN_TIMEOUT
+from .journal import JOURNAL
+from .runner import run_batch
+from .tables import to_markdown
+
+
+def batch_command(args: argparse.Namespace) -> int:
+    """Run the batch of `args`; 0 done, 1 the results could not be written, 130 interrupted.
+    InputError propagates (the CLI exits 2)."""
+    batch_path = Path(args.batch)
+    batch = load_batch(batch_path)
+    out = getattr(args, "out", None)
+    out = Path(out) if out else Path("runs") / batch_path.stem
+    workers = getattr(args, "workers", None)
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers: must be >= 1 (got {workers})")
+    timeout = getattr(args, "run_timeout", None)
+    if timeout is None:
+        timeout = DEFAULT_RUN_TIMEOUT
+    if timeout <= 0:
+        raise InputError(f"--run-timeout: must be > 0 (got {timeout})")
+    if getattr(args, "resume", False) and getattr(args, "force", False):
+        raise InputError("--resume and --force: choose one")
+    t0 = time.monotonic()
+    try:
+        res = run_batch(batch, out, workers=workers, scheduler=getattr(args, "scheduler", None),
+                        resume=bool(getattr(args, "resume", False)),
+                        force=bool(getattr(args, "force", False)), run_timeout=timeout)
+    except OSError as e:
+        # disk full, output directory removed or made read-only mid-batch: the rows journalled
+        # so far are intact; --resume runs the rest
+        print(f"{out}: cannot write the batch results ({e.strerror or e}); the finished runs are "
+              f"kept in {out / JOURNAL}: continue with `cosim batch {batch_path} --out {out} "
+              f"--resume`", file=sys.stderr)
+        return 1
+    dt = time.monotonic() - t0
+    errors = res.meta.get("errors", 0)
+    print(f"{res.done} of {res.total} runs ({res.ran} run now, {errors} errors) in {dt:.1f} s -> {out}")
+    print(to_markdown(res.summary), end="")
+    if res.interrupted:
+        print(f"interrupted: {res.done} of {res.total} runs kept; continue with "
+              f"`cosim batch {batch_path} --out {out} --resume`", file=sys.stderr)
+        return 130
+    return 0

@@ -1,0 +1,37 @@
+"""What an engine is: something that runs a batch's tasks, one libsumo run per process, and
+reports each result as it arrives (docs/formats.md "Batch results"; docs/cosim.md
+"Determinism"). The two engines are `local_engine.LocalEngine` (worker processes of our own)
+and `dask_engine.DaskEngine` (the workers of a Dask cluster)."""
+from __future__ import annotations
+
+from typing import Any, Callable, Protocol, Sequence
+
+DEFAULT_RUN_TIMEOUT = 600.0     # s, `--run-timeout`
+
+# a run: (run index, resolved scenario dict, source name for messages)
+Task = tuple[int, dict, str]
+# a run function: (scenario dict, source) -> summary dict
+RunFn = Callable[[dict, str], dict]
+# what an engine reports per task: (run index, "ok", summary) or (run index, "error", message)
+OnResult = Callable[[int, str, Any], None]
+
+
+class Engine(Protocol):
+    def describe(self) -> dict:
+        """The engine's fields of batch.json (`engine` and its details)."""
+        ...
+
+    def open(self) -> None:
+        """Get ready to run (connect to a cluster); InputError if it cannot. Called before the
+        output directory is touched."""
+        ...
+
+    def close(self) -> None:
+        """Release what `open` took."""
+        ...
+
+    def run(self, tasks: Sequence[Task], on_result: OnResult) -> None:
+        """Run every task and call `on_result` once per task as it finishes, in the calling
+        thread. A run that raises, hangs past the engine's time limit or kills its process is
+        reported as an error, never raised. KeyboardInterrupt propagates."""
+        ...

@@ -1,0 +1,73 @@
+"""Planning the runs of a batch: each run's seed, sampled values and resolved scenario, written
+to DIR/scenarios/run_XXXXX.yaml so that `cosim run` of that file reproduces the run alone
+(docs/formats.md "Batch file" and "Batch results")."""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import yaml
+
+from ..errors import InputError
+from ..outputs import atomic_write_text
+from .batch_file import Batch, with_values
+from .sampling import run_seed, sample
+
+SCENARIO_DIR = "scenarios"
+# libyaml's safe dumper and loader when installed: the same documents, several times faster
+_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+@dataclass
+class RunPlan:
+    run: int
+    seed: int
+    values: dict
+    data: dict              # the resolved scenario
+    error: str = ""         # why the scenario is invalid ("" if valid)
+    source: str = ""        # its file, DIR/scenarios/run_XXXXX.yaml
+
+
+def scenario_file(out_dir: Path, run: int) -> Path:
+    return Path(out_dir) / SCENARIO_DIR / f"run_{run:05d}.yaml"
+
+
+def scenario_files(runs: int) -> list[str]:
+    """The scenario files of a batch of `runs` runs, relative to its directory."""
+    return [f"{SCENARIO_DIR}/run_{i:05d}.yaml" for i in range(runs)]
+
+
+def plan_runs(batch: Batch, out_dir: Path | None = None,
+              parse: Callable[[dict, str], Any] | None = None, write: bool = True) -> list[RunPlan]:
+    """Every run of the batch: its seed, sampled values and resolved scenario, validated with
+    `parse` (default cosim.scenario.parse_scenario). With `out_dir` and `write`, each resolved
+    scenario is written to DIR/scenarios/run_XXXXX.yaml (also the invalid ones, to inspect)."""
+    if parse is None:
+        from ..scenario import parse_scenario as parse
+    values = sample(batch.vary, batch.sampling, batch.runs, batch.seed)
+    if out_dir is not None and write:
+        (Path(out_dir) / SCENARIO_DIR).mkdir(parents=True, exist_ok=True)
+    plans = []
+    for i, vals in enumerate(values):
+        seed = run_seed(batch.seed, i)
+        data = with_values(batch.base, vals)
+        data.setdefault("simulation", {})
+        if isinstance(data["simulation"], dict):
+            data["simulation"]["seed"] = seed
+        source = str(scenario_file(out_dir, i)) if out_dir is not None else f"{batch.path}#run{i}"
+        header = (f"# run {i} of batch {batch.path} (seed {batch.seed}, {batch.sampling}); "
+                  f"sampled: {json.dumps(vals, default=str)}\n")
+        text = yaml.dump(data, Dumper=_DUMPER, sort_keys=False, allow_unicode=True)
+        data = yaml.load(text, Loader=_LOADER)     # exactly what `cosim run` of that file reads
+        if out_dir is not None and write:
+            atomic_write_text(Path(source), header + text)
+        err = ""
+        try:
+            parse(data, source)
+        except InputError as e:
+            err = "invalid scenario: " + "; ".join(e.problems)
+        plans.append(RunPlan(i, seed, vals, data, err, source))
+    return plans
