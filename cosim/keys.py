@@ -1,5 +1,5 @@
 """The names of a run's summary keys, in the order result files list them (docs/formats.md
-"Summary keys"): SUMMARY_KEYS first, then SAFETY_KEYS."""
+"Summary keys"): SUMMARY_KEYS first, then SAFETY_KEYS, then RUN_KEYS."""
 from __future__ import annotations
 
 SUMMARY_KEYS = (
@@ -13,3 +13,10 @@ SAFETY_KEYS = (
     "min_lateral_clearance_m", "max_time_in_left_lane_s", "max_speed_mps", "plan_ms_p99",
     "no_overtake_reason",
 )
+# the pass, the tracking peak and the event replans, then who drove and how the run ended
+RUN_KEYS = (
+    "overtake_duration_s", "first_overtake_t_s", "unfinished_overtake", "max_tracking_error_m",
+    "event_replans", "driver", "end_reason", "vehicles_not_inserted", "error",
+)
+# the keys of a run that failed before its loop produced anything: every metric null
+FAILED_RUN_KEYS = SUMMARY_KEYS + SAFETY_KEYS + ("driver", "end_reason", "error")

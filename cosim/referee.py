@@ -1,5 +1,5 @@
 """The project's own safety referee, every step, on oriented rectangles (docs/formats.md
-"Summary keys" defines every key it reports).
+"Summary keys" defines every metric it measures; cosim/recorder.py reports them).
 
 It counts collisions (overlap episodes per vehicle), the minimum footprint gap, the minimum time
 to collision with vehicles the ego closes on in a shared lane (oncoming included), time with any
@@ -26,10 +26,6 @@ from ego.types import EgoState, TrafficSnapshot
 from . import geometry
 
 CUT_IN_WINDOW = 3.0   # s after a return during which the time gap to an overtaken car is watched
-
-
-def _none_if_inf(v: float, nd: int = 6):
-    return None if math.isinf(v) else round(v, nd)
 
 
 class Referee:
@@ -68,15 +64,20 @@ class Referee:
 
     def update(self, t: float, ego: EgoState, traffic: TrafficSnapshot,
                sumo_hits: list[tuple[str, str]]) -> None:
-        w, L, W = self.w, self.L, self.W
-        ex, ey, epsi = ego.x, ego.y, ego.psi
-        c, s = math.cos(epsi), math.sin(epsi)
-        evx = ego.vx * c - ego.vy * s                       # inertial, report §1.2
+        """Check one step: the ego's state, the traffic around it, SUMO's collisions of the ego."""
+        hx, hy = half_extents(ego.psi, self.L, self.W)
+        returning, watch_cut_in = self._ego_lanes(t, ego, hx, hy)
+        touching = self._vehicles(t, ego, hx, hy, traffic, returning, watch_cut_in)
+        self._collisions(t, touching, sumo_hits)
+
+    def _ego_lanes(self, t: float, ego: EgoState, hx: float, hy: float) -> tuple[bool, bool]:
+        """The ego's own measures (speed, left lane, off road); returns (returning: it leaves
+        the left lane this step, watch_cut_in: the cut-in time gap is watched)."""
+        w = self.w
         speed = math.hypot(ego.vx, ego.vy)
         if speed > self.max_speed:
             self.max_speed = speed
-        hx, hy = half_extents(epsi, L, W)
-        e_lo, e_hi = ey - hy, ey + hy                      # lateral extent of the ego
+        e_lo, e_hi = ego.y - hy, ego.y + hy                # lateral extent of the ego
         in_left = e_hi > 0.0
         returning = self.in_left_now and not in_left       # this step it leaves the left lane
         self.in_left_now = in_left
@@ -95,11 +96,22 @@ class Referee:
         if (e_lo < -w or e_hi > w) and not self.off_road:
             self.off_road = True
             self.first_off_road_t = t
+        return returning, watch_cut_in
+
+    def _vehicles(self, t: float, ego: EgoState, hx: float, hy: float, traffic: TrafficSnapshot,
+                  returning: bool, watch_cut_in: bool) -> set[str]:
+        """Every vehicle against the ego: gaps, TTC, headways, cut-in and return margins,
+        overtakes; returns the vehicles that overlap the ego. (One loop over the vehicles, not a
+        call per vehicle: it runs every step for every vehicle in range.)"""
+        w, L, W = self.w, self.L, self.W
+        ex, ey, epsi = ego.x, ego.y, ego.psi
+        evx = ego.vx * math.cos(epsi) - ego.vy * math.sin(epsi)     # inertial, report §1.2
+        e_lo, e_hi = ey - hy, ey + hy
         wholly_in_lane = e_hi <= 0.0 and e_lo >= -w
         e_rear = ex - hx
         ego_rect = (ex, ey, epsi, L, W)
 
-        touching = set()
+        touching: set[str] = set()
         hypot = math.hypot
         return_margin = math.inf
         for vid, x, y, vx, psi, Lj, Wj in zip(traffic.ids, traffic.x, traffic.y, traffic.vx,
@@ -161,7 +173,10 @@ class Referee:
                         self.first_overtake_t = t
         if return_margin < self.min_return_margin:
             self.min_return_margin = return_margin
+        return touching
 
+    def _collisions(self, t: float, touching: set[str], sumo_hits: list[tuple[str, str]]) -> None:
+        """New overlap episodes, ours and SUMO's (a second opinion)."""
         new = touching - self._touching
         if new:
             self.collisions += len(new)
@@ -195,27 +210,15 @@ class Referee:
             return "aborted"          # entered the left lane and came back behind
         return "no_overtake"          # stayed behind, or the run ended mid-pass (see summary)
 
-    def summary(self) -> dict:
-        return {
-            "outcome": self.outcome(),
-            "overtakes": self.overtakes,
-            "collisions": self.collisions,
-            "sumo_collisions": self.sumo_collisions,
-            "min_gap_m": _none_if_inf(self.min_gap),
-            "min_ttc_s": _none_if_inf(self.min_ttc),
-            "time_in_left_lane_s": round(self.time_in_left, 6),
-            "min_headway_m": _none_if_inf(self.min_headway),
-            "min_time_headway_s": _none_if_inf(self.min_time_headway),
-            "min_cut_in_time_gap_s": _none_if_inf(self.min_cut_in_gap),
-            "min_return_margin_s": _none_if_inf(self.min_return_margin),
-            "min_lateral_clearance_m": _none_if_inf(self.min_lateral_clearance),
-            "max_time_in_left_lane_s": round(self.max_time_in_left, 6),
-            "max_speed_mps": round(self.max_speed, 6),
-            # from first entering the left lane to being wholly back ahead of the first
-            # overtaken vehicle
-            "overtake_duration_s": None if self.first_overtake_t is None or self.first_left_t is None
-            else round(self.first_overtake_t - self.first_left_t, 6),
-            "first_overtake_t_s": self.first_overtake_t,
-            # the run ended with the ego in the left lane and no overtake completed
-            "unfinished_overtake": bool(self.in_left_now and self.overtakes == 0),
-        }
+    @property
+    def overtake_duration(self) -> float | None:
+        """s, from first entering the left lane to being wholly back ahead of the first
+        overtaken vehicle; None without an overtake."""
+        if self.first_overtake_t is None or self.first_left_t is None:
+            return None
+        return self.first_overtake_t - self.first_left_t
+
+    @property
+    def unfinished_overtake(self) -> bool:
+        """The run ended with the ego in the left lane and no overtake completed."""
+        return self.in_left_now and self.overtakes == 0

@@ -1,29 +1,36 @@
-"""One closed-loop run of a scenario: network, SUMO, traffic, ego stack, loop, summary, files."""
+"""One closed-loop run of a scenario: the network, SUMO and its traffic, the ego agent, the
+loop, the summary and the run files (docs/formats.md "Run files")."""
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Callable
 
-import numpy as np
 import pandas as pd
 
 from ego.controllers import ControlConfig
 from ego.driver import EgoDriver
-from ego.types import EgoState, RoadGeometry
+from ego.types import EgoState, PlanResult, RoadGeometry
 from ego.vehicle import VehicleParams, vehicle_params
 from sumo_net import RoadSpec, build_network
 
 from . import outputs
-from .csv_log import CsvLog
-from .keys import SAFETY_KEYS, SUMMARY_KEYS
-from .loop import TRACE_COLUMNS, ClosedLoop, RunRecord
+from .ego_agent import EgoAgent
+from .loop import ClosedLoop, Scripts
+from .plan_record import PlanRecord
+from .planner_agent import PlannerAgent
+from .recorder import RunRecorder, failed_summary
 from .referee import Referee
 from .scenario import Scenario, control_settings
+from .sumo_agent import SumoAgent
 from .sumo_sim import SumoSim
+from .trace_log import TraceLog
 from .traffic import SpeedScript, initial_spawns
-from .plan_record import PlanRecord
 from .traffic_log import TrafficLog
+
+if TYPE_CHECKING:
+    from ego.planner.config import PlannerConfig
+    from ego.planner.planner import OvertakePlanner
 
 
 def road_geometry(s: Scenario) -> RoadGeometry:
@@ -31,7 +38,7 @@ def road_geometry(s: Scenario) -> RoadGeometry:
     return RoadGeometry(r.layout, r.length, r.lane_width, r.speed_limit)
 
 
-def make_planner(s: Scenario, params: VehicleParams):
+def make_planner(s: Scenario, params: VehicleParams) -> tuple[OvertakePlanner, PlannerConfig]:
     from ego.planner.config import PlannerConfig
     from ego.planner.planner import OvertakePlanner
 
@@ -39,18 +46,48 @@ def make_planner(s: Scenario, params: VehicleParams):
     return OvertakePlanner(cfg, road_geometry(s), params.length, params.width, s.ego.set_speed), cfg
 
 
-def _round(x: float | None, nd: int = 6):
-    if x is None or not math.isfinite(x):
-        return None
-    return round(float(x), nd)
+def make_agent(s: Scenario, kind: str, params: VehicleParams, plans: PlanRecord,
+               keep_plan_trajectories: bool) -> EgoAgent:
+    """The ego agent of driver `kind` (`ego.driver`): "planner", our driving stack on our
+    bicycle model, recording its planner calls in `plans`; else SUMO's own models."""
+    dt = s.simulation.step
+    start = EgoState(x=s.ego.x, y=-0.5 * s.road.lane_width, psi=0.0, vx=s.ego.speed, vy=0.0,
+                     yaw_rate=0.0)
+    if kind != "planner":
+        return SumoAgent(params, start, s.ego.set_speed, dt, s.ego.sensor_range)
+    control = ControlConfig(**control_settings(s.control))
+    planner, replan = None, None
+    if s.planner.enabled:
+        planner, cfg = make_planner(s, params)
+        replan = cfg.replan_period
+    driver = EgoDriver(params, road_geometry(s), control, s.ego.set_speed, dt, planner=planner,
+                       replan_period=replan, keep_plan_trajectories=keep_plan_trajectories,
+                       plan_sink=plans)
+    return PlannerAgent(driver, params, start, dt, s.ego.sensor_range)
+
+
+def add_traffic(sim: SumoSim, s: Scenario, ego_length: float) -> tuple[Scripts, set[str]]:
+    """Insert every surrounding vehicle into SUMO (those that depart later too); returns their
+    speed scripts and the ids of the vehicles of t = 0."""
+    spawns = initial_spawns(s, ego_length)
+    for sp in spawns:
+        sim.add_vehicle(sp.id, sp.lane, sp.x, sp.speed, sp.length, sp.width, sp.driver,
+                        sp.depart, sp.lane_changes)
+    scripts: Scripts = {}
+    for v in s.traffic:
+        if v.speed_changes:
+            setter = sim.set_speed if v.driver == "constant" else sim.set_desired_speed
+            scripts[v.id] = (SpeedScript(v.speed, v.speed_changes), setter)
+    return scripts, {sp.id for sp in spawns if sp.depart == 0.0}
 
 
 class Run:
-    """A prepared run; `execute()` runs it and returns (summary, record, plans): plans is the
+    """A prepared run; `execute()` runs it and returns (summary, recorder, plans): plans is the
     list of PlanResults if the PlanRecord keeps them (the default), else empty."""
 
     def __init__(self, s: Scenario, driver: str | None = None, traffic: TrafficLog | None = None,
-                 on_step=None, keep_plan_trajectories: bool = True, trace: CsvLog | None = None,
+                 on_step: Callable[[int], None] | None = None,
+                 keep_plan_trajectories: bool = True, trace: TraceLog | None = None,
                  plans: PlanRecord | None = None):
         self.s = s
         self.keep_plan_trajectories = keep_plan_trajectories
@@ -61,104 +98,29 @@ class Run:
         self.driver_kind = driver or s.ego.driver
         self.params = vehicle_params(s.ego.vehicle, **s.ego.overrides())
 
-    def execute(self):
+    def execute(self) -> tuple[dict, RunRecorder, list[PlanResult]]:
         s, p = self.s, self.params
         wall0 = time.perf_counter()
-        dt = s.simulation.step
         net = build_network(RoadSpec(s.road.layout, s.road.length, s.road.lane_width,
                                      s.road.speed_limit))
-        control = ControlConfig(**control_settings(s.control))
-        planner, replan = None, None
-        if self.driver_kind == "planner" and s.planner.enabled:
-            planner, cfg = make_planner(s, p)
-            replan = cfg.replan_period
-        driver = None
-        if self.driver_kind == "planner":
-            driver = EgoDriver(p, road_geometry(s), control, s.ego.set_speed, dt,
-                               planner=planner, replan_period=replan,
-                               keep_plan_trajectories=self.keep_plan_trajectories,
-                               plan_sink=self.plans)
-        state = EgoState(x=s.ego.x, y=-0.5 * s.road.lane_width, psi=0.0, vx=s.ego.speed,
-                         vy=0.0, yaw_rate=0.0)
-        referee = Referee(s.road.lane_width, p.length, p.width, dt)
-        # the SUMO-driven ego changes lanes over 3 s instead of in one step, so that the referee
-        # sees its lateral motion (costly with many vehicles: only for the baseline)
-        extra = ["--lanechange.duration", "3"] if driver is None else []
-        sim = SumoSim(str(net), s.road.layout, s.road.length, dt, s.simulation.seed,
-                      s.road.speed_limit, extra)
-        record: RunRecord
-        dropped: list[str] = []
+        agent = make_agent(s, self.driver_kind, p, self.plans, self.keep_plan_trajectories)
+        referee = Referee(s.road.lane_width, p.length, p.width, s.simulation.step)
+        recorder = RunRecorder(referee, self.plans, self.trace, self.traffic)
+        sim = SumoSim(str(net), s.road.layout, s.road.length, s.simulation.step, s.simulation.seed,
+                      s.road.speed_limit, list(agent.sumo_args))
         with sim:
-            scripts = {}
-            constant = {v.id for v in s.traffic if v.driver == "constant"}
-            spawns = initial_spawns(s, p.length)
-            for sp in spawns:
-                sim.add_vehicle(sp.id, sp.lane, sp.x, sp.speed, sp.length, sp.width, sp.driver,
-                                sp.depart, sp.lane_changes)
-            for v in s.traffic:
-                if v.speed_changes:
-                    setter = sim.set_speed if v.id in constant else sim.set_desired_speed
-                    scripts[v.id] = (SpeedScript(v.speed, v.speed_changes), setter)
-            if driver is None:
-                sim.add_ego_sumo_driven(state.x, state.vx, s.ego.set_speed, p.length, p.width,
-                                        s.ego.sensor_range)
-            else:
-                sim.add_ego(state.x, state.y, state.psi, state.vx, p.length, p.width,
-                            s.ego.sensor_range)
+            scripts, at_start = add_traffic(sim, s, p.length)
+            agent.insert(sim)
             sim.step()   # insertion step: SUMO places every t = 0 vehicle; our t = 0 starts here
-            dropped = sim.drop_not_inserted({sp.id for sp in spawns if sp.depart == 0.0})
-            loop = ClosedLoop(sim, driver, p, referee, s.road.length, dt,
-                              s.steps, scripts, s.simulation.stop_after_collision_s,
-                              traffic=self.traffic, trace=self.trace, on_step=self.on_step)
-            record = loop.run(state)
-        record.extras["not_inserted_at_start"] = dropped
+            dropped = sim.drop_not_inserted(at_start)
+            loop = ClosedLoop(sim, agent, recorder, scripts, s.road.length, p.length,
+                              s.simulation.step, s.steps, s.simulation.stop_after_collision_s,
+                              on_step=self.on_step)
+            end = loop.run()
         wall = time.perf_counter() - wall0
-        return self._summary(record, self.plans, referee, wall), record, self.plans.kept
-
-    def _summary(self, rec: RunRecord, plans: PlanRecord, ref: Referee, wall: float) -> dict:
-        s = self.s
-        ms = plans.solve_ms
-        summary = {"scenario": s.name}
-        summary.update(ref.summary())
-        summary.update({
-            "max_abs_steer_rad": _round(rec.steer_peak) if rec.steer_peak is not None else None,
-            "max_abs_accel_mps2": _round(rec.accel_peak),
-            "max_abs_lat_accel_mps2": _round(rec.lat_accel_peak),
-            "rms_tracking_error_m": _round(math.sqrt(rec.tracking_sq_sum / rec.tracking_n))
-            if rec.tracking_n else None,
-            "max_tracking_error_m": _round(rec.tracking_max) if rec.tracking_n else None,
-            "plans": len(plans),
-            "plan_failures": plans.failures,
-            "plan_ms_median": _round(float(np.median(ms)), 3) if ms else None,
-            "plan_ms_max": _round(float(np.max(ms)), 3) if ms else None,
-            "plan_ms_p99": _round(float(np.percentile(ms, 99)), 3) if ms else None,
-            "no_overtake_reason": plans.no_overtake_reason() if ref.outcome() == "no_overtake" else None,
-            "event_replans": plans.event_replans,
-            "sim_time_s": _round(max(rec.t_end, 0.0)),
-            "wall_time_s": round(wall, 4),
-            "seed": s.simulation.seed,
-            "driver": self.driver_kind,
-            "end_reason": rec.end_reason,
-            # t = 0 vehicles SUMO could not insert where asked (too close to the one ahead)
-            "vehicles_not_inserted": len(rec.extras.get("not_inserted_at_start", [])),
-            "error": rec.error,
-        })
-        if rec.error:
-            summary["outcome"] = "error"
-        # SUMMARY_KEYS, then SAFETY_KEYS, in order, then the extras (docs/formats.md "Summary keys")
-        keys = SUMMARY_KEYS + SAFETY_KEYS
-        return {**{k: summary[k] for k in keys}, **summary}
-
-
-TRACE_FILE_COLUMNS = [*TRACE_COLUMNS, "mode"]
-
-
-def write_run_files(out: Path, summary: dict, plans: PlanRecord, trace: CsvLog,
-                    traffic: TrafficLog) -> None:
-    trace.commit()
-    plans.commit()
-    traffic.commit()
-    outputs.write_json(out / "summary.json", summary)   # last: its presence marks a complete run
+        summary = recorder.summary(s.name, s.simulation.seed, self.driver_kind, end, len(dropped),
+                                   wall)
+        return summary, recorder, self.plans.kept
 
 
 def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = False,
@@ -168,24 +130,23 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = F
     A failure inside the run (SUMO, solver, numerics) gives outcome "error" with its message,
     never an exception; invalid input raises InputError before SUMO starts.
     """
-    traffic = TrafficLog(Path(out_dir) / "traffic.csv") if out_dir is not None else None
-    trace = CsvLog(Path(out_dir) / "trace.csv", TRACE_FILE_COLUMNS) if out_dir is not None else None
-    plans = PlanRecord(Path(out_dir) / "plans.csv" if out_dir is not None else None, keep=plot)
+    out = Path(out_dir) if out_dir is not None else None
+    traffic = TrafficLog(out / "traffic.csv") if out is not None else None
+    trace = TraceLog(out / "trace.csv") if out is not None else None
+    plans = PlanRecord(out / "plans.csv" if out is not None else None, keep=plot)
     run = Run(scenario, driver, traffic, keep_plan_trajectories=plot,   # only plots draw plans
               trace=trace, plans=plans)
     try:
-        summary, _, kept = run.execute()
+        summary, recorder, kept = run.execute()
     except Exception as e:   # noqa: BLE001 - a run that fails is a result, not a crash
-        summary = {k: None for k in SUMMARY_KEYS + SAFETY_KEYS}
-        summary.update({"scenario": scenario.name, "outcome": "error", "seed": scenario.simulation.seed,
-                        "driver": run.driver_kind, "end_reason": "error",
-                        "error": f"{type(e).__name__}: {e}"})
-        if out_dir is not None:
-            outputs.write_json(Path(out_dir) / "summary.json", summary)
+        summary = failed_summary(scenario.name, scenario.simulation.seed, run.driver_kind,
+                                 f"{type(e).__name__}: {e}")
+        if out is not None:
+            outputs.write_json(out / "summary.json", summary)
         return summary
-    if out_dir is not None:
-        out = Path(out_dir)
-        write_run_files(out, summary, plans, trace, traffic)
+    if out is not None:
+        recorder.commit()
+        outputs.write_json(out / "summary.json", summary)   # last: its presence marks a complete run
         if plot:
             from .plots import plot_run
 

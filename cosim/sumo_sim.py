@@ -10,10 +10,12 @@ from __future__ import annotations
 
 import math
 import threading
+from dataclasses import dataclass
 
 import libsumo
 import traci.constants as tc
 
+from ego.types import TrafficSnapshot
 from sumo_net import EGO_EDGE, LEFT_EDGE, LEFT_LANE_INDEX
 
 from . import frames
@@ -23,7 +25,6 @@ _RUN_LOCK = threading.Lock()   # libsumo is one simulation per process: never tw
 VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LENGTH, tc.VAR_WIDTH,
         tc.VAR_ACCELERATION]
 _POS, _SPEED, _ANGLE, _LANE, _LEN, _WID, _ACC = VARS
-VAR_POSITION, VAR_SPEED, VAR_ANGLE = _POS, _SPEED, _ANGLE
 
 EGO_ID = "ego"
 MAX_SPEED = 70.0     # m/s, every vehicle type's maximum speed
@@ -31,6 +32,28 @@ MAX_SPEED = 70.0     # m/s, every vehicle type's maximum speed
 
 def sumo_version() -> str:
     return str(libsumo.__version__)
+
+
+@dataclass(slots=True)        # not frozen: built every step, and frozen __init__ is slow
+class SumoEgo:
+    """The ego as SUMO holds it after its last step, in the road frame (docs/cosim.md "Frame
+    and poses"): the pose we pushed, or where SUMO's own models drove it (the baseline)."""
+
+    x: float          # m, footprint centre
+    y: float          # m
+    psi: float        # rad, yaw, 0 = +x, counter-clockwise
+    speed: float      # m/s, SUMO's speed of the ego
+
+
+@dataclass(slots=True)
+class SumoReading:
+    """What one step reads from SUMO (docs/cosim.md "Subscriptions" and "Collisions")."""
+
+    ego: SumoEgo
+    traffic: TrafficSnapshot            # the vehicles within the sensor range, the ego excluded
+    speeds: list[float]                 # m/s, their speed magnitudes (traffic.csv)
+    sumo_lanes: list[str]               # their SUMO lane ids (traffic.csv; nothing decides on them)
+    collisions: list[tuple[str, str]]   # this step's SUMO collisions of the ego (ego_collisions)
 
 
 class SumoSim:
@@ -56,6 +79,7 @@ class SumoSim:
             "--eager-insert", "true",       # one refused insertion must not block the others
         ] + list(extra_args or [])
         self._types: dict[tuple[float, float], str] = {}
+        self.ego_length = 0.0                   # m, set when the ego is inserted
         self._started = False
         self._ego_factor: float | None = None   # the baseline ego's speed factor, set once inserted
 
@@ -214,6 +238,21 @@ class SumoSim:
     def read_context(self) -> dict:
         """{vehID: {var: value}} of the vehicles within the sensor range, the ego included."""
         return libsumo.vehicle.getContextSubscriptionResults(EGO_ID)
+
+    def read(self, t: float) -> SumoReading | None:
+        """The state after the last SUMO step, as the run's step at time `t` sees it; None if
+        SUMO no longer has the ego."""
+        res = self.read_context()
+        rec = res.get(EGO_ID)
+        if rec is None:
+            return None
+        (xf, yf), angle = rec[_POS], rec[_ANGLE]
+        psi = frames.sumo_angle_to_yaw(angle)
+        x, y = frames.front_to_centre(xf, yf, psi, self.ego_length)
+        ids, xs, ys, vxs, psis, ls, ws, lanes, speeds, accs = context_columns(res)
+        return SumoReading(SumoEgo(x, y, psi, rec[_SPEED]),
+                           TrafficSnapshot(t, ids, xs, ys, vxs, psis, ls, ws, accs),
+                           speeds, lanes, self.ego_collisions())
 
     def ego_pose_in_sumo(self) -> tuple[float, float, float, float]:
         """(x_front, y_front, angle_deg, speed) of the ego as SUMO holds it."""

@@ -4,6 +4,7 @@ import math
 import pytest
 
 from cosim import loop as loop_mod
+from cosim import planner_agent
 from cosim.runner import run_scenario
 from cosim.scenario import parse_scenario
 from ego.types import EgoState
@@ -15,13 +16,13 @@ def scn(**blocks):
 
 
 def test_nan_in_the_ego_state_ends_the_run_with_error(monkeypatch, tmp_path):
-    real = loop_mod.bicycle.step
+    real = planner_agent.bicycle.step
 
     def poisoned(state, accel, steer, dt, p):
         new = real(state, accel, steer, dt, p)
         return EgoState(new.x, math.nan, new.psi, new.vx, new.vy, new.yaw_rate) if new.x > 150 else new
 
-    monkeypatch.setattr(loop_mod.bicycle, "step", poisoned)
+    monkeypatch.setattr(planner_agent.bicycle, "step", poisoned)
     s = run_scenario(scn(), tmp_path)
     assert s["outcome"] == "error" and "non-finite ego state" in s["error"]
     assert 2.0 < s["sim_time_s"] < 3.0
@@ -56,7 +57,7 @@ def test_an_exception_inside_the_run_becomes_an_error_summary(monkeypatch, tmp_p
 
 
 def test_ego_pushed_off_the_road_and_the_network_ends_the_run_off_road(monkeypatch, tmp_path):
-    real = loop_mod.bicycle.step
+    real = planner_agent.bicycle.step
 
     def sideways(state, accel, steer, dt, p):
         new = real(state, accel, steer, dt, p)
@@ -64,7 +65,7 @@ def test_ego_pushed_off_the_road_and_the_network_ends_the_run_off_road(monkeypat
             return EgoState(new.x, new.y + 0.5, new.psi, new.vx, new.vy, new.yaw_rate)
         return new
 
-    monkeypatch.setattr(loop_mod.bicycle, "step", sideways)
+    monkeypatch.setattr(planner_agent.bicycle, "step", sideways)
     s = run_scenario(scn(), tmp_path)
     assert s["outcome"] == "off_road" and s["end_reason"] in ("off_road", "error")
     assert s["sim_time_s"] < 5.0          # decided at about 2.7 s, stopped 1 s later at most

@@ -67,16 +67,16 @@ def test_overtake_counted_once_when_back_in_lane_ahead():
     ref.update(3.0, EgoState(170.0, -1.75, 0.0, 20.0, 0, 0), lead(3.0, 150.0), [])
     ref.update(4.0, EgoState(180.0, -1.75, 0.0, 20.0, 0, 0), lead(4.0, 150.0), [])
     assert ref.overtakes == 1 and ref.outcome() == "overtake"
-    assert ref.summary()["overtake_duration_s"] == pytest.approx(2.0)   # left at t = 1, done at t = 3
+    assert ref.overtake_duration == pytest.approx(2.0)   # left at t = 1, done at t = 3
 
 
 def test_aborted_unfinished_and_off_road():
     ref = Referee(3.5, 4.6, 1.8, 0.05)
     ref.update(0.0, EgoState(100.0, 1.0, 0.0, 20.0, 0, 0), snap(0.0), [])
     # the run would end here, still in the left lane: no overtake, flagged unfinished
-    assert ref.outcome() == "no_overtake" and ref.summary()["unfinished_overtake"]
+    assert ref.outcome() == "no_overtake" and ref.unfinished_overtake
     ref.update(0.05, EgoState(101.0, -1.75, 0.0, 20.0, 0, 0), snap(0.05), [])
-    assert ref.outcome() == "aborted" and not ref.summary()["unfinished_overtake"]
+    assert ref.outcome() == "aborted" and not ref.unfinished_overtake
     ref.update(0.1, EgoState(102.0, -3.0, 0.0, 20.0, 0, 0), snap(0.1), [])   # edge at -3.5
     assert ref.off_road and ref.outcome() == "off_road"
 

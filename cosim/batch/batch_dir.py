@@ -7,7 +7,6 @@ import datetime as _dt
 import json
 import platform
 from pathlib import Path
-from typing import Any
 
 from .. import outdir
 from ..errors import InputError

@@ -19,7 +19,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, ValidationError
 
 from ..errors import InputError
@@ -207,9 +206,9 @@ def parse_distribution(spec: Any, where: str) -> tuple[Distribution | None, list
     if kind == "choice":
         if not isinstance(arg, list) or not arg:
             return None, [f"{w}: must be a non-empty list of values (got {arg!r})"]
-        bad = [i for i, v in enumerate(arg) if isinstance(v, float) and not math.isfinite(v)]
-        if bad:
-            return None, [f"{w}[{i}]: must be a finite number (got {arg[i]!r})" for i in bad]
+        non_finite = [i for i, v in enumerate(arg) if isinstance(v, float) and not math.isfinite(v)]
+        if non_finite:
+            return None, [f"{w}[{i}]: must be a finite number (got {arg[i]!r})" for i in non_finite]
         return Discrete(tuple(arg), "choice"), []
     if kind == "range":
         if not (isinstance(arg, list) and len(arg) == 3 and all(_is_num(a) for a in arg)):
@@ -245,7 +244,8 @@ def _stand_ins(kind: str, d: Distribution, spec_arg: Any) -> list[tuple[str, Any
     if kind != "choice":
         vals = [d.from_unit(0.0), d.from_unit(1.0 - 1e-12), d.from_unit(1 / math.pi)]
         return [("", v) for v in dict.fromkeys(vals)]
-    out, seen = [], set()
+    out: list[tuple[str, Any]] = []
+    seen: set[Any] = set()
     for i, v in enumerate(spec_arg):
         if _is_num(v):
             key: Any = (type(v), float(v).is_integer())
@@ -290,7 +290,8 @@ def load_batch(path: str | Path,
     `load_scenario` and `parse` default to cosim.scenario.load_scenario_dict / parse_scenario.
     """
     if load_scenario is None:
-        from ..scenario import load_scenario_dict as load_scenario
+        from ..scenario import load_scenario_dict
+        load_scenario = load_scenario_dict
     if parse is None:
         parse = parse_scenario
     path = Path(path)
@@ -376,10 +377,11 @@ def _run_count(m: _BatchModel, dists: dict[str, Distribution], src: str) -> tupl
     problems: list[str] = []
     if m.sampling == "grid":
         for p, d in dists.items():
-            if d.count() is None:
+            n = d.count()
+            if n is None:
                 problems.append(f"{src}: vary[{p}]: {d.describe()} has no grid values; "
                                 f"with sampling: grid use range, choice or int_uniform")
-            elif d.count() > MAX_VALUES:
+            elif n > MAX_VALUES:
                 problems.append(f"{src}: vary[{p}]: {d.describe()}, more than the {MAX_VALUES} "
                                 f"values a grid may list")
         cells = grid_size([d for d in dists.values() if d.count() is not None])

@@ -46,7 +46,8 @@ def plan_runs(batch: Batch, out_dir: Path | None = None,
     `parse` (default cosim.scenario.parse_scenario). With `out_dir` and `write`, each resolved
     scenario is written to DIR/scenarios/run_XXXXX.yaml (also the invalid ones, to inspect)."""
     if parse is None:
-        from ..scenario import parse_scenario as parse
+        from ..scenario import parse_scenario
+        parse = parse_scenario
     values = sample(batch.vary, batch.sampling, batch.runs, batch.seed)
     if out_dir is not None and write:
         (Path(out_dir) / SCENARIO_DIR).mkdir(parents=True, exist_ok=True)
