@@ -31,7 +31,10 @@ MAX_SPEED = 70.0     # m/s, every vehicle type's maximum speed
 
 
 def sumo_version() -> str:
-    return str(libsumo.__version__)
+    v = getattr(libsumo, "__version__", None)
+    if v:
+        return str(v)
+    return str(libsumo.getVersion()[1])
 
 
 @dataclass(slots=True)        # not frozen: built every step, and frozen __init__ is slow

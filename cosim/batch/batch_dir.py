@@ -51,12 +51,9 @@ def project_version() -> str | None:
 
 def sumo_version() -> str | None:
     try:
-        import libsumo
-        v = getattr(libsumo, "__version__", None)
-        if v:
-            return str(v)
-        return str(libsumo.getVersion()[1])
-    except Exception:   # noqa: BLE001
+        from ..sumo_sim import sumo_version as version
+        return version()
+    except Exception:   # noqa: BLE001 - e.g. libsumo missing: batch.json says null
         return None
 
 
