@@ -4,7 +4,8 @@ import pandas as pd
 import pytest
 
 from cosim.batch.tables import (SUMMARY_COLUMNS, SUMMARY_KEYS, error_row, result_row, runs_table,
-                          summarise, to_latex, to_markdown, wilson_interval, read_runs, write_runs)
+                                summarise, to_latex, to_markdown, wilson_interval, read_runs,
+                                write_runs)
 
 
 @pytest.mark.parametrize("k,n,lo,hi", [
@@ -106,3 +107,31 @@ def test_continuous_group_column_is_binned():
     # discrete columns stay one group per value
     s2 = summarise(df, ["ego.set_speed"])
     assert list(s2["ego.set_speed"]) == [20, 21]
+
+
+def _reasons_table(reasons):
+    rows = [result_row(i, i, {"g": "a"}, {"scenario": "s", "outcome": "no_overtake",
+                                           "no_overtake_reason": r}) for i, r in enumerate(reasons)]
+    return runs_table(rows, ["g"])
+
+
+def test_group_no_overtake_reason_is_the_most_frequent_ties_the_earliest_run():
+    assert summarise(_reasons_table(["b", "a", "a"]), ["g"]).iloc[0]["no_overtake_reason"] == "a"
+    assert summarise(_reasons_table(["occupancy", "unsafe"]), ["g"]).iloc[0]["no_overtake_reason"] == "occupancy"
+    assert summarise(_reasons_table(["unsafe", "occupancy"]), ["g"]).iloc[0]["no_overtake_reason"] == "unsafe"
+
+
+def test_group_no_overtake_reason_does_not_depend_on_string_hashing():
+    import os
+    import subprocess
+    import sys
+    code = ("import sys; sys.path.insert(0, 'tests'); from test_tables import _reasons_table; "
+            "from cosim.batch.tables import summarise; "
+            "print(summarise(_reasons_table(['unsafe', 'occupancy', 'slow_ego', 'qp_infeasible']),"
+            " ['g']).iloc[0]['no_overtake_reason'])")
+    seen = set()
+    for seed in ("0", "1", "2", "3"):
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                             env={**os.environ, "PYTHONHASHSEED": seed})
+        seen.add(out.stdout.strip())
+    assert seen == {"unsafe"}

@@ -168,7 +168,9 @@ def _summary_of(g: pd.DataFrame) -> dict:
             row[f"{c}_{how}"] = float(getattr(v, how)()) if len(v) else math.nan
     reasons = g["no_overtake_reason"].dropna().astype(str) if "no_overtake_reason" in g else []
     reasons = [r for r in reasons if r]
-    row["no_overtake_reason"] = max(set(reasons), key=reasons.count) if reasons else None
+    # the most frequent; ties: the one of the earliest run (not a set's order, which changes
+    # with each process's string hashing)
+    row["no_overtake_reason"] = max(dict.fromkeys(reasons), key=reasons.count) if reasons else None
     return row
 
 
