@@ -18,13 +18,16 @@ from .sumo_sim import SumoReading, SumoSim
 
 @dataclass(slots=True)
 class EgoStep:
-    """The ego at one step: its state, its driver's command, and what the trace logs beside."""
+    """The ego at one step: its state, its driver's command, and what the trace logs beside.
+
+    The lateral acceleration at the CoG is known when the ego reaches a state: for an ego that
+    SUMO moves, when the state is read (`lat_accel` here); for an ego we integrate, when it is
+    integrated (EgoMove.lat_accel). None where it is not known (the first state of a run)."""
 
     state: EgoState
     command: Command
     beta: float                 # rad, side slip at the CoG from the steering command
-    lat_accel: float | None     # m/s^2, lateral acceleration at the CoG of `state`, if it is
-    #                             known when the state is read (SUMO's ego); None: see EgoMove
+    lat_accel: float | None     # m/s^2, of `state` (see above)
 
 
 @dataclass(slots=True)

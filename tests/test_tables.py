@@ -116,9 +116,11 @@ def _reasons_table(reasons):
 
 
 def test_group_no_overtake_reason_is_the_most_frequent_ties_the_earliest_run():
-    assert summarise(_reasons_table(["b", "a", "a"]), ["g"]).iloc[0]["no_overtake_reason"] == "a"
-    assert summarise(_reasons_table(["occupancy", "unsafe"]), ["g"]).iloc[0]["no_overtake_reason"] == "occupancy"
-    assert summarise(_reasons_table(["unsafe", "occupancy"]), ["g"]).iloc[0]["no_overtake_reason"] == "unsafe"
+    def reason(codes):
+        return summarise(_reasons_table(codes), ["g"]).iloc[0]["no_overtake_reason"]
+    assert reason(["b", "a", "a"]) == "a"
+    assert reason(["occupancy", "unsafe"]) == "occupancy"
+    assert reason(["unsafe", "occupancy"]) == "unsafe"
 
 
 def test_group_no_overtake_reason_does_not_depend_on_string_hashing():

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from .batch_file import Batch
+from .engine import Task
 from .journal import Journal, journal_line, read_journal
 from .plan import RunPlan
 from .tables import error_row, result_row, runs_table, write_runs
@@ -34,7 +35,7 @@ class Rows:
         self.bar: Any = None
         self._last_table = time.monotonic()
 
-    def todo(self, stop_after: int | None) -> list[tuple[int, dict, str]]:
+    def todo(self, stop_after: int | None) -> list[Task]:
         """The tasks of the runs not yet in the table; a run whose scenario is invalid is
         recorded as an error row at once. `stop_after` keeps only that many (tests)."""
         todo = []
