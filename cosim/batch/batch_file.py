@@ -19,11 +19,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, ValidationError
 
-from .errors import InputError
-from .scenario import Scenario, _describe, _pydantic_problems, parse_scenario, read_yaml
+from ..errors import InputError
+from ..scenario import Scenario, _describe, _pydantic_problems, parse_scenario, read_yaml
 from .sampling import (Discrete, Distribution, IntUniform, Normal, Uniform, grid_size, range_count,
                        range_values)
 
@@ -207,9 +206,9 @@ def parse_distribution(spec: Any, where: str) -> tuple[Distribution | None, list
     if kind == "choice":
         if not isinstance(arg, list) or not arg:
             return None, [f"{w}: must be a non-empty list of values (got {arg!r})"]
-        bad = [i for i, v in enumerate(arg) if isinstance(v, float) and not math.isfinite(v)]
-        if bad:
-            return None, [f"{w}[{i}]: must be a finite number (got {arg[i]!r})" for i in bad]
+        non_finite = [i for i, v in enumerate(arg) if isinstance(v, float) and not math.isfinite(v)]
+        if non_finite:
+            return None, [f"{w}[{i}]: must be a finite number (got {arg[i]!r})" for i in non_finite]
         return Discrete(tuple(arg), "choice"), []
     if kind == "range":
         if not (isinstance(arg, list) and len(arg) == 3 and all(_is_num(a) for a in arg)):
@@ -245,7 +244,8 @@ def _stand_ins(kind: str, d: Distribution, spec_arg: Any) -> list[tuple[str, Any
     if kind != "choice":
         vals = [d.from_unit(0.0), d.from_unit(1.0 - 1e-12), d.from_unit(1 / math.pi)]
         return [("", v) for v in dict.fromkeys(vals)]
-    out, seen = [], set()
+    out: list[tuple[str, Any]] = []
+    seen: set[Any] = set()
     for i, v in enumerate(spec_arg):
         if _is_num(v):
             key: Any = (type(v), float(v).is_integer())
@@ -290,7 +290,8 @@ def load_batch(path: str | Path,
     `load_scenario` and `parse` default to cosim.scenario.load_scenario_dict / parse_scenario.
     """
     if load_scenario is None:
-        from .scenario import load_scenario_dict as load_scenario
+        from ..scenario import load_scenario_dict
+        load_scenario = load_scenario_dict
     if parse is None:
         parse = parse_scenario
     path = Path(path)
@@ -303,7 +304,6 @@ def load_batch(path: str | Path,
     except ValidationError as e:
         raise InputError(_pydantic_problems(src, e)) from None
 
-    problems: list[str] = []
     scenario_path = (path.parent / m.scenario)
     if not scenario_path.is_file():
         raise InputError(f"{src}: scenario: file not found: {scenario_path}")
@@ -313,8 +313,27 @@ def load_batch(path: str | Path,
     except InputError as e:
         raise InputError([f"{src}: scenario: the base scenario {scenario_path} is invalid"] + e.problems) from None
 
+    dists, problems = _distributions(m.vary, base, scenario_path, parse, src)
+    runs, more = _run_count(m, dists, src)
+    problems += more
+    for i, g in enumerate(m.group_by):
+        if g not in m.vary:
+            problems.append(f"{src}: group_by[{i}]: {g!r} is not a varied path"
+                            + (f" (varied: {', '.join(m.vary)})" if m.vary else " (nothing is varied)"))
+    if problems:
+        raise InputError(problems)
+    name = m.name or path.stem
+    return Batch(path=path, raw=raw, scenario_path=scenario_path, base=base, runs=runs,
+                 seed=m.seed, sampling=m.sampling, vary=dists, group_by=list(m.group_by), name=name)
+
+
+def _distributions(vary: dict[str, Any], base: dict, scenario_path: Path,
+                   parse: Callable[[dict, str], Any], src: str
+                   ) -> tuple[dict[str, Distribution], list[str]]:
+    """({path: distribution} of the valid `vary` entries, the problems of the others)."""
+    problems: list[str] = []
     dists: dict[str, Distribution] = {}
-    for p, spec in m.vary.items():
+    for p, spec in vary.items():
         where = f"{src}: vary[{p}]"
         if p in RESERVED_PATHS:
             problems.append(f"{where}: cannot be varied: {RESERVED_PATHS[p]}")
@@ -350,13 +369,19 @@ def load_batch(path: str | Path,
                 problems.append(bad)
                 continue
         dists[p] = d
+    return dists, problems
 
+
+def _run_count(m: _BatchModel, dists: dict[str, Distribution], src: str) -> tuple[int, list[str]]:
+    """(number of runs, problems of `runs` and of a grid)."""
+    problems: list[str] = []
     if m.sampling == "grid":
         for p, d in dists.items():
-            if d.count() is None:
+            n = d.count()
+            if n is None:
                 problems.append(f"{src}: vary[{p}]: {d.describe()} has no grid values; "
                                 f"with sampling: grid use range, choice or int_uniform")
-            elif d.count() > MAX_VALUES:
+            elif n > MAX_VALUES:
                 problems.append(f"{src}: vary[{p}]: {d.describe()}, more than the {MAX_VALUES} "
                                 f"values a grid may list")
         cells = grid_size([d for d in dists.values() if d.count() is not None])
@@ -371,13 +396,4 @@ def load_batch(path: str | Path,
     if m.runs is not None and m.runs > MAX_RUNS:
         problems.append(f"{src}: runs: at most {MAX_RUNS} runs per batch (got {m.runs}); "
                         f"split the family into several batches with different seeds")
-
-    for i, g in enumerate(m.group_by):
-        if g not in m.vary:
-            problems.append(f"{src}: group_by[{i}]: {g!r} is not a varied path"
-                            + (f" (varied: {', '.join(m.vary)})" if m.vary else " (nothing is varied)"))
-    if problems:
-        raise InputError(problems)
-    name = m.name or path.stem
-    return Batch(path=path, raw=raw, scenario_path=scenario_path, base=base, runs=runs,
-                 seed=m.seed, sampling=m.sampling, vary=dists, group_by=list(m.group_by), name=name)
+    return runs, problems
