@@ -32,6 +32,19 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--driver", choices=["planner", "sumo"], default=None,
                    help="override ego.driver")
     r.add_argument("--force", action="store_true", help="write into a non-empty output directory")
+    r.add_argument("--animate", action="store_true",
+                   help="write an animation that follows the ego (animation.gif)")
+    r.add_argument("--animation-format", choices=["gif", "mp4"], default="gif",
+                   help="gif (Pillow) or mp4 (needs ffmpeg); default gif")
+    r.add_argument("--plans-detail", action="store_true",
+                   help="write plans_detail.parquet, the plans and corridors that `cosim plot` "
+                        "draws (implied by --plot and --animate)")
+    r.add_argument("--sumo-outputs", action="store_true",
+                   help="write SUMO's fcd.xml, the network, routes and run.sumocfg: "
+                        "sumo-gui -c DIR/run.sumocfg replays the run")
+    r.add_argument("--sumo-arg", action="append", default=None, metavar="NAME=VALUE",
+                   help="pass an option to SUMO, from a known list (repeatable), e.g. "
+                        "tripinfo-output=tripinfo.xml")
 
     b = sub.add_parser("batch", help="many randomised runs of a scenario family")
     b.add_argument("batch", type=Path)
@@ -48,6 +61,13 @@ def _parser() -> argparse.ArgumentParser:
                      help="group by this varied path (repeatable)")
     rep.add_argument("--format", choices=["markdown", "csv", "latex"], default="markdown")
     rep.add_argument("--plot", action="store_true", help="write PNG plots into DIR/plots")
+
+    pl = sub.add_parser("plot", help="redraw the figures of a run directory from its files")
+    pl.add_argument("dir", type=Path)
+    pl.add_argument("--animate", action="store_true", help="also write the animation")
+    pl.add_argument("--animation-format", choices=["gif", "mp4"], default="gif")
+    pl.add_argument("--scenario", type=Path, default=None,
+                    help="the run's scenario file (default DIR/scenario.yaml)")
 
     v = sub.add_parser("validate", help="check scenario and batch files, print every problem")
     v.add_argument("files", type=Path, nargs="+")
@@ -69,14 +89,18 @@ def _print_summary(summary: dict, out: Path) -> None:
 
 def cmd_run(args) -> int:
     from . import outdir
+    from .outputs import copy_file
+    from .run_options import SCENARIO_COPY, run_options
     from .runner import run_scenario
     from .scenario import load_scenario
 
     scn = load_scenario(args.scenario)
+    opts = run_options(args)
     out = args.out or Path("runs") / outdir.run_dir_name(scn.name)
     with outdir.locked(out):
-        outdir.prepare(out, outdir.RUN_FILES + (outdir.PLOT_FILES if args.plot else ()), args.force)
-        summary = run_scenario(scn, out, plot=args.plot, driver=args.driver)
+        outdir.prepare(out, opts.files(), args.force)
+        copy_file(args.scenario, out / SCENARIO_COPY)
+        summary = run_scenario(scn, out, driver=args.driver, options=opts)
     _print_summary(summary, out)
     return 0
 
@@ -107,7 +131,14 @@ def cmd_report(args) -> int:
     return report_command(args)
 
 
-COMMANDS = {"run": cmd_run, "validate": cmd_validate, "batch": cmd_batch, "report": cmd_report}
+def cmd_plot(args) -> int:
+    from .plot_command import plot_command
+
+    return plot_command(args)
+
+
+COMMANDS = {"run": cmd_run, "validate": cmd_validate, "batch": cmd_batch, "report": cmd_report,
+            "plot": cmd_plot}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -28,7 +28,8 @@ from .errors import InputError
 LOCK = ".cosim.lock"
 MANIFEST = ".cosim-files"
 RUN_FILES = ("summary.json", "trace.csv", "plans.csv", "traffic.csv")       # cosim run
-PLOT_FILES = ("trajectory.png", "inputs.png", "speeds.png", "timeline.png")  # cosim run --plot
+PLOT_FILES = ("trajectory.png", "inputs.png", "speeds.png", "timeline.png",  # cosim run --plot
+              "spacetime.png")
 # the files of a directory written before manifests existed, marked by one of MARKERS
 MARKERS = ("batch.json", "summary.json")
 KNOWN = re.compile(

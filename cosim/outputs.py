@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import secrets
+import shutil
 from pathlib import Path
 from typing import Any, Callable
 
@@ -43,6 +44,11 @@ def atomic_write(path: Path, write: Callable[[Path], Any]) -> None:
 
 def atomic_write_text(path: Path, text: str) -> None:
     atomic_write(path, lambda p: p.write_text(text, encoding="utf-8"))
+
+
+def copy_file(source: Path, path: Path) -> None:
+    """A copy of `source` at `path`, written atomically."""
+    atomic_write(path, lambda p: shutil.copyfile(source, p))
 
 
 def write_json(path: Path, obj) -> None:

@@ -1,22 +1,30 @@
 """Every planner call of a run, recorded as it happens: a row of plans.csv (written as the run
 goes, cosim/csv_log.py), the few numbers the summary needs, and, only where asked (plots,
-benchmarks), the PlanResult itself. A run of any length keeps about 16 bytes per call."""
+benchmarks), the PlanResult itself; with a `detail` log (cosim/plan_detail.py) the accepted
+plans' trajectories and corridors go to plans_detail.parquet as they come. A run of any length
+keeps about 16 bytes per call."""
 from __future__ import annotations
 
 from array import array
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ego.types import PlanResult
 
 from .csv_log import CsvLog
+
+if TYPE_CHECKING:       # pyarrow is imported only by runs that write plans_detail.parquet
+    from .plan_detail import PlanDetailLog
 
 PLAN_COLUMNS = ["t", "status", "accepted", "solve_ms", "iterations", "reason", "code",
                 "trigger", "order", "solver_calls"]
 
 
 class PlanRecord:
-    def __init__(self, path: Path | None = None, keep: bool = False):
+    def __init__(self, path: Path | None = None, keep: bool = False,
+                 detail: PlanDetailLog | None = None):
         self.log = CsvLog(path, PLAN_COLUMNS) if path is not None else None
+        self.detail = detail
         self.kept: list[PlanResult] = []
         self.keep = keep
         self.solve_ms = array("d")        # ms per call, in call order
@@ -38,6 +46,8 @@ class PlanRecord:
         if self.log is not None:
             self.log.writerow_with_nan((p.t, p.status, p.accepted, p.solve_ms, p.iterations,
                                         p.reason, p.code, p.trigger, p.order, p.solver_calls))
+        if self.detail is not None and p.accepted and p.trajectory is not None:
+            self.detail.add(p)
         if self.keep:
             self.kept.append(p)
 
@@ -54,3 +64,5 @@ class PlanRecord:
     def commit(self) -> None:
         if self.log is not None:
             self.log.commit()
+        if self.detail is not None:
+            self.detail.commit()

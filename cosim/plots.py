@@ -1,106 +1,95 @@
-"""PNG figures of one run (`cosim run --plot`), after the report's Figures 10-11 and 17-25:
-trajectory against its reference and the planner's corridor, longitudinal acceleration,
-steering, longitudinal and lateral speed."""
+"""PNG figures of one run (`cosim run --plot`, `cosim plot DIR`), after the report's Figures
+10-11 and 17-25, drawn from the run files alone (cosim/plot_data.py; docs/formats.md
+"Figures"): trajectory.png (cosim/plot_trajectory.py), inputs.png, speeds.png, timeline.png and
+spacetime.png (cosim/plot_spacetime.py)."""
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+from .plot_data import RunData
+from .plot_spacetime import plot_spacetime
+from .plot_style import CLASS_COLOURS, EGO, OVERTAKE_SHADE, REFERENCE, class_handles, plt, save
+from .plot_trajectory import plot_trajectory
 
-
-def _save(fig, path: Path) -> None:
-    fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    tmp.replace(path)
+DISTINCT = 20               # vehicles drawn in colours of their own (tab20), beyond: by class
 
 
-def _lanes(ax, w: float, x0: float, x1: float) -> None:
-    for y, style in ((-w, "-"), (0.0, "--"), (w, "-")):
-        ax.plot([x0, x1], [y, y], style, color="0.6", lw=0.8)
-
-
-def plot_run(out: Path, scenario, trace: pd.DataFrame, plans, traffic: pd.DataFrame) -> list[Path]:
-    w = scenario.road.lane_width
-    written = []
-    tracking = trace["mode"].eq("overtake")
-
-    # 1. trajectory (report Fig. 17/22): y(x), the reference and the corridor of each plan
-    fig, ax = plt.subplots(figsize=(10, 3.6))
-    _lanes(ax, w, trace.x.min(), trace.x.max())
-    for i, pl in enumerate(p for p in plans if p.accepted and p.trajectory is not None):
-        tr = pl.trajectory
-        ax.plot(tr.x, tr.y, color="tab:orange", lw=0.8, alpha=0.5,
-                label="planned trajectories" if i == 0 else None)
-        cor = pl.corridor
-        if cor is not None:
-            ax.fill_between(cor["x"], cor["ymin"], cor["ymax"], color="tab:green", alpha=0.08,
-                            label="corridor [ymin, ymax]" if i == 0 else None)
-    ref = trace.y_ref.where(tracking)
-    ax.plot(trace.x, ref, color="tab:red", lw=1.6, ls="--", label="reference (tracked)")
-    ax.plot(trace.x, trace.y, color="tab:blue", lw=1.2, label="ego (real)")
-    ax.set_xlabel("X position (m)")
-    ax.set_ylabel("Y position (m)")
-    ax.set_ylim(-w - 0.5, w + 0.5)
-    ax.set_title(f"{scenario.name}: trajectory")
-    ax.legend(loc="upper right", fontsize=8)
-    written.append(out / "trajectory.png")
-    _save(fig, written[-1])
-
-    # 2. inputs (Fig. 18/19, 23/24) and 3. inertial speeds (Fig. 20/21)
-    c, s = np.cos(trace.psi), np.sin(trace.psi)
-    written.append(_two_panels(out / "inputs.png", trace,
-                               (trace.accel_cmd, "Acceleration (m/s²)", "Longitudinal acceleration (input)"),
-                               (trace.steer_cmd, "Steering (rad)", "Steering (input)")))
-    written.append(_two_panels(out / "speeds.png", trace,
-                               (trace.vx * c - trace.vy * s, "Vx speed (m/s)", "Longitudinal speed"),
-                               (trace.vx * s + trace.vy * c, "Vy speed (m/s)", "Lateral speed")))
-
-    # 4. lateral position over time (Fig. 25) with the other vehicles' longitudinal gaps
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    a1.plot(trace.t, trace.y, color="tab:blue", label="ego (real)")
-    a1.plot(trace.t, ref, color="tab:red", ls="--", label="reference")
-    a1.set_ylabel("Y position (m)")
-    a1.legend(fontsize=8)
-    if len(traffic):
-        ego_x = trace.set_index("t").x
-        for vid, g in traffic.groupby("id", sort=True):
-            dx = g.x.to_numpy() - ego_x.reindex(g.t).to_numpy()
-            a2.plot(g.t, dx, lw=0.8, label=vid if traffic.id.nunique() <= 8 else None)
-        if traffic.id.nunique() <= 8:
-            a2.legend(fontsize=7)
-    a2.set_ylabel("x − x_ego (m)")
-    a2.set_xlabel("time (s)")
-    a2.set_ylim(-300, 300)
-    written.append(out / "timeline.png")
-    _save(fig, written[-1])
-    return written
+def plot_run(out: Path, data: RunData) -> list[Path]:
+    """Every figure of the run into directory `out`; returns their paths."""
+    out = Path(out)
+    tr = data.trace
+    c, s = np.cos(tr.psi), np.sin(tr.psi)
+    return [
+        plot_trajectory(out / "trajectory.png", data),
+        _two_panels(out / "inputs.png", tr,
+                    (tr.accel_cmd, "Acceleration (m/s²)", "Longitudinal acceleration (input)"),
+                    (tr.steer_cmd, "Steering (rad)", "Steering (input)")),
+        _two_panels(out / "speeds.png", tr,
+                    (tr.vx * c - tr.vy * s, "Vx speed (m/s)", "Longitudinal speed"),
+                    (tr.vx * s + tr.vy * c, "Vy speed (m/s)", "Lateral speed")),
+        plot_timeline(out / "timeline.png", data),
+        plot_spacetime(out / "spacetime.png", data),
+    ]
 
 
 def _two_panels(path: Path, trace: pd.DataFrame, top, bottom) -> Path:
     """Two signals against time, one above the other; each is (values, y label, title)."""
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     for ax, (values, ylabel, title) in zip(axes, (top, bottom)):
-        ax.plot(trace.t, values, color="tab:blue")
+        ax.plot(trace.t, values, color=EGO, label="ego")
         ax.set_ylabel(ylabel)
         ax.set_title(title)
-        _shade_modes(ax, trace)
+        shaded = _shade_modes(ax, trace)
+        handles = [Line2D([], [], color=EGO, label="ego")]
+        if shaded:
+            handles.append(Patch(facecolor=OVERTAKE_SHADE, alpha=0.2, label="overtake mode"))
+        ax.legend(handles=handles, fontsize=8, loc="best")
     axes[1].set_xlabel("time (s)")
-    _save(fig, path)
-    return path
+    return save(fig, path)
 
 
-def _shade_modes(ax, trace: pd.DataFrame) -> None:
+def _shade_modes(ax, trace: pd.DataFrame) -> bool:
+    """Shade the spans in overtake mode; True if there was one."""
     over = trace["mode"].eq("overtake").to_numpy()
     if not over.any():
-        return
+        return False
     t = trace.t.to_numpy()
     edges = np.flatnonzero(np.diff(np.r_[0, over.astype(int), 0]))
     for a, b in zip(edges[::2], edges[1::2]):
-        ax.axvspan(t[a], t[b - 1], color="tab:orange", alpha=0.1)
+        ax.axvspan(t[a], t[b - 1], color=OVERTAKE_SHADE, alpha=0.1, lw=0)
+    return True
+
+
+def plot_timeline(path: Path, data: RunData) -> Path:
+    """Report Fig. 25: the ego's y against t, and each vehicle's x − x_ego over the whole range
+    of the data; up to DISTINCT vehicles in colours of their own, more by class."""
+    tr, traffic = data.trace, data.traffic
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    a1.plot(tr.t, tr.y, color=EGO, label="ego (real)")
+    a1.plot(tr.t, tr.y_ref.where(tr["mode"].eq("overtake")), color=REFERENCE, ls="--",
+            label="reference (tracked)")
+    a1.set_ylabel("Y position (m)")
+    a1.legend(fontsize=8)
+    a2.axhline(0.0, color="0.6", lw=0.8, label="ego")
+    ids = sorted(traffic.id.unique()) if len(traffic) else []
+    ego_x = tr.set_index("t").x
+    own = len(ids) <= DISTINCT
+    palette = plt.get_cmap("tab20")
+    for i, (vid, g) in enumerate(traffic.groupby("id", sort=True) if ids else ()):
+        dx = g.x.to_numpy() - ego_x.reindex(g.t).to_numpy()
+        # tab20 in pairs of a dark and a light shade: the dark ones first
+        colour = palette((2 * i) % 20 + (i // 10) % 2) if own else CLASS_COLOURS[g.cls.iloc[0]]
+        a2.plot(g.t, dx, lw=0.9, color=colour, label=vid if own else None)
+    if own and ids:
+        a2.legend(fontsize=7, ncol=max(1, len(ids) // 8), loc="best")
+    elif ids:
+        a2.legend(handles=class_handles(traffic.cls), fontsize=7, loc="best")
+    a2.set_ylabel("x − x_ego (m)")
+    a2.set_xlabel("time (s)")
+    a1.set_title(f"{data.name}: lateral position and the other vehicles' distance")
+    return save(fig, path)

@@ -6,8 +6,6 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable
 
-import pandas as pd
-
 from ego.controllers import ControlConfig
 from ego.driver import EgoDriver
 from ego.types import EgoState, PlanResult, RoadGeometry
@@ -21,8 +19,10 @@ from .plan_record import PlanRecord
 from .planner_agent import PlannerAgent
 from .recorder import RunRecorder, failed_summary
 from .referee import Referee
+from .run_options import PLANS_DETAIL, RunOptions
 from .scenario import Scenario, control_settings
 from .sumo_agent import SumoAgent
+from .sumo_outputs import SumoOutputs
 from .sumo_sim import SumoSim
 from .trace_log import TraceLog
 from .traffic import SpeedScript, initial_spawns
@@ -88,26 +88,29 @@ class Run:
     def __init__(self, s: Scenario, driver: str | None = None, traffic: TrafficLog | None = None,
                  on_step: Callable[[int], None] | None = None,
                  keep_plan_trajectories: bool = True, trace: TraceLog | None = None,
-                 plans: PlanRecord | None = None):
+                 plans: PlanRecord | None = None, sumo_files: SumoOutputs | None = None):
         self.s = s
         self.keep_plan_trajectories = keep_plan_trajectories
         self.traffic = traffic          # traffic.csv, written as the run goes (None: not kept)
         self.trace = trace              # trace.csv, likewise
         self.plans = plans if plans is not None else PlanRecord(keep=True)   # plans.csv too
         self.on_step = on_step
+        self.sumo_files = sumo_files    # SUMO's own outputs (cosim/sumo_outputs.py), or None
+        self.net: Path | None = None    # the network file, once built
         self.driver_kind = driver or s.ego.driver
         self.params = vehicle_params(s.ego.vehicle, **s.ego.overrides())
 
     def execute(self) -> tuple[dict, RunRecorder, list[PlanResult]]:
         s, p = self.s, self.params
         wall0 = time.perf_counter()
-        net = build_network(RoadSpec(s.road.layout, s.road.length, s.road.lane_width,
-                                     s.road.speed_limit))
+        net = self.net = build_network(RoadSpec(s.road.layout, s.road.length, s.road.lane_width,
+                                                s.road.speed_limit))
         agent = make_agent(s, self.driver_kind, p, self.plans, self.keep_plan_trajectories)
         referee = Referee(s.road.lane_width, p.length, p.width, s.simulation.step)
         recorder = RunRecorder(referee, self.plans, self.trace, self.traffic)
+        sumo_args = list(agent.sumo_args) + (self.sumo_files.args() if self.sumo_files else [])
         sim = SumoSim(str(net), s.road.layout, s.road.length, s.simulation.step, s.simulation.seed,
-                      s.road.speed_limit, list(agent.sumo_args))
+                      s.road.speed_limit, sumo_args)
         with sim:
             scripts, at_start = add_traffic(sim, s, p.length)
             agent.insert(sim)
@@ -117,6 +120,8 @@ class Run:
                               s.simulation.step, s.steps, s.simulation.stop_after_collision_s,
                               on_step=self.on_step)
             end = loop.run()
+            if self.sumo_files is not None:
+                self.sumo_files.capture(sim)        # what the replay files need, before close
         wall = time.perf_counter() - wall0
         summary = recorder.summary(s.name, s.simulation.seed, self.driver_kind, end, len(dropped),
                                    wall)
@@ -124,21 +129,33 @@ class Run:
 
 
 def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = False,
-                 driver: str | None = None) -> dict:
+                 driver: str | None = None, options: RunOptions | None = None) -> dict:
     """One closed-loop run; returns the summary (docs/formats.md "Summary keys").
 
-    A failure inside the run (SUMO, solver, numerics) gives outcome "error" with its message,
-    never an exception; invalid input raises InputError before SUMO starts.
+    `options` say what is written beyond the run files (figures, animation, plans_detail.parquet,
+    SUMO's files; default: the figures if `plot`). A failure inside the run (SUMO, solver,
+    numerics) gives outcome "error" with its message, never an exception; invalid input raises
+    InputError before SUMO starts.
     """
     out = Path(out_dir) if out_dir is not None else None
+    opts = options if options is not None else RunOptions(plot=plot)
     traffic = TrafficLog(out / "traffic.csv") if out is not None else None
     trace = TraceLog(out / "trace.csv") if out is not None else None
-    plans = PlanRecord(out / "plans.csv" if out is not None else None, keep=plot)
-    run = Run(scenario, driver, traffic, keep_plan_trajectories=plot,   # only plots draw plans
-              trace=trace, plans=plans)
+    detail = None
+    if out is not None and opts.keeps_plans:    # only figures draw plans: batch runs keep none
+        from .plan_detail import PlanDetailLog
+        detail = PlanDetailLog(out / PLANS_DETAIL)
+    plans = PlanRecord(out / "plans.csv" if out is not None else None, detail=detail)
+    sumo_files = None
+    if out is not None and (opts.sumo_outputs or opts.sumo_args.options):
+        sumo_files = SumoOutputs(out, opts.sumo_outputs, opts.sumo_args)
+    run = Run(scenario, driver, traffic, keep_plan_trajectories=detail is not None, trace=trace,
+              plans=plans, sumo_files=sumo_files)
     try:
-        summary, recorder, kept = run.execute()
+        summary, recorder, _ = run.execute()
     except Exception as e:   # noqa: BLE001 - a run that fails is a result, not a crash
+        if sumo_files is not None:
+            sumo_files.drop()
         summary = failed_summary(scenario.name, scenario.simulation.seed, run.driver_kind,
                                  f"{type(e).__name__}: {e}")
         if out is not None:
@@ -146,10 +163,12 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = F
         return summary
     if out is not None:
         recorder.commit()
+        if sumo_files is not None:
+            sumo_files.commit(run.net, scenario.road.layout, scenario.name,
+                              scenario.simulation.step, max(recorder.t_end, 0.0))
         outputs.write_json(out / "summary.json", summary)   # last: its presence marks a complete run
-        if plot:
-            from .plots import plot_run
+        if opts.plot or opts.animate:
+            from .plot_command import draw_run
 
-            plot_run(out, scenario, pd.read_csv(out / "trace.csv", dtype={"mode": str}), kept,
-                     pd.read_csv(out / "traffic.csv", dtype={"id": str, "sumo_lane": str}))
+            draw_run(out, scenario, figures=opts.plot, animate=opts.animate)
     return summary

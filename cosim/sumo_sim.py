@@ -216,6 +216,23 @@ class SumoSim:
         self.ego_length = length
         libsumo.vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, sensor_range, VARS)
 
+    def vehicle_types(self) -> dict[str, dict[str, object]]:
+        """The vehicle types this run made (`car*`, `ego_type`; docs/cosim.md "Vehicle types")
+        as SUMO holds them, by id: the attributes of a SUMO `<vType>` element (the replay
+        files of `cosim run --sumo-outputs`, cosim/sumo_outputs.py)."""
+        vt = libsumo.vehicletype
+        have = set(vt.getIDList())
+        out: dict[str, dict[str, object]] = {}
+        for tid in [*self._types.values(), "ego_type"]:
+            if tid in have:
+                out[tid] = {"vClass": vt.getVehicleClass(tid), "length": vt.getLength(tid),
+                            "width": vt.getWidth(tid), "minGap": vt.getMinGap(tid),
+                            "maxSpeed": vt.getMaxSpeed(tid), "speedFactor": vt.getSpeedFactor(tid),
+                            "speedDev": vt.getSpeedDeviation(tid), "sigma": vt.getImperfection(tid),
+                            "accel": vt.getAccel(tid), "decel": vt.getDecel(tid),
+                            "emergencyDecel": vt.getEmergencyDecel(tid), "tau": vt.getTau(tid)}
+        return out
+
     def ego_acceleration(self) -> float:
         return libsumo.vehicle.getAcceleration(EGO_ID)
 
