@@ -115,15 +115,22 @@ def parse_sumo_args(items: list[str] | None, reserved: tuple[str, ...] = ()) -> 
             continue
         seen.add(name)
         try:
-            options.append((name, _value(name, kind, value.strip())))
+            v = _value(name, kind, value.strip())
         except ValueError as e:
             problems.append(f"{where}: {e} (got {value!r})")
+            continue
+        if kind == "file" and v in reserved:
+            problems.append(f"{where}: {v!r} is a file cosim writes itself")
+        elif kind == "file" and v in {x for n, x in options if ALLOWED[n] == "file"}:
+            problems.append(f"{where}: output file {v!r} named twice")
+        else:
+            options.append((name, v))
     if any(n.startswith("device.ssm.") for n, _ in options) and "device.ssm.file" not in seen:
+        if SSM_DEFAULT_FILE in {v for n, v in options if ALLOWED[n] == "file"}:
+            problems.append(f"--sumo-arg: the SSM device writes {SSM_DEFAULT_FILE}, already the "
+                            f"file of another option: name its file with device.ssm.file=NAME")
         options.append(("device.ssm.file", SSM_DEFAULT_FILE))
     files = [v for n, v in options if ALLOWED[n] == "file"]
-    for f in sorted({f for f in files if files.count(f) > 1 or f in reserved}):
-        problems.append(f"--sumo-arg: output file {f!r} "
-                        + ("is a file cosim writes itself" if f in reserved else "named twice"))
     if problems:
         raise InputError(problems)
     return SumoArgs(tuple(options), tuple(files))
