@@ -14,7 +14,7 @@ from .plot_data import RunData
 from .plot_style import (CLASS_COLOURS, CORRIDOR, EGO, PLAN, REFERENCE, class_handles,
                          footprints, lanes, plt, save)
 
-FOOTPRINT_EVERY = 1.0       # s between two footprints of a vehicle
+FOOTPRINT_EVERY = 2.0       # s between two footprints of a vehicle
 MARGIN = 20.0               # m beyond the drawn paths
 
 
@@ -38,7 +38,7 @@ def _plans(ax, data: RunData) -> float:
         if len(cor["x"]):
             inside = cor["x"] <= x_hi + 1e-9
             ax.fill_between(cor["x"][inside], cor["ymin"][inside], cor["ymax"][inside],
-                            color=CORRIDOR, alpha=0.08, lw=0)
+                            color=CORRIDOR, alpha=0.06, lw=0)
     return x_hi
 
 

@@ -13,6 +13,7 @@ from cosim import plot_style
 from cosim.cli import main
 from cosim.plot_animation import frame_steps
 from cosim.plot_data import classify, load_run
+from cosim.plot_trajectory import FOOTPRINT_EVERY
 from tests.conftest import SCENARIOS, make_scenario
 
 FIGURES = ["trajectory.png", "inputs.png", "speeds.png", "timeline.png", "spacetime.png"]
@@ -91,12 +92,14 @@ def test_figures_draw_the_other_vehicles_over_the_whole_range(plotted, figures):
     lines = [l for l in ax.get_lines() if l.get_linestyle() in ("-", "--")
              and len(set(l.get_ydata())) == 1]
     assert len(lines) == 3 and all(tuple(l.get_xdata()) == (0, 1) for l in lines)   # axhline
+    every = FOOTPRINT_EVERY
     shown = data.traffic[data.traffic.x.between(x0, x1)]
-    every_second = np.isclose(shown.t % 1.0, 0.0) | np.isclose(shown.t % 1.0, 1.0)
+    on_time = np.isclose(shown.t % every, 0.0) | np.isclose(shown.t % every, every)
     patches = sum(len(c.get_paths()) for c in ax.collections if c.get_paths() and
                   type(c).__name__ == "PatchCollection")
-    ego_every_second = int(np.isclose(data.trace.t % 1.0, 0.0).sum())
-    assert patches == int(every_second.sum()) + ego_every_second
+    ego_on_time = int((np.isclose(data.trace.t % every, 0.0)
+                       | np.isclose(data.trace.t % every, every)).sum())
+    assert patches == int(on_time.sum()) + ego_on_time
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert {"same direction, ego lane", "oncoming, left lane", "planned trajectories"} <= set(labels)
     # inputs and speeds: the shaded overtake spans have a legend entry
