@@ -70,9 +70,9 @@ def _bare(rec: _Recorder, cfg: PlannerConfig, cache: dict) -> float:
         A = qp.A.copy()
         A.data = Ax
         prob = osqp.OSQP()
-        prob.setup(P, q, A, l, u, verbose=False, eps_abs=cfg.osqp_eps_abs,
-                   eps_rel=cfg.osqp_eps_rel, max_iter=cfg.osqp_max_iter, polishing=cfg.osqp_polish,
-                   scaling=cfg.osqp_scaling, adaptive_rho_interval=cfg.osqp_adaptive_rho_interval)
+        prob.setup(P, q, A, l, u, verbose=False, eps_abs=cfg.solve.osqp_eps_abs,
+                   eps_rel=cfg.solve.osqp_eps_rel, max_iter=cfg.solve.osqp_max_iter, polishing=cfg.solve.osqp_polish,
+                   scaling=cfg.solve.osqp_scaling, adaptive_rho_interval=cfg.solve.osqp_adaptive_rho_interval)
         cache[key] = prob
         t0 = time.perf_counter()
     else:
@@ -162,7 +162,7 @@ def traffic_families(seeds: int) -> None:
     cfg = PlannerConfig()
     print()
     print("B. Traffic families, closed loop with SUMO: every planner call of the runs")
-    print(f"   (iteration budget {cfg.iteration_budget} per call, at most {cfg.osqp_max_iter} per solve)")
+    print(f"   (iteration budget {cfg.solve.iteration_budget} per call, at most {cfg.solve.osqp_max_iter} per solve)")
     print(f"{'family':15s} {'runs':>4} {'calls':>6} {'median ms':>9} {'p95':>6} {'p99':>6} {'max':>6} "
           f"{'solves/call':>11} {'max solves':>10} {'iters p99':>9} {'events':>6} {'overtake':>8}")
     for fam in ("oncoming-flow", "adjacent", "braking"):

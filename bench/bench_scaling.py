@@ -67,7 +67,7 @@ def replan_times(intervals: int, runs: int, n_replans: int):
     last QP)."""
     ms, its, cfg = [], [], None
     for _ in range(runs):
-        cfg = PlannerConfig(intervals=intervals)
+        cfg = PlannerConfig.from_flat(intervals=intervals)
         pl = OvertakePlanner(cfg, C.road(), C.EGO_LENGTH, C.EGO_WIDTH, C.SET_SPEED)
         cars = [C.leader()]
         ego, prev = C.seed_ego(), None
@@ -91,7 +91,7 @@ def cold_solve(cfg, reps):
     key, d, zbar = REC.last
     qp = LethargyQP(key)
     Px, q, Ax, l, u = qp.assemble(d, zbar, cfg)
-    be = OsqpBackend(PlannerConfig(fallback_solver=None, osqp_max_iter=20000, osqp_polish=False))
+    be = OsqpBackend(PlannerConfig.from_flat(fallback_solver=None, osqp_max_iter=20000, osqp_polish=False))
     be.solve(qp, Px, q, Ax, l, u)
     prob = be.problem(qp.key)
     ts = []
@@ -153,7 +153,7 @@ def final_qps(cases):
     """The last QP the planner solved for each case (after its relinearisation)."""
     out = {}
     for name, (layout, cars, ov) in cases.items():
-        cfg = PlannerConfig(**ov)
+        cfg = PlannerConfig.from_flat(**ov)
         pl = OvertakePlanner(cfg, C.road(layout), C.EGO_LENGTH, C.EGO_WIDTH, C.SET_SPEED)
         REC.last = None
         r = pl.plan(0.0, C.seed_ego(), C.snapshot(0.0, cars), None)
@@ -224,7 +224,7 @@ def section_b(runs, timeout):
     for name, (cfg, qp, (Px, q, Ax, l, u), order) in final_qps(QP_CASES).items():
         prob, P = _problem(qp, Px, q, Ax, l, u)
         res = {}
-        be = OsqpBackend(PlannerConfig(fallback_solver=None))
+        be = OsqpBackend(PlannerConfig.from_flat(fallback_solver=None))
         be.solve(qp, Px, q, Ax, l, u)   # set-up (and first solve) not timed
         ts = []
         for _ in range(runs):

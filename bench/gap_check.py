@@ -55,8 +55,8 @@ def windows(trace: pd.DataFrame, traffic: pd.DataFrame, set_speed: float, speed_
     lead = traffic[traffic["id"] == "lead"].set_index("t")
     onc = traffic[traffic["lane"] == "left"]
     by_car = {vid: g.sort_values("t") for vid, g in onc.groupby("id")}
-    v_top = min(set_speed + 2.78, speed_limit - cfg.speed_limit_margin)
-    a = cfg.ax_max
+    v_top = min(set_speed + 2.78, speed_limit - cfg.limits.speed_limit_margin)
+    a = cfg.limits.ax_max
     out = []
     t_end = trace["t"].iloc[-1]
     for row in trace.iloc[::10].itertuples():            # every 0.5 s
@@ -68,7 +68,7 @@ def windows(trace: pd.DataFrame, traffic: pd.DataFrame, set_speed: float, speed_
         xL, vL = float(lead.at[t0, "x"]), float(lead.at[t0, "speed"])
         if row.x >= xL:
             continue
-        tau = np.arange(0.0, cfg.max_time_in_left + 0.05, 0.05)
+        tau = np.arange(0.0, cfg.limits.max_time_in_left + 0.05, 0.05)
         t_acc = max(0.0, (v_top - row.vx) / a)
         ve = np.where(tau < t_acc, row.vx + a * tau, max(v_top, row.vx))
         xe = row.x + np.where(tau < t_acc, row.vx * tau + 0.5 * a * tau ** 2,
@@ -78,7 +78,7 @@ def windows(trace: pd.DataFrame, traffic: pd.DataFrame, set_speed: float, speed_
         past = np.flatnonzero(xe - xl - half >= [return_gap(vL, v, cfg) for v in ve])
         if len(past) == 0:
             continue
-        k_exit = past[0] + int(round(0.5 * cfg.lane_change_time / 0.05))
+        k_exit = past[0] + int(round(0.5 * cfg.margins.lane_change_time / 0.05))
         if k_exit >= len(tau) or t0 + tau[k_exit] > t_end:
             continue
         t_exit = t0 + tau[k_exit]
@@ -99,7 +99,7 @@ def windows(trace: pd.DataFrame, traffic: pd.DataFrame, set_speed: float, speed_
                 xj, vj = np.interp(t_exit, ts, xs), np.interp(t_exit, ts, vs)
                 gap = xj - xe[k_exit] - half
                 if gap > 0:
-                    slack = min(slack, gap - cfg.m_lon - cfg.tau_onc * (ve[k_exit] + vj))
+                    slack = min(slack, gap - cfg.margins.m_lon - cfg.margins.tau_onc * (ve[k_exit] + vj))
         out.append((t0, slack))
     return out
 

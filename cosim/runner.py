@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ego.controllers import ControlConfig
+from ego.control_config import ControlConfig
 from ego.driver import EgoDriver
 from ego.types import EgoState, RoadGeometry
 from ego.vehicle import VehicleParams, vehicle_params
@@ -35,7 +35,7 @@ def make_planner(s: Scenario, params: VehicleParams):
     from ego.planner.config import PlannerConfig
     from ego.planner.planner import OvertakePlanner
 
-    cfg = PlannerConfig(**s.planner.settings())
+    cfg = PlannerConfig.from_flat(**s.planner.settings())
     return OvertakePlanner(cfg, road_geometry(s), params.length, params.width, s.ego.set_speed), cfg
 
 
@@ -67,11 +67,11 @@ class Run:
         dt = s.simulation.step
         net = build_network(RoadSpec(s.road.layout, s.road.length, s.road.lane_width,
                                      s.road.speed_limit))
-        control = ControlConfig(**control_settings(s.control))
+        control = ControlConfig.from_flat(**control_settings(s.control))
         planner, replan = None, None
         if self.driver_kind == "planner" and s.planner.enabled:
             planner, cfg = make_planner(s, p)
-            replan = cfg.replan_period
+            replan = cfg.scope.replan_period
         driver = None
         if self.driver_kind == "planner":
             driver = EgoDriver(p, road_geometry(s), control, s.ego.set_speed, dt,

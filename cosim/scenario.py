@@ -10,10 +10,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import dataclasses
 import reprlib
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator
+
+from ego.control_config import ControlConfig
+from ego.planner.config import PlannerConfig
+from ego.settings import Setting, settings_of
 
 from .errors import InputError
 from .yaml_input import MAX_FILE_BYTES, read_yaml  # noqa: F401 - MAX_FILE_BYTES re-exported
@@ -65,79 +68,51 @@ class Ego(_Strict):
         return {k: getattr(self, k) for k in keys if getattr(self, k) is not None}
 
 
+def _setting_type(st: Setting) -> Any:
+    """The pydantic type of one setting: its type and bounds, as the dataclass declares them."""
+    bounds = {k: getattr(st.spec, k) for k in ("gt", "ge", "lt", "le")
+              if getattr(st.spec, k) is not None}
+    t: Any = Annotated[st.kind, Field(**bounds)] if bounds else st.kind
+    if st.spec.items is not None:
+        t = Annotated[tuple[t, ...], Field(min_length=st.spec.items, max_length=st.spec.items)]
+    return t | None if st.nullable else t
+
+
+def _block_model(name: str, tree: type, base: type[BaseModel]) -> type[BaseModel]:
+    """A scenario block (`planner:`, `control:`): a flat mapping of the settings of a
+    configuration tree (ego/settings.py), every one optional, typed and bounded from the
+    dataclasses; the dataclass checks what spans several fields."""
+    fields: dict[str, Any] = {n: (_setting_type(st), st.default)
+                              for n, st in settings_of(tree).items()}
+    return create_model(name, __base__=base, **fields)
+
+
+def _known_solver(v: str | None) -> str | None:
+    if v is None:
+        return v
+    import qpsolvers
+
+    known = sorted(set(qpsolvers.available_solvers) | {"osqp"})
+    if v not in known:
+        raise ValueError(f"unknown solver {v!r}; installed: {', '.join(known)}")
+    return v
+
+
 class _PlannerBase(_Strict):
-    """Planner settings with their checks; any field left out takes the planner's default."""
+    """The `planner:` block: `enabled`, then every setting of ego.planner.config.PlannerConfig
+    (generated below); a setting left out takes the planner's default."""
 
     enabled: bool = True                 # false: never plan (cruise / ACC only, lane keeping)
-    horizon: Pos | None = None
-    replan_period: Pos | None = None     # null = optimise once at t = 0
-    solver: str | None = None
-    fallback_solver: str | None = None   # null: no fallback
-    v_max: Pos | None = None
-    eps_speed: Pos | None = None
-    ax_min: Annotated[float, Field(lt=0)] | None = None
-    ax_max: Pos | None = None
-    vy_max: Pos | None = None
-    ay_max: Pos | None = None
-    heading_max_deg: Annotated[float, Field(gt=0, lt=45)] | None = None
-    m_lat: NonNeg | None = None
-    m_road: NonNeg | None = None
-    m_lon: NonNeg | None = None
-    tau_f: NonNeg | None = None
-    w_y: NonNeg | None = None
-    w_dy: NonNeg | None = None
-    w_ddy: NonNeg | None = None
-    w_v: NonNeg | None = None
-    w_dv: NonNeg | None = None
-    w_ddv: NonNeg | None = None
-    min_speed_advantage: NonNeg | None = None
-    detection_range: Pos | None = None
 
-    @field_validator("solver", "fallback_solver")
-    @classmethod
-    def _known_solver(cls, v: str | None) -> str | None:
-        if v is None:
-            return v
-        import qpsolvers
-
-        known = sorted(set(qpsolvers.available_solvers) | {"osqp"})
-        if v not in known:
-            raise ValueError(f"unknown solver {v!r}; installed: {', '.join(known)}")
-        return v
+    _solvers = field_validator("solver", "fallback_solver", check_fields=False)(_known_solver)
 
     def settings(self) -> dict[str, Any]:
-        """The planner-config fields the user set (an explicit null replan_period included)."""
+        """The planner settings the user set (an explicit null replan_period included)."""
         return {k: getattr(self, k) for k in self.model_fields_set if k != "enabled"}
 
 
-def _planner_model() -> type[BaseModel]:
-    """The `planner:` block: the checked fields above, plus every other field of
-    ego.planner.config.PlannerConfig (implementation settings), typed from the dataclass."""
-    import typing
-
-    from ego.planner.config import PlannerConfig
-
-    hints = typing.get_type_hints(PlannerConfig)
-    extra = {f.name: (hints[f.name] | None, None) for f in dataclasses.fields(PlannerConfig)
-             if f.name not in _PlannerBase.model_fields}
-    return create_model("Planner", __base__=_PlannerBase, **extra)
-
-
-Planner = _planner_model()
-
-
-def _control_model() -> type[BaseModel]:
-    """The `control:` block mirrors ego.controllers.ControlConfig, every field optional."""
-    import typing
-
-    from ego.controllers import ControlConfig
-
-    hints = typing.get_type_hints(ControlConfig)
-    fields = {f.name: (hints[f.name] | None, None) for f in dataclasses.fields(ControlConfig)}
-    return create_model("Control", __base__=_Strict, **fields)
-
-
-Control = _control_model()
+Planner = _block_model("Planner", PlannerConfig, _PlannerBase)
+Control = _block_model("Control", ControlConfig, _Strict)
 
 
 def control_settings(block: BaseModel) -> dict[str, Any]:
@@ -247,6 +222,9 @@ def _describe(err: dict) -> str:
         if isinstance(bound, (int, float)):
             bound = f"{bound:g}"
         return f"must be {op} {bound} (got {shown})"
+    if kind in ("too_short", "too_long"):
+        n = ctx.get("min_length") if kind == "too_short" else ctx.get("max_length")
+        return f"must be a list of {n} values (got {shown})"
     if kind == "finite_number":
         return f"must be a finite number (got {shown})"
     if kind in ("float_type", "float_parsing", "int_type", "int_parsing", "int_from_float"):
@@ -357,18 +335,14 @@ def semantic_problems(s: Scenario) -> list[tuple[str, str]]:
                         f"({road.lane_width:g} m)"))
 
     if s.planner.model_fields_set - {"enabled"}:
-        from ego.planner.config import PlannerConfig
-
         try:
-            PlannerConfig(**s.planner.settings())
-        except (TypeError, ValueError, AssertionError) as e:
-            out.append(("planner", f"inconsistent settings{': ' + str(e) if str(e) else ''}"))
+            PlannerConfig.from_flat(**s.planner.settings())
+        except ValueError as e:
+            out.append(("planner", f"inconsistent settings: {e}"))
     if s.control.model_fields_set:
-        from ego.controllers import ControlConfig
-
         try:
-            ControlConfig(**control_settings(s.control))
-        except (TypeError, ValueError) as e:
+            ControlConfig.from_flat(**control_settings(s.control))
+        except ValueError as e:
             out.append(("control", str(e)))
 
     # Footprints at t = 0 along x, per lane: (field, id, lane, x_lo, x_hi)

@@ -10,93 +10,23 @@
   gamma = psi + beta (eq. 16), output the steer delta, limited in value and rate.
 * ``course_reference``: gamma_ref of eq. 17 plus the lateral-position correction (see there).
 
-Everything is plain floats (``math``), cheap enough for every 0.05 s step.
+Everything is plain floats (``math``), cheap enough for every 0.05 s step. Each controller takes
+its own group of ``ControlConfig`` (ego/control_config.py).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
+from .control_config import AccConfig, CruiseConfig, LateralConfig
 from .vehicle import VehicleParams
 
 __all__ = [
-    "ControlConfig",
     "PID",
     "CruiseControl",
     "SpacingControl",
     "LateralController",
     "course_reference",
 ]
-
-
-@dataclass(frozen=True, slots=True)
-class ControlConfig:
-    """Gains and limits of the driving stack. Defaults tuned in closed loop with the
-    ``volvo_s60`` preset at dt = 0.05 s over 10-30 m/s (see tests/test_controllers.py)."""
-
-    # --- cruise control, report §3.1.1: Acc = kp e + ki int(e) - kd dv/dt, e = v_des - vx ---
-    cc_kp: float = 1.0           # (m/s^2)/(m/s) = 1/s
-    cc_ki: float = 0.1           # 1/s^2
-    cc_kd: float = 0.0           # s (derivative on measurement; the plant is an integrator)
-    cc_i_band: float = 0.5       # m/s, integrate only while |v_des - vx| < cc_i_band
-    a_min: float = -6.0          # m/s^2, hardest braking the controller asks for
-    a_max: float = 2.0           # m/s^2, strongest acceleration
-    jerk_max: float = 5.0        # m/s^3, rate limit of Acc (comfort; a large value disables it)
-
-    # --- spacing control (ACC), report §3.1.2, Rajamani §6.3 constant time-gap policy ---
-    time_gap: float = 1.5        # s, h of  gap_des = standstill_gap + h vx
-    standstill_gap: float = 5.0  # m, gap_des at standstill (bumper to bumper)
-    k_gap: float = 0.4           # 1/s, v_des = v_lead + k_gap (gap - gap_des)
-    detect_range: float = 150.0  # m, leader detection range (bumper to bumper), radar-like
-
-    # --- overtake speed loop: v_des = |v_ref| + k_x (x_ref - x), clipped to +-x_corr_max ---
-    k_x: float = 0.3             # 1/s
-    x_corr_max: float = 3.0      # m/s
-
-    # --- lateral control, report §3.2: delta = kp e + ki int(e), e = gamma_ref - gamma ---
-    lat_kp: float = 1.0          # rad/rad
-    lat_ki: float = 0.05         # 1/s
-    steer_max: float = 0.5       # rad (~29 deg) front-wheel angle limit
-    steer_rate_max: float = 0.5  # rad/s front-wheel rate (~460 deg/s at the wheel, ratio 16)
-    lat_jerk_max: float = 10.0   # m/s^3, steer rate also <= lat_jerk_max L / vx^2 (see
-                                 # LateralController): no lateral-acceleration steps at speed
-    lookahead_time: float = 1.5  # s, T_la: lateral error corrected over vx*T_la metres
-    ff_preview: float = 0.25     # s, gamma_ref of eq. 17 taken this far ahead (loop lag)
-    heading_corr_max: float = 0.15  # rad, cap of the position-correction course angle
-    v_lat_min: float = 3.0       # m/s, floor on vx in the look-ahead distance vx*T_la
-
-    # --- per-step safety layer (ego/safety.py) ---
-    guard: bool = True           # False: no longitudinal guard (to study the stack without it)
-    guard_gap: float = 2.0       # m, bumper gap the guard keeps to a vehicle ahead in the path
-    guard_engage: float = 3.0    # m/s^2, it brakes once keeping that gap needs more than this
-    guard_release: float = 1.0   # m/s^2, ... until it needs less than this
-    guard_brake_max: float = 8.0  # m/s^2, hardest braking it commands (emergency braking)
-    guard_lat_margin: float = 0.3  # m, lateral margin of "in the ego's path"
-    guard_look: float = 1.0      # s, the reference's lateral position this far ahead is in the path
-    replan_dev_speed: float = 1.0  # m/s, replan when a vehicle's speed leaves its prediction by this
-    replan_dev_pos: float = 1.5  # m, ... or its position
-    replan_dev_accel: float = 2.0  # m/s^2, ... or its acceleration (a leader starting to brake)
-    replan_min_interval: float = 0.5  # s, event replans at most this often
-    speed_limit_gain: float = 2.0  # 1/s, governor: accel <= gain (speed limit - margin - vx)
-    speed_limit_margin: float = 0.05  # m/s
-
-    def __post_init__(self) -> None:
-        if not self.a_min < 0.0 < self.a_max:
-            raise ValueError("need a_min < 0 < a_max")
-        if not self.guard_release < self.guard_engage <= self.guard_brake_max:
-            raise ValueError("need guard_release < guard_engage <= guard_brake_max")
-        for name in ("jerk_max", "cc_i_band", "time_gap", "k_gap", "detect_range", "steer_max",
-                     "steer_rate_max", "lat_jerk_max", "lookahead_time", "v_lat_min", "heading_corr_max",
-                     "guard_gap", "guard_brake_max", "replan_dev_speed", "replan_dev_pos",
-                     "replan_dev_accel",
-                     "speed_limit_gain"):
-            if not getattr(self, name) > 0.0:
-                raise ValueError(f"ControlConfig.{name} must be > 0")
-        for name in ("standstill_gap", "ff_preview", "cc_kp", "cc_ki", "cc_kd", "lat_kp",
-                     "lat_ki", "k_x", "x_corr_max", "guard_release", "guard_lat_margin",
-                     "guard_look", "replan_min_interval", "speed_limit_margin"):
-            if not getattr(self, name) >= 0.0:
-                raise ValueError(f"ControlConfig.{name} must be >= 0")
 
 
 def _clamp(v: float, lo: float, hi: float) -> float:
@@ -172,7 +102,7 @@ class CruiseControl:
 
     __slots__ = ("cfg", "pid", "_prev")
 
-    def __init__(self, cfg: ControlConfig) -> None:
+    def __init__(self, cfg: CruiseConfig) -> None:
         self.cfg = cfg
         self.pid = PID(cfg.cc_kp, cfg.cc_ki, cfg.cc_kd, cfg.a_min, cfg.a_max, cfg.cc_i_band)
         self._prev: float | None = None
@@ -211,7 +141,7 @@ class SpacingControl:
 
     __slots__ = ("cfg",)
 
-    def __init__(self, cfg: ControlConfig) -> None:
+    def __init__(self, cfg: AccConfig) -> None:
         self.cfg = cfg
 
     def desired_gap(self, vx: float) -> float:
@@ -224,7 +154,7 @@ class SpacingControl:
 
 
 def course_reference(gamma_ff: float, y_ref: float, y: float, vx: float,
-                     cfg: ControlConfig) -> float:
+                     cfg: LateralConfig) -> float:
     """gamma_ref (rad) given to the lateral PI.
 
     gamma_ff is report eq. 17, atan2(Ydot_ref, Xdot_ref), which alone only makes the velocity
@@ -257,7 +187,7 @@ class LateralController:
     __slots__ = ("cfg", "p", "pid", "steer", "beta", "gamma", "_k_beta", "_wheelbase",
                  "_gain_now")
 
-    def __init__(self, cfg: ControlConfig, p: VehicleParams) -> None:
+    def __init__(self, cfg: LateralConfig, p: VehicleParams) -> None:
         self.cfg = cfg
         self.p = p
         self.pid = PID(cfg.lat_kp, cfg.lat_ki, 0.0, -cfg.steer_max, cfg.steer_max)

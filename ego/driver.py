@@ -7,7 +7,7 @@ Modes (``Command.mode``):
   speed |(Xdot_ref, Ydot_ref)| plus a small position feedback k_x (x_ref - x), with the plan's
   ax as feed-forward.
 * "follow": no overtake under way and a leader is detected in the ego lane ahead within
-  ``ControlConfig.detect_range``: ACC (report §3.1.2), spacing control -> cruise control.
+  ``ControlConfig.acc.detect_range``: ACC (report §3.1.2), spacing control -> cruise control.
 * "cruise": otherwise, cruise control at ``set_speed`` (report §3.1.1).
 
 Lateral reference in follow/cruise: an active reference (e.g. the last part of an overtake,
@@ -29,7 +29,8 @@ from typing import Callable
 
 import numpy as np
 
-from .controllers import ControlConfig, CruiseControl, LateralController, SpacingControl, course_reference
+from .control_config import ControlConfig
+from .controllers import CruiseControl, LateralController, SpacingControl, course_reference
 from .lanes import half_extents, same_direction
 from .planner_protocol import Planner
 from .safety import SafetyMonitor, reference_clear_time
@@ -172,10 +173,10 @@ class EgoDriver:
         # no per-call record in memory)
         self.plan_sink = plan_sink
 
-        self.cruise = CruiseControl(self.cfg)
-        self.spacing = SpacingControl(self.cfg)
-        self.lateral = LateralController(self.cfg, params)
-        self.safety = SafetyMonitor(self.cfg, params.length, params.width, self.dt)
+        self.cruise = CruiseControl(self.cfg.cruise)
+        self.spacing = SpacingControl(self.cfg.acc)
+        self.lateral = LateralController(self.cfg.lateral, params)
+        self.safety = SafetyMonitor(self.cfg.safety, params.length, params.width, self.dt)
 
         self.plans: list[PlanResult] = []
         self._ref: _Reference | None = None
@@ -249,6 +250,7 @@ class EgoDriver:
     # ------------------------------------------------------------------ the step
     def step(self, t: float, state: EgoState, traffic: TrafficSnapshot) -> Command:
         cfg = self.cfg
+        lat, ovt, safe = cfg.lateral, cfg.overtake, cfg.safety
         dt = self.dt
         self._maybe_plan(t, state, traffic)
 
@@ -259,32 +261,32 @@ class EgoDriver:
         # ---- lateral (report §3.2) ----
         if active:
             x_r, y_ref, vx_r, vy_r, ax_r = ref.at(t)
-            if cfg.ff_preview > 0.0:
-                vxf, vyf = ref.velocity_at(t + cfg.ff_preview)
+            if lat.ff_preview > 0.0:
+                vxf, vyf = ref.velocity_at(t + lat.ff_preview)
             else:
                 vxf, vyf = vx_r, vy_r
             gamma_ff = math.atan2(vyf, vxf) if (vxf != 0.0 or vyf != 0.0) else 0.0  # eq. 17
         else:
             y_ref = self.road.ego_lane_y
             gamma_ff = 0.0
-        gamma_ref = course_reference(gamma_ff, y_ref, state.y, state.vx, cfg)
+        gamma_ref = course_reference(gamma_ff, y_ref, state.y, state.vx, lat)
         steer = self.lateral.update(gamma_ref, state.psi, dt, state.vx)
 
         # ---- longitudinal (report §3.1) ----
         if overtake:
             self.leader = None
             mode = "overtake"
-            x_corr = cfg.k_x * (x_r - state.x)
-            if x_corr > cfg.x_corr_max:
-                x_corr = cfg.x_corr_max
-            elif x_corr < -cfg.x_corr_max:
-                x_corr = -cfg.x_corr_max
+            x_corr = ovt.k_x * (x_r - state.x)
+            if x_corr > ovt.x_corr_max:
+                x_corr = ovt.x_corr_max
+            elif x_corr < -ovt.x_corr_max:
+                x_corr = -ovt.x_corr_max
             v_des = math.hypot(vx_r, vy_r) + x_corr
             if v_des < 0.0:
                 v_des = 0.0
             accel = self.cruise.update(v_des, state.vx, dt, ax_r)
         else:
-            leader = find_leader(state, traffic, self.road, self.params, cfg.detect_range)
+            leader = find_leader(state, traffic, self.road, self.params, cfg.acc.detect_range)
             self.leader = leader
             if leader is not None:
                 mode = "follow"
@@ -295,16 +297,16 @@ class EgoDriver:
             accel = self.cruise.update(v_des, state.vx, dt)
 
         # ---- safety layer: guard and speed governor (ego/safety.py) ----
-        y_ahead = ref.y_at(t + cfg.guard_look) if active else None
+        y_ahead = ref.y_at(t + safe.guard_look) if active else None
         clear = (reference_clear_time(ref.traj, t, self.params.length, self.params.width)
                  if active else None)
         verdict = self.safety.guard(t, state.x, state.y, state.psi, state.vx, traffic, y_ahead, clear)
         accel = self.safety.limit(accel, verdict)
         self.guard = self.safety.engaged
-        v_lim = self.road.speed_limit - cfg.speed_limit_margin
-        accel = min(accel, max(cfg.speed_limit_gain * (v_lim - state.vx), cfg.a_min))
-        if accel < -cfg.guard_brake_max:
-            accel = -cfg.guard_brake_max
+        v_lim = self.road.speed_limit - safe.speed_limit_margin
+        accel = min(accel, max(safe.speed_limit_gain * (v_lim - state.vx), cfg.cruise.a_min))
+        if accel < -safe.guard_brake_max:
+            accel = -safe.guard_brake_max
         self.cruise.applied(accel)
 
         self.mode = mode

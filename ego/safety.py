@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .control_config import SafetyConfig
 from .lanes import half_extents
 
 NEW_ONCOMING_RANGE = 800.0   # m, an oncoming vehicle the plan did not know within this range
@@ -59,7 +60,7 @@ class GuardVerdict:
 
 
 class SafetyMonitor:
-    def __init__(self, cfg, ego_length: float, ego_width: float, dt: float) -> None:
+    def __init__(self, cfg: SafetyConfig, ego_length: float, ego_width: float, dt: float) -> None:
         self.cfg = cfg
         self.hx, self.hy = 0.5 * ego_length, 0.5 * ego_width
         self.dt = dt

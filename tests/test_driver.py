@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from ego.bicycle import beta, step
-from ego.controllers import ControlConfig
+from ego.control_config import ControlConfig
 from ego.driver import EgoDriver, find_leader
 from ego.planner_protocol import Planner
 from ego.types import EgoState, PlanResult, RoadGeometry, TrafficSnapshot, Trajectory
@@ -166,7 +166,7 @@ def test_planner_exception_is_recorded_and_driving_goes_on():
 def test_find_leader_geometry():
     s = EgoState(0.0, EGO_Y, 0.0, 20.0, 0.0, 0.0)
     cfg = ControlConfig()
-    r = cfg.detect_range
+    r = cfg.acc.detect_range
 
     def lead(*cars):
         return find_leader(s, traffic(0.0, *cars), ROAD, P, r)
@@ -203,7 +203,7 @@ def test_follow_behind_slow_leader():
     log, s = drive(d, EgoState(0, EGO_Y, 0, 25, 0, 0), 60.0, cars=cars)
     assert {c.mode for _, _, c in log} == {"follow"}
     gap = (80.0 + 15.0 * 60.0 - 2.3) - (s.x + P.front_offset)
-    des = d.cfg.standstill_gap + d.cfg.time_gap * s.vx
+    des = d.cfg.acc.standstill_gap + d.cfg.acc.time_gap * s.vx
     assert s.vx == pytest.approx(15.0, abs=0.05)
     assert gap == pytest.approx(des, rel=0.05)
     assert d.leader is not None and d.leader.id == "lead"

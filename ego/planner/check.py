@@ -31,7 +31,7 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
     dt = np.diff(n.t)
     if not (np.all(np.isfinite(Y)) and np.all(np.isfinite(z)) and np.all(z > 0) and np.all(dt > 0)):
         return CheckResult(False, "non-finite or non-positive lethargy", "speed")
-    ta, tr = cfg.tol_accel, cfg.tol_rel
+    ta, tr = cfg.verify.tol_accel, cfg.verify.tol_rel
     bad: list[tuple[float, str, str]] = []        # (relative excess, description, kind)
 
     def over(values: np.ndarray, limit: float, tol: float, what: str, unit: str, kind: str):
@@ -42,24 +42,26 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
             bad.append(((values[i] - limit) / max(abs(limit), 1e-9),
                         f"{what} {values[i]:.3f} {unit} > {limit:.3f}", kind))
 
+    lim = cfg.limits
     ax = np.diff(n.vx) / dt                       # exact mean acceleration of each interval
-    over(ax[1:], cfg.ax_max, ta, "ax", "m/s2", "accel")
-    over(-ax[1:], -cfg.ax_min, ta, "-ax", "m/s2", "accel")
+    over(ax[1:], lim.ax_max, ta, "ax", "m/s2", "accel")
+    over(-ax[1:], -lim.ax_min, ta, "-ax", "m/s2", "accel")
     over(n.vx, v_max, tr * v_max, "vx", "m/s", "speed")
     p = np.abs(np.diff(Y) / h)
     zmin = np.minimum(z[:-1], z[1:])
-    over((p / zmin)[1:], cfg.vy_max, tr * cfg.vy_max, "|vy|", "m/s", "lateral")
-    over((p / (1.0 + d.vL * zmin))[1:], cfg.tan_heading, tr * cfg.tan_heading, "|dY/dX|", "", "lateral")
+    over((p / zmin)[1:], lim.vy_max, tr * lim.vy_max, "|vy|", "m/s", "lateral")
+    over((p / (1.0 + d.vL * zmin))[1:], lim.tan_heading, tr * lim.tan_heading, "|dY/dX|", "",
+         "lateral")
     ay = np.diff(n.vy) / dt
-    over(np.abs(ay[1:]), cfg.ay_max, ta, "|ay|", "m/s2", "lateral")
+    over(np.abs(ay[1:]), cfg.limits.ay_max, ta, "|ay|", "m/s2", "lateral")
     jy = np.diff(ay) / (0.5 * (dt[:-1] + dt[1:]))
-    over(np.abs(jy[1:]), cfg.jy_max, cfg.row_tol[4], "|jy|", "m/s3", "lateral")
+    over(np.abs(jy[1:]), cfg.limits.jy_max, cfg.solve.row_tol[4], "|jy|", "m/s3", "lateral")
     # corridor and ramps with the exact travel time (fixed nodes as the QP fixes them)
     ymin, ymax = d.ymin.copy(), d.ymax.copy()
     ymin[:2] = ymax[:2] = Y[:2]
     ymin[-2:] = np.minimum(ymin[-2:], d.Y_end)
     ymax[-2:] = np.maximum(ymax[-2:], d.Y_end)
-    tp = cfg.tol_pos
+    tp = cfg.verify.tol_pos
     over(ymin - Y, 0.0, tp, "below ymin by", "m", "corridor")
     over(Y - ymax, 0.0, tp, "above ymax by", "m", "corridor")
     for c, dr in zip(d.ramp_c, d.ramp_d):
@@ -74,11 +76,11 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
     if not bad:
         return CheckResult(True)
     _, what, kind = max(bad)
-    ax_r = np.maximum(ax / cfg.ax_max, ax / cfg.ax_min)
+    ax_r = np.maximum(ax / cfg.limits.ax_max, ax / cfg.limits.ax_min)
     ax_r[0] = 0.0
-    ay_r = np.abs(ay) / cfg.ay_max
+    ay_r = np.abs(ay) / cfg.limits.ay_max
     ay_r[0] = 0.0
-    jy_r = np.abs(jy) / cfg.jy_max
+    jy_r = np.abs(jy) / cfg.limits.jy_max
     jy_r[:1] = 0.0
     return CheckResult(False, what, kind, {"ax": ax_r, "ay": ay_r, "jy": jy_r})
 

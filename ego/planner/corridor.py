@@ -52,17 +52,19 @@ def rss_distance(v_rear: float, v_front: float, cfg) -> float:
     """Safe bumper gap (m) of a rear vehicle behind a front one, Shalev-Shwartz et al. (RSS,
     2017): the rear driver responds after rss_response s (accelerating at rss_accel meanwhile)
     and then brakes at rss_brake_follower, the front one brakes at up to rss_brake_ego."""
-    rho, a = cfg.rss_response, cfg.rss_accel
+    m = cfg.margins
+    rho, a = m.rss_response, m.rss_accel
     v_r = max(v_rear, 0.0)
-    d = (v_r * rho + 0.5 * a * rho ** 2 + (v_r + rho * a) ** 2 / (2.0 * cfg.rss_brake_follower)
-         - max(v_front, 0.0) ** 2 / (2.0 * cfg.rss_brake_ego))
+    d = (v_r * rho + 0.5 * a * rho ** 2 + (v_r + rho * a) ** 2 / (2.0 * m.rss_brake_follower)
+         - max(v_front, 0.0) ** 2 / (2.0 * m.rss_brake_ego))
     return max(d, 0.0)
 
 
 def return_gap(v_follower: float, v_ego: float, cfg) -> float:
     """Bumper gap (m) the ego needs in front of the vehicle it overtook before sharing its lane:
     at least return_time_gap of the follower's speed, the RSS distance and m_lon."""
-    return max(cfg.return_time_gap * v_follower, rss_distance(v_follower, v_ego, cfg), cfg.m_lon)
+    m = cfg.margins
+    return max(m.return_time_gap * v_follower, rss_distance(v_follower, v_ego, cfg), m.m_lon)
 
 
 def escape_gap(L: Vehicle, Y0: float, vy0: float, ay0: float, dv0: float, ego_len: float,
@@ -75,13 +77,13 @@ def escape_gap(L: Vehicle, Y0: float, vy0: float, ay0: float, dv0: float, ego_le
     finds still clears the accelerating prediction it is verified against. None when the
     ego is not in that situation (the nominal d_front applies)."""
     gap0 = L.s0 - 0.5 * (L.length + ego_len)             # m, bumper gap now
-    dy = L.Y + 0.5 * (L.width + ego_wid) + cfg.m_lat - Y0  # m, lateral overlap left
+    dy = L.Y + 0.5 * (L.width + ego_wid) + cfg.margins.m_lat - Y0  # m, lateral overlap left
     if gap0 <= 0.0 or dy <= 0.0 or dv0 <= 0.0:
         return None
-    vy_lim = 0.9 * min(cfg.vy_max, cfg.tan_heading * (L.v + dv0))
-    t_c = lateral_clear_time(dy, vy0, ay0, cfg.lat_tighten * cfg.ay_max,
-                             cfg.lat_tighten * cfg.jy_max, vy_lim)
-    ta = min(t_c, cfg.accel_prediction_time)
+    vy_lim = 0.9 * min(cfg.limits.vy_max, cfg.limits.tan_heading * (L.v + dv0))
+    t_c = lateral_clear_time(dy, vy0, ay0, cfg.solve.lat_tighten * cfg.limits.ay_max,
+                             cfg.solve.lat_tighten * cfg.limits.jy_max, vy_lim)
+    ta = min(t_c, cfg.verify.accel_prediction_time)
     brake = max(-L.a, 0.0)                                 # m/s^2
     shift = 0.5 * brake * ta ** 2 + brake * ta * (t_c - ta)  # m, the leader's extra closing
     return max(gap0 - dv0 * t_c - 0.3, shift + 0.5)
@@ -131,22 +133,22 @@ def leader_zones(leaders: list[Vehicle], vL: float, dv_ref: float, ego_len: floa
     dv_at = dv_at or (lambda s: dv_ref)
     L0 = leaders[0]
     half0 = 0.5 * (L0.length + ego_len)
-    d_front = cfg.m_lon + cfg.tau_f * float(dv_at(max(L0.s0 - half0, 0.0)))
-    d_front = max(cfg.m_lon, min(d_front, L0.s0 - half0 - 2.0))
+    d_front = cfg.margins.m_lon + cfg.margins.tau_f * float(dv_at(max(L0.s0 - half0, 0.0)))
+    d_front = max(cfg.margins.m_lon, min(d_front, L0.s0 - half0 - 2.0))
     if d_front_cap is not None:
         d_front = min(d_front, d_front_cap)
     crit_lo, crit_hi, ymin_crit = np.inf, -np.inf, -np.inf
     for L in leaders:
         half = 0.5 * (L.length + ego_len)
         d_ret = return_gap(L.v, vL + dv_ref, cfg)
-        s_lc = cfg.lane_change_time * float(dv_at(max(L.s0, 0.0)))
-        t_pass = max(0.0, L.s0 + half + d_ret + s_lc) / max(dv_ref, cfg.eps_speed)
+        s_lc = cfg.margins.lane_change_time * float(dv_at(max(L.s0, 0.0)))
+        t_pass = max(0.0, L.s0 + half + d_ret + s_lc) / max(dv_ref, cfg.limits.eps_speed)
         drift = (L.v - vL) * t_pass
         crit_lo = min(crit_lo, L.s0 + min(0.0, drift) - half - d_front)
         crit_hi = max(crit_hi, L.s0 + max(0.0, drift) + half + d_ret)
-        ymin_crit = max(ymin_crit, L.Y + 0.5 * L.width + 0.5 * ego_wid + cfg.m_lat)
-    s_in = cfg.lane_change_time * float(dv_at(max(crit_lo, 0.0)))
-    s_out = cfg.lane_change_time * float(dv_at(max(crit_hi, 0.0)))
+        ymin_crit = max(ymin_crit, L.Y + 0.5 * L.width + 0.5 * ego_wid + cfg.margins.m_lat)
+    s_in = cfg.margins.lane_change_time * float(dv_at(max(crit_lo, 0.0)))
+    s_out = cfg.margins.lane_change_time * float(dv_at(max(crit_hi, 0.0)))
     return Zones(crit_lo, crit_hi, crit_lo - s_in, crit_hi + s_out, ymin_crit, d_front, half0)
 
 
@@ -200,7 +202,7 @@ def build_corridor(s: np.ndarray, wl: float, zones: Zones, Y0: float, ego_wid: f
 
     If Y0 is outside the box at s = 0 (the window moved since the last plan), the first nodes
     are widened so that the box contains a return into it at `slope` (dY/ds)."""
-    w_r = 0.5 * ego_wid + cfg.m_road                 # m, ego half width + road margin
+    w_r = 0.5 * ego_wid + cfg.margins.m_road                 # m, ego half width + road margin
     ymax_own = wl - w_r
     k_lo = node_index(s, zones.win_lo)
     k_hi = max(int(np.searchsorted(s, zones.win_hi + 1e-9)) - 1, k_lo)
@@ -213,7 +215,7 @@ def build_corridor(s: np.ndarray, wl: float, zones: Zones, Y0: float, ego_wid: f
     ymax = np.where(win, 2.0 * wl - w_r, ymax_own)
     ymin[crit] = min(zones.ymin_crit, 2.0 * wl - w_r)
     yref = np.where(crit, 1.5 * wl, 0.5 * wl)
-    wy = np.where(crit, cfg.w_y_crit, cfg.w_y)
+    wy = np.where(crit, cfg.weights.w_y_crit, cfg.weights.w_y)
     if Y0 < ymin[0]:
         ymin = np.minimum(ymin, Y0 + slope * s)
     if Y0 > ymax[0]:
@@ -249,9 +251,9 @@ def oncoming_ramp(cor: Corridor, veh: Vehicle, vL: float, v_max: float, wl: floa
     are taken at the highest closing speed, v_max + |v|."""
     g0 = 0.5 * (veh.length + ego_len)
     clos = v_max - veh.v
-    tau = cfg.tau_onc if first else cfg.tau_onc_after
+    tau = cfg.margins.tau_onc if first else cfg.margins.tau_onc_after
     return ramp(cor, veh, vL, wl, ego_len, "ahead" if first else "behind",
-                g0 + cfg.m_lon + tau * clos, cfg.ramp_time * clos, "oncoming")
+                g0 + cfg.margins.m_lon + tau * clos, cfg.margins.ramp_time * clos, "oncoming")
 
 
 def adjacent_ramp(cor: Corridor, veh: Vehicle, vL: float, vref: float, wl: float,
@@ -259,12 +261,13 @@ def adjacent_ramp(cor: Corridor, veh: Vehicle, vL: float, vref: float, wl: float
     """Adjacent same-direction car in the left lane: the ego follows it there (ego_behind) or
     moves in ahead of it, at adj_time_gap of the follower's speed, plus tau_f of the closing
     speed."""
+    m = cfg.margins
     g0 = 0.5 * (veh.length + ego_len)
     if ego_behind:
-        G = g0 + max(cfg.m_lon, cfg.adj_time_gap * vref) + cfg.tau_f * max(0.0, vref - veh.v)
+        G = g0 + max(m.m_lon, m.adj_time_gap * vref) + m.tau_f * max(0.0, vref - veh.v)
     else:
-        G = g0 + max(cfg.m_lon, cfg.adj_time_gap * veh.v) + cfg.tau_f * max(0.0, veh.v - vref)
-    width = max(cfg.m_lon, cfg.ramp_time * abs(veh.v - vref))
+        G = g0 + max(m.m_lon, m.adj_time_gap * veh.v) + m.tau_f * max(0.0, veh.v - vref)
+    width = max(m.m_lon, m.ramp_time * abs(veh.v - vref))
     return ramp(cor, veh, vL, wl, ego_len, "ahead" if ego_behind else "behind", G, width,
                 "adjacent")
 
@@ -273,7 +276,7 @@ def stay_behind(cor: Corridor, veh: Vehicle, vL: float, ego_len: float, dv_ref: 
                 cfg) -> None:
     """A next leader not overtaken by this candidate: the ego stays at least the approach gap
     behind it over the whole horizon, s_k <= s0 + (v - vL) t_k - lf, a bound on t_k."""
-    lf = 0.5 * (veh.length + ego_len) + cfg.m_lon + cfg.tau_f * dv_ref
+    lf = 0.5 * (veh.length + ego_len) + cfg.margins.m_lon + cfg.margins.tau_f * dv_ref
     rhs = cor.s + lf - veh.s0                        # (v - vL) t_k >= rhs
     dv = veh.v - vL
     if abs(dv) < 1e-6:

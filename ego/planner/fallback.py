@@ -62,9 +62,9 @@ def lateral_move(tg, y0, v0, a0, y1, t_start, v_min: float, cfg):
     each at 90 %), found by lengthening T from 2 s in steps of 10 % (checked on 61 points of
     the move); returns (y, vy, T) on the grid tg, held before t_start (start values: use
     t_start > 0 only from rest) and after the move."""
-    vy_lim = max(0.9 * min(cfg.vy_max, cfg.tan_heading * max(v_min, 1.0)), abs(v0))
-    ay_lim = max(0.9 * cfg.abort_ay_max, abs(a0))
-    jy_lim = 0.9 * cfg.abort_jy_max
+    vy_lim = max(0.9 * min(cfg.limits.vy_max, cfg.limits.tan_heading * max(v_min, 1.0)), abs(v0))
+    ay_lim = max(0.9 * cfg.fallback.abort_ay_max, abs(a0))
+    jy_lim = 0.9 * cfg.fallback.abort_jy_max
     T = 2.0
     for _ in range(40):
         c = _quintic_coeffs(y0, v0, a0, y1, T)
@@ -95,13 +95,14 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
     left lane and complete the pass at full acceleration; move into the left lane while
     braking and return behind the leader (the escape from a leader braking beside the ego);
     return now at constant speed."""
-    dt = cfg.output_dt
+    dt = cfg.output.output_dt
     own, left = -0.5 * lane_width, 0.5 * lane_width
     tg = np.arange(0.0, ABORT_HORIZON + dt / 2, dt)
     v_back = max(0.0, (leader[1] if leader else vx0) - 2.0)
-    options = ((cfg.ax_min * 0.5, "brake", v_back), (cfg.ax_min * 0.75, "brake", v_back),
-               (cfg.ax_min * 0.95, "brake", v_back), (cfg.ax_max * 0.95, "complete", v_max),
-               (cfg.ax_min * 0.75, "evade", v_back), (0.0, "now", vx0))
+    ax_min, ax_max = cfg.limits.ax_min, cfg.limits.ax_max
+    options = ((ax_min * 0.5, "brake", v_back), (ax_min * 0.75, "brake", v_back),
+               (ax_min * 0.95, "brake", v_back), (ax_max * 0.95, "complete", v_max),
+               (ax_min * 0.75, "evade", v_back), (0.0, "now", vx0))
     candidates = []
     for a, kind, v_t in options:
         xs, v, ax = _speed_profile(tg, vx0, a, v_t)
@@ -117,7 +118,7 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
             t_start = 0.0
         else:
             xl = leader[0] + leader[1] * tg
-            gap = 0.5 * (ego_len + leader[2]) + cfg.m_lon     # m, CG to CG: m_lon bumper gap
+            gap = 0.5 * (ego_len + leader[2]) + cfg.margins.m_lon     # m, CG to CG: m_lon bumper gap
             ok = (x <= xl - gap) if kind in ("brake", "evade") else (x >= xl + gap)
             ok &= tg >= t_left
             if not ok.any():
@@ -134,7 +135,7 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
         back = tg >= t_start
         y, vy = np.where(back, y_r, y), np.where(back, vy_r, vy)
         tr = Trajectory(t_abs + tg, x, y, v, vy, ax)
-        common = dict(left_time_left=np.inf, ay_max=cfg.abort_ay_max)
+        common = dict(left_time_left=np.inf, ay_max=cfg.fallback.abort_ay_max)
         ver = verify(tr, pred, ego_len, ego_wid, lane_width, v_max, cfg, **common)
         level = "nominal"
         if not ver.ok:

@@ -43,23 +43,24 @@ def _nominal_time(S: float, dv0: float, dv1: float, a: float) -> float:
 def nominal_speed(s: float | np.ndarray, dv0: float, dv_ref: float, cfg):
     """The nominal relative speed (m/s) at s (m): from dv0 towards dv_ref at half the
     acceleration (or braking) limit."""
-    dv0 = max(dv0, cfg.eps_speed)
-    dv1 = max(dv_ref, cfg.eps_speed)
+    lim = cfg.limits
+    dv0 = max(dv0, lim.eps_speed)
+    dv1 = max(dv_ref, lim.eps_speed)
     if dv1 >= dv0:
-        return np.minimum(np.sqrt(dv0 ** 2 + cfg.ax_max * np.asarray(s, float)), dv1)
-    return np.maximum(np.sqrt(np.maximum(dv0 ** 2 + cfg.ax_min * np.asarray(s, float), 0.0)), dv1)
+        return np.minimum(np.sqrt(dv0 ** 2 + lim.ax_max * np.asarray(s, float)), dv1)
+    return np.maximum(np.sqrt(np.maximum(dv0 ** 2 + lim.ax_min * np.asarray(s, float), 0.0)), dv1)
 
 
 def s_grid(S: float, dv0: float, dv_ref: float, cfg) -> np.ndarray:
-    """Nodes 0 = s_0 < ... < s_{N-1} = S (m), N = cfg.intervals + 1. dv0: the ego's present
+    """Nodes 0 = s_0 < ... < s_{N-1} = S (m), N = cfg.grid.intervals + 1. dv0: the ego's present
     relative speed (m/s), dv_ref = vref - vL."""
-    dv0 = max(dv0, cfg.eps_speed)
-    dv1 = max(dv_ref, cfg.eps_speed)
-    a = 0.5 * (cfg.ax_max if dv1 > dv0 else -cfg.ax_min)
-    n_f, n = cfg.fine_intervals, cfg.intervals
-    T = max(_nominal_time(S, dv0, dv1, a), cfg.fine_time * (n + 1) / n_f)
-    tau = np.concatenate([np.linspace(0.0, cfg.fine_time, n_f + 1),
-                          np.linspace(cfg.fine_time, T, n - n_f + 1)[1:]])
+    dv0 = max(dv0, cfg.limits.eps_speed)
+    dv1 = max(dv_ref, cfg.limits.eps_speed)
+    a = 0.5 * (cfg.limits.ax_max if dv1 > dv0 else -cfg.limits.ax_min)
+    n_f, n = cfg.grid.fine_intervals, cfg.grid.intervals
+    T = max(_nominal_time(S, dv0, dv1, a), cfg.grid.fine_time * (n + 1) / n_f)
+    tau = np.concatenate([np.linspace(0.0, cfg.grid.fine_time, n_f + 1),
+                          np.linspace(cfg.grid.fine_time, T, n - n_f + 1)[1:]])
     s = _nominal_s(tau, dv0, dv1, a)
     s = np.maximum.accumulate(np.maximum(s, MIN_STEP * np.arange(n + 1)))
     h = np.maximum(np.diff(s), MIN_STEP)

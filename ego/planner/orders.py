@@ -59,11 +59,11 @@ class Frame:
 def initial_state(sit: Situation, vL: float, v_max: float, cfg) -> tuple[float, float, float]:
     """z0, p0, q0 from the measured state, clipped into C2-C5 (a replan starts where the ego is,
     with the derivatives it has, so the reference has no kinks)."""
-    vx0 = min(max(sit.vx, vL + cfg.eps_speed), v_max)
+    vx0 = min(max(sit.vx, vL + cfg.limits.eps_speed), v_max)
     z0 = 1.0 / (vx0 - vL)
-    plim = 0.98 * min(cfg.tan_heading * (1.0 + vL * z0), cfg.vy_max * z0)
+    plim = 0.98 * min(cfg.limits.tan_heading * (1.0 + vL * z0), cfg.limits.vy_max * z0)
     p0 = min(max(sit.vy * z0, -plim), plim)
-    ax0 = min(max(sit.ax, 0.9 * cfg.ax_min), 0.9 * cfg.ax_max)
+    ax0 = min(max(sit.ax, 0.9 * cfg.limits.ax_min), 0.9 * cfg.limits.ax_max)
     return z0, p0, -ax0 * z0 ** 3
 
 
@@ -107,13 +107,13 @@ def candidate_orders(sit: Situation, fr: Frame, cfg) -> tuple[list[Candidate], l
             continue
         n_adj = 0
         for ia in sorted(range(len(adj) + 1), key=lambda i: (abs(i - ia_now), i)):
-            if n_adj >= cfg.max_gaps:
+            if n_adj >= cfg.orders.max_gaps:
                 break
             n_onc = 0
             for io in range(len(onc) + 1):
                 name = f"L{j + 1}/O{io}/A{ia}"
                 primary = j == 0 and io == 0 and ia == ia_now
-                if n_onc >= cfg.max_gaps or len(out) >= cfg.max_candidates:
+                if n_onc >= cfg.orders.max_gaps or len(out) >= cfg.orders.max_candidates:
                     rejected.append(Rejection(name, "beyond_max_gaps", "beyond max_gaps", primary))
                     continue
                 res = _order(pl, io, ia, name, sit, fr, cfg, z0, p0, q0)
@@ -133,11 +133,11 @@ def _platoon_size(Ls, vL, dv_ref, fr: Frame, cfg, dv_at) -> int:
     report §5.2.1)."""
     n = 1
     for L in Ls[1:3]:
-        if L.s0 >= cfg.horizon * dv_ref:
+        if L.s0 >= cfg.grid.horizon * dv_ref:
             break
         z_pl = leader_zones(Ls[:n], vL, dv_ref, fr.ego_len, fr.ego_wid, cfg, dv_at)
         z_nx = leader_zones([L], vL, dv_ref, fr.ego_len, fr.ego_wid, cfg, dv_at)
-        if z_nx.win_lo - z_pl.win_hi > cfg.platoon_gap:
+        if z_nx.win_lo - z_pl.win_hi > cfg.orders.platoon_gap:
             break
         n += 1
     return n
@@ -155,12 +155,13 @@ def _platoon(j: int, sit: Situation, fr: Frame, cfg, z0: float, dv_at) -> _Plato
         cap = escape_gap(L0, sit.Y0, sit.vy, sit.ay, 1.0 / z0, fr.ego_len, fr.ego_wid, cfg)
     zones = leader_zones(list(Ls[: j + 1]), vL, dv_ref, fr.ego_len, fr.ego_wid, cfg, dv_at, cap)
     S_hard = zones.win_hi + 30.0                  # room to return before the horizon ends
-    S = max(cfg.horizon * dv_ref, S_hard)
+    S = max(cfg.grid.horizon * dv_ref, S_hard)
     if j + 1 < len(Ls) and Ls[j + 1].v - vL <= 1e-6:
         # the next leader stays ahead and does not drift away in s: the grid, which the ego
         # traverses, must end behind it
         nx = Ls[j + 1]
-        S_cap = nx.s0 - (0.5 * (nx.length + fr.ego_len) + cfg.m_lon + cfg.tau_f * dv_ref)
+        S_cap = nx.s0 - (0.5 * (nx.length + fr.ego_len) + cfg.margins.m_lon
+                         + cfg.margins.tau_f * dv_ref)
         if S_cap < S_hard:
             return Rejection(f"L{j + 1}", "next_leader", f"no room to return before leader {j + 2}")
         S = min(S, S_cap)
@@ -170,23 +171,24 @@ def _platoon(j: int, sit: Situation, fr: Frame, cfg, z0: float, dv_at) -> _Plato
     z_lo = np.full(len(s), z_vmax)
     if not sit.in_left:
         z_lo = approach_speed_bound(s, z_vmax, L0.s0 - zones.half_contact, zones.d_front,
-                                    cfg.ttc_min, z0, cfg.ax_min, cfg.eps_speed)
-    slope = cfg.widen_slope * cfg.tan_heading * (1.0 + vL * z0)
+                                    cfg.margins.ttc_min, z0, cfg.limits.ax_min,
+                                    cfg.limits.eps_speed)
+    slope = cfg.orders.widen_slope * cfg.limits.tan_heading * (1.0 + vL * z0)
     base = build_corridor(s, w, zones, sit.Y0, fr.ego_wid, slope, z_lo, cfg)
     if j + 1 < len(Ls):
         stay_behind(base, Ls[j + 1], vL, fr.ego_len, dv_ref, cfg)
-    k_go_max = max(base.k_lo, node_index(
-        s, zones.crit_lo - 0.5 * cfg.lane_change_time * float(dv_at(max(zones.crit_lo, 0.0)))))
+    half_lc = 0.5 * cfg.margins.lane_change_time * float(dv_at(max(zones.crit_lo, 0.0)))  # m
+    k_go_max = max(base.k_lo, node_index(s, zones.crit_lo - half_lc))
     unseen_r = None
-    if onc and cfg.unseen_oncoming:
+    if onc and cfg.scope.unseen_oncoming:
         # every oncoming car seen passing first does not make the road beyond the detection
         # range empty: one more car, at the speed limit (or the fastest seen), comes after
         v_u = max(fr.speed_limit, max(-o.v for o in onc))
-        unseen = Vehicle("unseen", cfg.detection_range, -v_u, 1.5 * w,
+        unseen = Vehicle("unseen", cfg.scope.detection_range, -v_u, 1.5 * w,
                          max(o.length for o in onc), max(o.width for o in onc))
         unseen_r = oncoming_ramp(base, unseen, vL, fr.v_max, w, fr.ego_len, True, cfg)
     return _Platoon(
-        j, tuple(L.id for L in Ls[: j + 1]), s, base, s / max(dv0, cfg.eps_speed), k_go_max,
+        j, tuple(L.id for L in Ls[: j + 1]), s, base, s / max(dv0, cfg.limits.eps_speed), k_go_max,
         [(oncoming_ramp(base, o, vL, fr.v_max, w, fr.ego_len, True, cfg),
           oncoming_ramp(base, o, vL, fr.v_max, w, fr.ego_len, False, cfg)) for o in onc],
         unseen_r,
@@ -221,14 +223,14 @@ def _order(pl: _Platoon, io: int, ia: int, name: str, sit: Situation, fr: Frame,
         if t_min > fr.left_time_left:
             return Rejection(name, "occupancy", f"at least {t_min:.1f} s in the left lane "
                              f"(at most {fr.left_time_left:.1f} s)")
-    if cfg.screen_orders:
+    if cfg.orders.screen_orders:
         code, _ = screen_times(cor, pl.bounds, cfg)
         if code:
             return Rejection(name, code, "no time window for the order")
-    if cfg.prune_ramps:
+    if cfg.orders.prune_ramps:
         prune_ramps(cor, pl.bounds)
     dv_ref = fr.vref - vL
-    data = QPData(s, vL, 1.0 / dv_ref, cor.z_lo, 1.0 / cfg.eps_speed, sit.Y0, z0, p0, q0,
+    data = QPData(s, vL, 1.0 / dv_ref, cor.z_lo, 1.0 / cfg.limits.eps_speed, sit.Y0, z0, p0, q0,
                   sit.ay, 0.5 * fr.lane_width, cor.ymin, cor.ymax, cor.yref, cor.t_lo, cor.t_hi,
                   [r.c for r in cor.ramps], [r.d for r in cor.ramps], 10.0 * dv_ref, cor.wy, occ)
     needs_speed = io < len(pl.onc_r) or ia > 0 or not (pl.onc_r or pl.adj_r)

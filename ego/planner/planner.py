@@ -39,8 +39,8 @@ class OvertakePlanner:
         self.lE = float(ego_length)
         self.wE = float(ego_width)
         self.vref = float(set_speed)
-        v_max = config.v_max if config.v_max is not None else set_speed + 2.78
-        self.v_max = float(min(v_max, road.speed_limit - config.speed_limit_margin))
+        v_max = config.limits.v_max if config.limits.v_max is not None else set_speed + 2.78
+        self.v_max = float(min(v_max, road.speed_limit - config.limits.speed_limit_margin))
         self.strategy = SolveStrategy(config, self.v_max, road.lane_width)
         self._overtaking: tuple = ()        # leader ids of the last accepted plan
         self._issued: tuple = (None, None)  # last trajectory returned and its horizon end
@@ -51,7 +51,7 @@ class OvertakePlanner:
              previous: Trajectory | None) -> PlanResult:
         t0 = time.perf_counter()
         self._timers = {"situation": 0.0, "orders": 0.0, "solve": 0.0, "verify": 0.0}
-        budget = Budget(self.cfg.iteration_budget)
+        budget = Budget(self.cfg.solve.iteration_budget)
         try:
             res = self._plan(float(t), ego, traffic, previous, budget)
         except Exception as exc:                      # noqa: BLE001 - nothing escapes plan()
@@ -74,13 +74,13 @@ class OvertakePlanner:
             return self._fallback(sit, "no_leader", "no leader ahead in the ego lane")
         vL = sit.leaders[0].v
         dv_ref = self.vref - vL
-        if self.v_max - vL <= cfg.eps_speed:
+        if self.v_max - vL <= cfg.limits.eps_speed:
             return self._fallback(sit, "speed_limit", f"v_max {self.v_max:.2f} m/s not above "
                                   f"the leader {vL:.2f} + eps")
-        if dv_ref < cfg.min_speed_advantage:
+        if dv_ref < cfg.scope.min_speed_advantage:
             return self._fallback(sit, "small_advantage", f"set speed only {dv_ref:.2f} m/s "
-                                  f"above the leader (< {cfg.min_speed_advantage})", "skipped")
-        if sit.vx < vL + cfg.eps_speed - cfg.v0_clip_tol:
+                                  f"above the leader (< {cfg.scope.min_speed_advantage})", "skipped")
+        if sit.vx < vL + cfg.limits.eps_speed - cfg.scope.v0_clip_tol:
             return self._fallback(sit, "slow_ego", f"ego {sit.vx:.2f} m/s not faster than the "
                                   f"leader {vL:.2f} m/s + eps", "skipped")
         tc = time.perf_counter()
@@ -105,7 +105,7 @@ class OvertakePlanner:
                 continue
             tv = time.perf_counter()
             nd = nodes(cand.data.s, out.sol.Y, out.sol.z, ego.x, vL, self.road.lane_width)
-            tr = trajectory(nd, t, self.road.lane_width, cfg.output_dt, cfg.tail_time)
+            tr = trajectory(nd, t, self.road.lane_width, cfg.output.output_dt, cfg.output.tail_time)
             t_hor = t + float(nd.t[-1])
             ver = verify(tr, sit.prediction, self.lE, self.wE, self.road.lane_width, self.v_max,
                          cfg, t_to=t_hor, overtaken=cand.platoon,
@@ -148,14 +148,14 @@ class OvertakePlanner:
         """Seconds the ego may still spend in the left lane: max_time_in_left minus the time
         it already spent there (since the reference it tracks entered the left lane)."""
         if not sit.in_left:
-            return self.cfg.max_time_in_left
+            return self.cfg.limits.max_time_in_left
         prev, since = sit.previous, sit.t
         if prev is not None and len(prev.t):
             _, hy = half_extents(0.0, self.lE, self.wE)
             left = np.flatnonzero((prev.y + hy > 0.0) & (prev.t <= sit.t + 1e-9))
             if len(left):
                 since = float(prev.t[left[0]])
-        return max(0.0, self.cfg.max_time_in_left - (sit.t - since))
+        return max(0.0, self.cfg.limits.max_time_in_left - (sit.t - since))
 
     def _fallback(self, sit: Situation, code: str, reason: str, status: str | None = None,
                   emergency=None, candidates: int = 0) -> PlanResult:
@@ -176,7 +176,7 @@ class OvertakePlanner:
                 ver = verify(prev, sit.prediction, self.lE, self.wE, w, self.v_max, cfg,
                              t_from=t, t_to=t_to, overtaken=self._overtaking,
                              left_time_left=self._left_time_left(sit) if sit.in_left else None,
-                             ay_max=max(cfg.ay_max, cfg.abort_ay_max))
+                             ay_max=max(cfg.limits.ay_max, cfg.fallback.abort_ay_max))
                 self._timers["verify"] += time.perf_counter() - tv
                 if ver.ok:
                     return PlanResult(t, "kept_previous", True, 0.0, 0, code=code,

@@ -6,7 +6,7 @@ not be equal (fine next to the ego, coarse far out: grid.py). The derivatives ar
 through the dynamics, p_k = (Y_{k+1} - Y_k)/h_k = dY/ds and q_k = (z_{k+1} - z_k)/h_k = dz/ds,
 which is the same QP as with p and q as variables but with a smaller KKT system.
 
-Rows (each scaled to a physical unit, then so that OSQP's eps_abs means cfg.row_tol of it):
+Rows (each scaled to a physical unit, then so that OSQP's eps_abs means cfg.solve.row_tol of it):
   Dt   t_{k+1} - t_k = h_k (z_k + z_{k+1})/2          exact travel time of a piecewise-linear z
   BY   ymin_k <= Y_k <= ymax_k                          C1 corridor, fixed Y_0, Y_1, Y_end
   Bz   z_lo_k <= z_k <= z_hi_k                          C2 speed (exact), fixed z_0, z_1
@@ -190,8 +190,8 @@ class LethargyQP:
 
         put("Dt", one, -one, -0.5 * h, -0.5 * h)
         lu("Dt", 0.0, 0.0)
-        ea = cfg.osqp_eps_abs
-        k_ax, k_hd, k_vy, k_ay, k_jy = (ea / tol for tol in cfg.row_tol)
+        ea = cfg.solve.osqp_eps_abs
+        k_ax, k_hd, k_vy, k_ay, k_jy = (ea / tol for tol in cfg.solve.row_tol)
         sy = 0.5 / d.Y_end                           # Y in lane widths (Y_end = w/2)
         sz = 1.0 / zbar                              # z relative to its linearisation point
         V[self.vals_of["BY"]] = sy
@@ -201,9 +201,9 @@ class LethargyQP:
         # (the tangent of z^3 lies below it: an inner approximation of |ax| limits), rows
         # divided by zbar_m^3 (m/s^2)
         tight = d.tight or {}
-        ka_ = cfg.accel_tighten * tight.get("ax", 1.0)
-        amax = cfg.ax_max * ka_
-        amin = cfg.ax_min * ka_
+        ka_ = cfg.solve.accel_tighten * tight.get("ax", 1.0)
+        amax = cfg.limits.ax_max * ka_
+        amin = cfg.limits.ax_min * ka_
         r3 = k_ax / zm ** 3
         c2 = 1.5 * zm ** 2
         put("C3a", (inv - amax * c2) * r3, (-inv - amax * c2) * r3)
@@ -213,7 +213,7 @@ class LethargyQP:
         # C4 heading |p| <= tan(alpha)(1 + vL zm) and C5 lateral speed |p| <= vy_max zm, as one
         # row per interval with zm frozen at zbar (the tighter of the two; the exact check
         # re-evaluates both at the solution), in heading units
-        lim = np.minimum(cfg.tan_heading * (1.0 + d.vL * zm), cfg.vy_max * zm)
+        lim = np.minimum(cfg.limits.tan_heading * (1.0 + d.vL * zm), cfg.limits.vy_max * zm)
         r4 = k_hd / (1.0 + d.vL * zm)
         put("C45", -inv * r4, inv * r4)
         lu("C45", -lim * r4, lim * r4)
@@ -228,7 +228,7 @@ class LethargyQP:
         ax_bar = -(zbar[2:] - zbar[:-2]) / (h[:-1] + h[1:]) / zi ** 3
         pa0, pa1 = -0.5 * ax_bar / h[:-1], 0.5 * ax_bar / h[1:]
         r6 = k_ay / zi ** 2
-        ay_lim = cfg.ay_max * cfg.lat_tighten * tight.get("ay", 1.0)
+        ay_lim = cfg.limits.ay_max * cfg.solve.lat_tighten * tight.get("ay", 1.0)
         cY = (A[:, 0] * r6 + pa0 * k_ay, A[:, 1] * r6 - (pa0 + pa1) * k_ay, A[:, 2] * r6 + pa1 * k_ay)
         cz = 2.0 * ay_lim * zi * r6                  #  ay_row <= ay_lim (2 zbar z - zbar^2)/zbar^2
         put("C6a", *cY, -cz)
@@ -237,7 +237,7 @@ class LethargyQP:
         lu("C6b", ay_lim * k_ay, INF)
         zj = 0.5 * (zbar[1:-2] + zbar[2:-1])
         r7 = k_jy / zj ** 3
-        jy_lim = cfg.jy_max * cfg.lat_tighten * tight.get("jy", 1.0)
+        jy_lim = cfg.limits.jy_max * cfg.solve.lat_tighten * tight.get("jy", 1.0)
         cJ = tuple(J[:, i] * r7 for i in range(4))
         cz7 = 1.5 * jy_lim * zj ** 2 * r7            # tangent 3 zbar^2 zm - 2 zbar^3, zm = (z1+z2)/2
         put("C7a", *cJ, -cz7, -cz7)
@@ -252,7 +252,7 @@ class LethargyQP:
             l[i], u[i] = -INF, INF
             v0 = self.vals_of[name].start          # no coefficients either: a free row still
             V[v0:v0 + self.width[name]] = 0.0      # counts in OSQP's largest row value
-        step = cfg.jy_max * cfg.lat_tighten * h[0] * zbar[0]
+        step = cfg.limits.jy_max * cfg.solve.lat_tighten * h[0] * zbar[0]
         a1 = float(np.atleast_1d(ay_lim)[0])
         lo6, hi6 = max(-a1, d.ay0 - step), min(a1, d.ay0 + step)
         lo6, hi6 = min(lo6, hi6), max(lo6, hi6)
@@ -298,6 +298,7 @@ class LethargyQP:
         # cost: the authors' terms integrated over s (trapezoid node weights), scaled by
         # 1/Scost; speed terms mapped to z with vbar = 1/zbar (docs/planner.md "Cost")
         f = 1.0 / d.s_cost
+        wt = cfg.weights
         wn = np.zeros(N)
         wn[:-1] += 0.5 * h
         wn[1:] += 0.5 * h
@@ -305,11 +306,11 @@ class LethargyQP:
         pY = self._PY
         if pY is None or not (np.array_equal(pY[0], d.s) and np.array_equal(pY[1], d.wy)
                               and pY[3] == d.s_cost):
-            vals = 2 * f * _banded_hessian(wn * d.wy, h, cfg.w_dy * h, cfg.w_ddy * hm)
+            vals = 2 * f * _banded_hessian(wn * d.wy, h, wt.w_dy * h, wt.w_ddy * hm)
             self._PY = pY = (d.s.copy(), d.wy.copy(), vals, d.s_cost)
         vb4 = zbar ** -4
-        Wz = cfg.w_v * vb4
-        pZ = _banded_hessian(wn * Wz, h, cfg.w_dv * zm ** -4 * h, cfg.w_ddv * vb4[1:-1] * hm)
+        Wz = wt.w_v * vb4
+        pZ = _banded_hessian(wn * Wz, h, wt.w_dv * zm ** -4 * h, wt.w_ddv * vb4[1:-1] * hm)
         Pv = self._Pv
         nY = len(pY[2])
         Pv[:nY] = pY[2]
@@ -360,7 +361,7 @@ A_NORM = 4.0   # bound on max |A(x - o)| at a solution (row units); tests/ego/pl
 
 def solver_slack(cfg) -> float:
     """How far (row units) OSQP may leave a row at "solved": eps_abs + eps_rel * |Ax|."""
-    return cfg.osqp_eps_abs + cfg.osqp_eps_rel * A_NORM
+    return cfg.solve.osqp_eps_abs + cfg.solve.osqp_eps_rel * A_NORM
 
 
 def _csc_with_perm(rows: np.ndarray, cols: np.ndarray, shape) -> tuple[sp.csc_matrix, np.ndarray]:

@@ -20,18 +20,19 @@ def kinematic_bounds(s: np.ndarray, z0: float, vL: float, v_max: float, cfg):
     """Bounds on the arrival time t_k at s_k from the kinematics alone: no earlier than at full
     acceleration to v_max, no later than at full braking to vL + eps (loosened by screen_slack,
     so that the QP's discretisation never makes them too strict). Returns (lo, hi, z_lo)."""
-    sl = 1.0 + cfg.screen_slack
+    sl = 1.0 + cfg.orders.screen_slack
     dv0 = 1.0 / z0
     dv_top = max(v_max - vL, dv0)
-    dvf = np.minimum(np.sqrt(dv0 ** 2 + 2.0 * cfg.ax_max * sl * s), dv_top)
-    dvs = np.maximum(np.sqrt(np.maximum(dv0 ** 2 + 2.0 * cfg.ax_min * sl * s, 0.0)), cfg.eps_speed)
+    lim = cfg.limits
+    dvf = np.minimum(np.sqrt(dv0 ** 2 + 2.0 * lim.ax_max * sl * s), dv_top)
+    dvs = np.maximum(np.sqrt(np.maximum(dv0 ** 2 + 2.0 * lim.ax_min * sl * s, 0.0)), lim.eps_speed)
     h = np.diff(s)
 
     def cum(iz):
         return np.concatenate([[0.0], np.cumsum(0.5 * h * (iz[:-1] + iz[1:]))])
 
-    lo = cum(1.0 / dvf) / sl - cfg.screen_slack_t
-    hi = cum(1.0 / dvs) * sl + cfg.screen_slack_t
+    lo = cum(1.0 / dvf) / sl - cfg.orders.screen_slack_t
+    hi = cum(1.0 / dvs) * sl + cfg.orders.screen_slack_t
     return lo, hi, 1.0 / dv_top / sl
 
 
@@ -40,8 +41,8 @@ def time_windows(cor: Corridor, bounds, cfg):
     full-acceleration arrival times K, and a code if a ramp already forbids a node outright.
     bounds: kinematic_bounds of the corridor's grid (computed once per platoon)."""
     s = cor.s
-    sl = 1.0 + cfg.screen_slack
-    st = cfg.screen_slack_t
+    sl = 1.0 + cfg.orders.screen_slack
+    st = cfg.orders.screen_slack_t
     lo, hi, _ = bounds
     K = lo.copy()
     src_lo = np.full(len(s), "", dtype=object)

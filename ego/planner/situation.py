@@ -59,14 +59,14 @@ def read_situation(t: float, ego: EgoState, traffic: TrafficSnapshot, previous: 
     W = np.asarray(traffic.width, float)
     dx = x - ego.x
     fwd = np.cos(psi) > 0.0
-    seen = np.abs(dx) <= cfg.detection_range
+    seen = np.abs(dx) <= cfg.scope.detection_range
     own = (y < 0.0) & (y > -w)                     # ego.lanes.in_ego_lane, vectorised
     left = (y >= 0.0) & (y <= w)
     half = 0.5 * (L + ego_len)
 
     # leader candidates: ahead in the own lane, or (ego in the left lane, or a platoon being
     # overtaken) not yet cleared by the overtaking window
-    behind_ok = cfg.detection_range if in_left else 0.0
+    behind_ok = cfg.scope.detection_range if in_left else 0.0
     cand = seen & fwd & own & (dx > -behind_ok)
     if overtaking and not in_left:
         ids = {str(v): i for i, v in enumerate(traffic.ids)}
@@ -74,8 +74,9 @@ def read_situation(t: float, ego: EgoState, traffic: TrafficSnapshot, previous: 
             i = ids.get(vid)
             if i is not None and own[i] and fwd[i]:
                 cand[i] = True
-    s_lc = cfg.lane_change_time * np.maximum(vref - vxs, 0.0)
-    cleared = dx + half + cfg.m_lon + cfg.return_time_gap * np.maximum(vxs, 0.0) + s_lc <= 0
+    s_lc = cfg.margins.lane_change_time * np.maximum(vref - vxs, 0.0)
+    m = cfg.margins
+    cleared = dx + half + m.m_lon + m.return_time_gap * np.maximum(vxs, 0.0) + s_lc <= 0
     lead_idx = _sorted(cand & ~((dx <= 0) & cleared), dx)
     onc_idx = _sorted(seen & ~fwd & (dx > -half), dx)
     adj_idx = _sorted(seen & fwd & left, dx)
@@ -87,7 +88,7 @@ def read_situation(t: float, ego: EgoState, traffic: TrafficSnapshot, previous: 
                        float(L[i]), float(W[i]), float(acc[i]))
 
     idx = np.concatenate([lead_idx, onc_idx, adj_idx]).astype(int)
-    pred = predict(traffic, idx, cfg.accel_prediction_time, t0=t)
+    pred = predict(traffic, idx, cfg.verify.accel_prediction_time, t0=t)
     return Situation(t, ego, vx, vy, ax0, ego.vx * ego.yaw_rate, bool(in_left), ego.y + w,
                      tuple(veh(i) for i in lead_idx), tuple(veh(i) for i in onc_idx),
                      tuple(veh(i) for i in adj_idx), pred, previous)

@@ -71,8 +71,8 @@ class SolveStrategy:
         self.v_max = v_max
         self.w = lane_width
         self.backend = make_backend(cfg)
-        fb = cfg.fallback_solver
-        self.fallback = make_backend(cfg, fb) if fb and fb != cfg.solver else None
+        fb = cfg.solve.fallback_solver
+        self.fallback = make_backend(cfg, fb) if fb and fb != cfg.solve.solver else None
         self._qps: OrderedDict[tuple, LethargyQP] = OrderedDict()
         self._memory: OrderedDict[str, _Memory] = OrderedDict()
         self._accepted: str | None = None
@@ -85,7 +85,7 @@ class SolveStrategy:
         sol = self._call(qp, d, zbar, x0, budget)
         if sol is None:
             return Outcome(None, None, "budget", "solver budget spent")
-        if sol.status != "solved" and cand.needs_speed and cfg.fast_relin:
+        if sol.status != "solved" and cand.needs_speed and cfg.solve.fast_relin:
             # the tangent band of C3 is empty for speeds above 1.5x the linearisation point:
             # a plan that must speed up to v_max needs zbar near 1/(v_max - vL)
             zbar = self._fast_profile(d)
@@ -99,9 +99,9 @@ class SolveStrategy:
         if sol.status != "solved":
             return Outcome(None, None, "qp_infeasible", f"QP {sol.status}")
         nd, chk = self._check(d, sol)
-        for _ in range(cfg.relin_passes):
+        for _ in range(cfg.solve.relin_passes):
             znew = np.clip(sol.z, d.z_lo, d.z_hi)
-            if chk.ok and np.max(np.abs(znew - zbar) / zbar) <= cfg.relin_tol:
+            if chk.ok and np.max(np.abs(znew - zbar) / zbar) <= cfg.solve.relin_tol:
                 break
             sol2 = self._call(qp, d, znew, sol.x, budget)
             if sol2 is None or sol2.status != "solved":
@@ -116,7 +116,7 @@ class SolveStrategy:
             if sol2 is not None and sol2.status == "solved":
                 sol = sol2
                 nd, chk = self._check(d, sol)
-        for _ in range(cfg.repair_passes):
+        for _ in range(cfg.solve.repair_passes):
             if chk.ok or chk.ratios is None:
                 break
             d.tight = tightened(d.tight, chk.ratios, len(d.s))
@@ -139,7 +139,7 @@ class SolveStrategy:
     def _qp(self, key: tuple) -> LethargyQP:
         qp = self._qps.pop(key, None) or LethargyQP(key)
         self._qps[key] = qp
-        while len(self._qps) > self.cfg.max_slots:
+        while len(self._qps) > self.cfg.solve.max_slots:
             self._qps.popitem(last=False)
         return qp
 
@@ -149,7 +149,7 @@ class SolveStrategy:
             return None
         Px, q, Ax, l, u = qp.assemble(d, zbar, self.cfg)
         b = backend or self.backend
-        cap = min(self.cfg.osqp_max_iter, budget.remaining - SOLVE_CHARGE)
+        cap = min(self.cfg.solve.osqp_max_iter, budget.remaining - SOLVE_CHARGE)
         if cap < MIN_ITERATIONS:
             return None
         sol = b.solve(qp, Px, q, Ax, l, u, x0, max_iter=cap, precise=precise)
@@ -165,8 +165,8 @@ class SolveStrategy:
         warm start interpolated to the new grid was measured to cost iterations)."""
         cfg, s = self.cfg, d.s
         dv0, dv_ref = 1.0 / d.z0, 1.0 / d.zref
-        a = 0.5 * (cfg.ax_max if dv0 < dv_ref else cfg.ax_min)
-        dv = np.sqrt(np.maximum(dv0 ** 2 + 2.0 * a * s, cfg.eps_speed ** 2))
+        a = 0.5 * (cfg.limits.ax_max if dv0 < dv_ref else cfg.limits.ax_min)
+        dv = np.sqrt(np.maximum(dv0 ** 2 + 2.0 * a * s, cfg.limits.eps_speed ** 2))
         dv = np.minimum(dv, dv_ref) if dv0 < dv_ref else np.maximum(dv, dv_ref)
         zbar = 1.0 / dv
         x0 = None
@@ -178,7 +178,7 @@ class SolveStrategy:
             so = s + (ego_x - mem.x0) - mem.vL * (t - mem.t)
             inside = so <= mem.s[-1]
             vx_old = np.interp(so, mem.s, mem.vL + 1.0 / mem.z)
-            dv_old = np.clip(vx_old - d.vL, cfg.eps_speed, self.v_max - d.vL)
+            dv_old = np.clip(vx_old - d.vL, cfg.limits.eps_speed, self.v_max - d.vL)
             zbar = np.where(inside, 1.0 / dv_old, zbar)
             Y = np.interp(so, mem.s, mem.Y)
             z = np.where(inside, np.interp(so, mem.s, mem.z), d.zref)
@@ -190,7 +190,7 @@ class SolveStrategy:
     def _fast_profile(self, d: QPData) -> np.ndarray:
         """zbar of a constant-acceleration (0.8 ax_max) profile up to 0.98 (v_max - vL)."""
         dv_top = 0.98 * (self.v_max - d.vL)
-        dv = np.sqrt((1.0 / d.z0) ** 2 + 2.0 * 0.8 * self.cfg.ax_max * d.s)
+        dv = np.sqrt((1.0 / d.z0) ** 2 + 2.0 * 0.8 * self.cfg.limits.ax_max * d.s)
         zbar = 1.0 / np.minimum(dv, max(dv_top, 1.0 / d.z0))
         zbar[0] = d.z0
         return np.clip(zbar, d.z_lo, d.z_hi)
@@ -198,5 +198,5 @@ class SolveStrategy:
     def _remember(self, name: str, mem: _Memory) -> None:
         self._memory.pop(name, None)
         self._memory[name] = mem
-        while len(self._memory) > self.cfg.max_slots:
+        while len(self._memory) > self.cfg.solve.max_slots:
             self._memory.popitem(last=False)

@@ -32,7 +32,7 @@ class OsqpBackend:
         units (OSQP's relative tolerance scales with the largest row value: on these QPs the
         time rows, tens of seconds, would otherwise loosen every row)."""
         cfg = self.cfg
-        cap = int(max_iter if max_iter is not None else cfg.osqp_max_iter)
+        cap = int(max_iter if max_iter is not None else cfg.solve.osqp_max_iter)
         key = qp.key
         entry = self._cache.get(key)
         if entry is None:
@@ -42,11 +42,11 @@ class OsqpBackend:
             A = qp.A.copy()
             A.data = Ax
             prob.setup(P, q, A, l, u, verbose=False, max_iter=cap,
-                       eps_abs=cfg.osqp_eps_abs, eps_rel=cfg.osqp_eps_rel,
-                       polishing=cfg.osqp_polish, warm_starting=True,
-                       check_termination=cfg.osqp_check_termination,
-                       adaptive_rho_interval=cfg.osqp_adaptive_rho_interval,
-                       scaling=cfg.osqp_scaling)
+                       eps_abs=cfg.solve.osqp_eps_abs, eps_rel=cfg.solve.osqp_eps_rel,
+                       polishing=cfg.solve.osqp_polish, warm_starting=True,
+                       check_termination=cfg.solve.osqp_check_termination,
+                       adaptive_rho_interval=cfg.solve.osqp_adaptive_rho_interval,
+                       scaling=cfg.solve.osqp_scaling)
         else:
             prob, Px_old, Ax_old, cap_old = entry
             kw = {}
@@ -59,7 +59,7 @@ class OsqpBackend:
                 prob.update_settings(max_iter=cap)
         self._cache.pop(key, None)
         self._cache[key] = (prob, Px.copy(), Ax.copy(), cap)
-        while len(self._cache) > cfg.max_slots:          # least recently used structure out
+        while len(self._cache) > cfg.solve.max_slots:          # least recently used structure out
             self._cache.popitem(last=False)
         # no start given: from zero, as a fresh set-up (not from the last iterate, which may
         # be another candidate's)
@@ -69,7 +69,7 @@ class OsqpBackend:
             prob.update_settings(eps_rel=0.0)
         res = prob.solve(raise_error=False)
         if precise:
-            prob.update_settings(eps_rel=cfg.osqp_eps_rel)
+            prob.update_settings(eps_rel=cfg.solve.osqp_eps_rel)
         # "solved inaccurate" (status 2: the iteration cap came first) is a candidate too: the
         # exact check of every constraint (check.py) decides whether it is usable
         status = "solved" if res.info.status_val in (1, 2) else str(res.info.status)
@@ -133,7 +133,7 @@ def _solution(qp: LethargyQP, x, obj, iters, status) -> Solution:
 def make_backend(cfg, name: str | None = None):
     """"osqp" uses its own API (cached, updated in place); any other name goes through
     qpsolvers."""
-    name = cfg.solver if name is None else name
+    name = cfg.solve.solver if name is None else name
     return OsqpBackend(cfg) if name == "osqp" else QpsolversBackend(cfg, name)
 
 

@@ -55,7 +55,7 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
            ay_max: float | None = None, emergency: bool = False) -> Verdict:
     """Check the part of tr in [t_from, t_to]. `overtaken`: ids of the vehicles the plan
     passes (cut-in check); `left_time_left`: seconds the ego may still spend in the left lane
-    (None: cfg.max_time_in_left); `ay_max`: lateral acceleration limit (abort manoeuvres
+    (None: cfg.limits.max_time_in_left); `ay_max`: lateral acceleration limit (abort manoeuvres
     have their own); `emergency`: the time-to-collision bound is not required (an ego already
     closing on a braking leader from beside it cannot keep it; docs/planner.md "Emergencies"),
     every other check is."""
@@ -73,18 +73,18 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     dt = np.diff(t)
     if np.any(dt <= 0):
         return _fail("limits", "time not strictly increasing", -np.inf)
-    ta, tr_ = cfg.tol_accel, cfg.tol_rel
+    ta, tr_ = cfg.verify.tol_accel, cfg.verify.tol_rel
     ax = np.diff(vx) / dt
-    if ax.max() > cfg.ax_max + ta or ax.min() < cfg.ax_min - ta:
+    if ax.max() > cfg.limits.ax_max + ta or ax.min() < cfg.limits.ax_min - ta:
         return _fail("limits", f"ax out of limits ({ax.min():.2f}..{ax.max():.2f} m/s2)")
     ay = np.diff(vy) / dt
-    ay_lim = cfg.ay_max if ay_max is None else ay_max
+    ay_lim = cfg.limits.ay_max if ay_max is None else ay_max
     if np.abs(ay).max() > ay_lim + ta:
         return _fail("limits", f"|ay| {np.abs(ay).max():.2f} m/s2 over {ay_lim:.2f}")
-    if np.abs(vy).max() > cfg.vy_max * (1 + tr_):
+    if np.abs(vy).max() > cfg.limits.vy_max * (1 + tr_):
         return _fail("limits", f"|vy| {np.abs(vy).max():.2f} m/s over limit")
     gam = np.arctan2(vy, np.maximum(vx, 1e-3))
-    amax = np.radians(cfg.heading_max_deg) * (1 + tr_)
+    amax = np.radians(cfg.limits.heading_max_deg) * (1 + tr_)
     if np.abs(gam).max() > amax:
         return _fail("limits", f"heading {np.degrees(np.abs(gam).max()):.1f} deg over limit")
     if vx.max() > v_max * (1 + tr_) or vx.min() < -1e-6:
@@ -95,10 +95,10 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     hy = 0.5 * (ego_len * np.sin(g) + ego_wid * np.cos(g))
     w = lane_width
     edge = np.minimum(w - (y + hy), (y - hy) + w)
-    if edge.min() < -cfg.tol_pos:
+    if edge.min() < -cfg.verify.tol_pos:
         return _fail("road", f"off road by {-edge.min():.2f} m")
     in_left = y + hy > 0.0
-    allowed = cfg.max_time_in_left if left_time_left is None else left_time_left
+    allowed = cfg.limits.max_time_in_left if left_time_left is None else left_time_left
     occ = longest_run(in_left[1:], dt)
     if occ > allowed + 0.05:
         return _fail("occupancy", f"{occ:.1f} s in the left lane (at most {allowed:.1f} s)")
@@ -108,7 +108,7 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     dxc = ox - x[:, None]                            # > 0: vehicle ahead of the ego
     gap_x = np.abs(dxc) - (hx[:, None] + pred.half_x[None, :])
     gap_y = np.abs(y[:, None] - pred.y[None, :]) - (hy[:, None] + pred.half_y[None, :])
-    clear = np.maximum(gap_x - cfg.verify_lon_margin, gap_y - cfg.verify_lat_margin)
+    clear = np.maximum(gap_x - cfg.verify.verify_lon_margin, gap_y - cfg.verify.verify_lat_margin)
     i, j = np.unravel_index(np.argmin(clear), clear.shape)
     cmin = float(clear[i, j])
     if cmin < 0:
@@ -118,7 +118,7 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     with np.errstate(divide="ignore", invalid="ignore"):
         ttc = np.where(shared & (closing > 0) & (gap_x > 0), gap_x / closing, np.inf)
     i, j = np.unravel_index(np.argmin(ttc), ttc.shape)
-    if ttc[i, j] < cfg.ttc_min - 1e-6 and not emergency:
+    if ttc[i, j] < cfg.margins.ttc_min - 1e-6 and not emergency:
         return _fail("ttc", f"time to collision {ttc[i, j]:.2f} s with {pred.ids[j]} at "
                      f"t={t[i]:.2f} s", cmin)
     onc = (ovx < 0.0) & (dxc > 0.0) & in_left[:, None]
@@ -126,7 +126,7 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
         with np.errstate(divide="ignore", invalid="ignore"):
             ttm = np.where(onc, gap_x / (vx[:, None] - ovx), np.inf)
         i, j = np.unravel_index(np.argmin(ttm), ttm.shape)
-        if ttm[i, j] < cfg.tau_onc - 0.05:
+        if ttm[i, j] < cfg.margins.tau_onc - 0.05:
             return _fail("return_margin", f"{ttm[i, j]:.2f} s from meeting {pred.ids[j]} in "
                          f"the left lane at t={t[i]:.2f} s", cmin)
     if overtaken:
@@ -138,7 +138,7 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
             idx = np.flatnonzero(behind)
             need = np.array([return_gap(float(ovx[m, k]), float(vx[m]), cfg) for m in idx[:1]])
             have = gap_x[idx[0], k]
-            if have < need[0] * 0.98 - cfg.tol_pos:
+            if have < need[0] * 0.98 - cfg.verify.tol_pos:
                 return _fail("cut_in", f"returns {have:.1f} m in front of {pred.ids[k]} "
                              f"(needs {need[0]:.1f} m) at t={t[idx[0]]:.2f} s", cmin)
     return Verdict(True, "", "", cmin)

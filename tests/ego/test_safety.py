@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ego.bicycle import step
-from ego.controllers import ControlConfig
+from ego.control_config import ControlConfig
 from ego.driver import EgoDriver
 from ego.safety import required_decel
 from ego.types import EgoState, PlanResult, RoadGeometry, TrafficSnapshot, Trajectory
@@ -105,10 +105,10 @@ def test_guard_stops_the_ego_behind_an_emergency_braking_leader_whatever_the_mod
     log = _drive(d, ego, x_lead, 20.0, brake, 8.0)
     assert log[5][2].mode == "overtake"
     gaps = np.array([r[3] for r in log])
-    assert gaps.min() > 0.5 * cfg.guard_gap
+    assert gaps.min() > 0.5 * cfg.safety.guard_gap
     assert any(r[4] for r in log)                                      # the guard acted
     assert min(r[1].vx for r in log) < 0.1                             # stopped behind it
-    lax = ControlConfig(guard=False)
+    lax = ControlConfig.from_flat(guard=False)
     log2 = _drive(EgoDriver(P, ROAD, lax, 22.0, DT, _LateLaneChange(), None), ego, x_lead, 20.0,
                   brake, 8.0)
     assert min(r[3] for r in log2) < 0.0

@@ -90,11 +90,11 @@ def limit_violations(tr: Trajectory, cfg: PlannerConfig, v_max: float, t_to: flo
     ax = np.diff(vx) / dt
     ay = np.diff(vy) / dt
     head = np.abs(np.arctan2(vy, vx))
-    ay_lim = cfg.ay_max if ay_max is None else ay_max
+    ay_lim = cfg.limits.ay_max if ay_max is None else ay_max
     return {
-        "ax": max(0.0, ax.max() - cfg.ax_max, cfg.ax_min - ax.min()),
+        "ax": max(0.0, ax.max() - cfg.limits.ax_max, cfg.limits.ax_min - ax.min()),
         "ay": max(0.0, np.abs(ay).max() - ay_lim),
         "speed": max(0.0, vx.max() - v_max),
-        "vy": max(0.0, np.abs(vy).max() - cfg.vy_max),
-        "heading": max(0.0, head.max() - math.radians(cfg.heading_max_deg)),
+        "vy": max(0.0, np.abs(vy).max() - cfg.limits.vy_max),
+        "heading": max(0.0, head.max() - math.radians(cfg.limits.heading_max_deg)),
     }

@@ -62,14 +62,14 @@ def test_escape_beside_a_braking_leader_goes_on_into_the_free_left_lane():
     # it goes on to the left: beside the leader, its footprint wholly in the left lane
     assert (tr.y[ahead] - 0.5 * C.EGO_WIDTH).max() > 0.0, r.status
     assert not overlap_with_leader(tr, t0).any(), r.reason
-    bad = C.limit_violations(tr, PlannerConfig(), 25.0, ay_max=PlannerConfig().abort_ay_max)
-    assert all(v <= PlannerConfig().tol_accel for v in bad.values()), bad
+    bad = C.limit_violations(tr, PlannerConfig(), 25.0, ay_max=PlannerConfig().fallback.abort_ay_max)
+    assert all(v <= PlannerConfig().verify.tol_accel for v in bad.values()), bad
 
 
 def test_without_the_escape_gap_the_qp_has_no_plan(monkeypatch):
     """The nominal approach gap (m_lon + tau_f dv, 12 m) is already behind the ego: no QP plan
     exists, and only the abort is left. The escape gap is what lets the QP find the escape."""
-    cfg = PlannerConfig(accel_prediction_time=1.0)
+    cfg = PlannerConfig.from_flat(accel_prediction_time=1.0)
     t0 = 9.5
     r = C.planner(cfg).plan(t0, EGO, C.snapshot(t0, [LEAD, ONC]), None)
     assert r.accepted and r.order == "L1/O0/A0", r.reason
@@ -89,6 +89,6 @@ def test_abort_starts_from_the_lateral_motion_of_the_ego():
     assert r.status == "abort" and "unverified" not in r.reason, r.reason
     tr = r.trajectory
     assert tr.vy[0] == pytest.approx(20.0 * np.sin(1.0 / 20.0), abs=0.02)
-    bad = C.limit_violations(tr, cfg, 25.0, ay_max=cfg.abort_ay_max)
-    assert bad["ay"] <= cfg.tol_accel and bad["ax"] <= cfg.tol_accel, bad
+    bad = C.limit_violations(tr, cfg, 25.0, ay_max=cfg.fallback.abort_ay_max)
+    assert bad["ay"] <= cfg.verify.tol_accel and bad["ax"] <= cfg.verify.tol_accel, bad
     assert tr.y[-1] == pytest.approx(-1.75, abs=1e-6)

@@ -10,7 +10,7 @@ from ego.types import EgoState
 
 
 def test_v_max_below_the_leader_is_rejected():
-    r = C.planner(PlannerConfig(v_max=14.0)).plan(0.0, C.seed_ego(), C.snapshot(0.0, [C.leader()]), None)
+    r = C.planner(PlannerConfig.from_flat(v_max=14.0)).plan(0.0, C.seed_ego(), C.snapshot(0.0, [C.leader()]), None)
     assert not r.accepted and r.trajectory is None
     assert r.code == "speed_limit" and "v_max" in r.reason
 
@@ -67,7 +67,7 @@ def test_previous_plan_is_rechecked_with_the_measured_braking():
     """The same previous plan and the same positions: with the leader at constant speed it is
     kept; with the leader measured braking at 6 m/s^2 it is dropped (the prediction uses the
     measured acceleration, not a constant-speed extrapolation)."""
-    pl = C.planner(PlannerConfig(fallback_solver=None))
+    pl = C.planner(PlannerConfig.from_flat(fallback_solver=None))
     r0 = pl.plan(0.0, C.seed_ego(), C.snapshot(0.0, [C.leader()]), None)
     assert r0.accepted
     t = 2.0
@@ -98,8 +98,8 @@ def test_abort_when_a_started_overtake_can_no_longer_be_completed():
     xo = car["x"] + car["vx"] * tr.t
     assert np.all(xo[~back] - tr.x[~back] > C.HALF)
     cfg = PlannerConfig()
-    bad = C.limit_violations(tr, cfg, 25.0, ay_max=cfg.abort_ay_max)
-    assert bad["ax"] <= cfg.tol_accel and bad["ay"] <= cfg.tol_accel, bad
+    bad = C.limit_violations(tr, cfg, 25.0, ay_max=cfg.fallback.abort_ay_max)
+    assert bad["ax"] <= cfg.verify.tol_accel and bad["ay"] <= cfg.verify.tol_accel, bad
 
 
 def test_in_left_lane_without_leader_returns_to_own_lane():

@@ -1,7 +1,6 @@
 """Orders in traffic: who goes first, the margins kept at the meeting, the gaps that are used,
 the screens, and the bounded cost of a call. Real QP solves; the trajectories are checked
 against the other vehicles' true (constant-speed) motion here, not by the planner's code."""
-import dataclasses
 
 import numpy as np
 import pytest
@@ -30,15 +29,15 @@ def test_oncoming_far_away_goes_first_with_its_time_margin():
     r = C.planner().plan(0.0, C.seed_ego(), C.snapshot(0.0, [C.leader(), car]), None)
     assert r.accepted and r.order == "L1/O0/A0", r.reason
     assert C.in_left(r.trajectory).any()
-    assert _meeting_margin(r.trajectory, car) >= PlannerConfig().tau_onc
+    assert _meeting_margin(r.trajectory, car) >= PlannerConfig().margins.tau_onc
 
 
 def test_ego_first_uses_the_gap_down_to_its_margin():
     """The ego-first constraints act only while the footprint is in the oncoming lane: at the
     closest oncoming distance that still allows "ego first", the plan leaves the oncoming lane
     close to tau_onc before the meeting (not a whole window earlier), and never later."""
-    cfg = PlannerConfig(unseen_oncoming=False)
-    tau = cfg.tau_onc
+    cfg = PlannerConfig.from_flat(unseen_oncoming=False)
+    tau = cfg.margins.tau_onc
     accepted = []
     for xo in np.arange(500.0, 1000.0, 20.0):
         car = C.oncoming(float(xo))
@@ -50,7 +49,7 @@ def test_ego_first_uses_the_gap_down_to_its_margin():
     assert xo_min > 500.0, "already feasible at the closest distance tried: no test"
     assert all(m >= tau for _, m in accepted)
     # 20 m of distance is 0.5 s at ~44 m/s of closing; the cone adds at most ramp_time
-    assert margin <= tau + cfg.ramp_time + 0.6, (xo_min, margin)
+    assert margin <= tau + cfg.margins.ramp_time + 0.6, (xo_min, margin)
 
 
 @pytest.mark.parametrize("x_onc", [97.0, 160.0])
@@ -83,9 +82,9 @@ def test_adjacent_car_gaps_from_the_acc_gap():
         xa_t = car["x"] + car["vx"] * tr.t
         rel = (tr.x - xa_t)[left]
         if ahead:
-            assert rel.max() < -C.HALF - PlannerConfig().m_lon        # behind A
+            assert rel.max() < -C.HALF - PlannerConfig().margins.m_lon        # behind A
         else:
-            assert rel.min() > C.HALF + PlannerConfig().m_lon         # ahead of A
+            assert rel.min() > C.HALF + PlannerConfig().margins.m_lon         # ahead of A
 
 
 def test_oncoming_in_between_passes_first_and_the_ego_waits():
@@ -105,7 +104,7 @@ def test_second_leader(x2, v2, first):
     r = C.planner().plan(0.0, C.seed_ego(), C.snapshot(0.0, cars), None)
     assert r.accepted and r.order.startswith(first), r.reason
     tr = r.trajectory
-    horizon = tr.t <= tr.t[-1] - PlannerConfig().tail_time
+    horizon = tr.t <= tr.t[-1] - PlannerConfig().output.tail_time
     for c in cars:
         xc = c["x"] + c["vx"] * tr.t
         gx = np.abs(tr.x - xc) - C.HALF
@@ -117,10 +116,10 @@ def test_the_unseen_car_beyond_the_detection_range_comes_after():
     """Letting every oncoming car seen pass first does not make the road beyond the detection
     range empty: with unseen_oncoming a car just out of range still has to be met."""
     cars = [C.leader()] + C.stream(260.0, 3, 120.0)
-    lax = C.planner(PlannerConfig(unseen_oncoming=False, detection_range=600.0))
+    lax = C.planner(PlannerConfig.from_flat(unseen_oncoming=False, detection_range=600.0))
     ok = lax.plan(0.0, C.seed_ego(), C.snapshot(0.0, cars), None)
     assert ok.accepted and ok.order.endswith("O3/A0"), ok.reason
-    r = C.planner(PlannerConfig(detection_range=600.0)).plan(
+    r = C.planner(PlannerConfig.from_flat(detection_range=600.0)).plan(
         0.0, C.seed_ego(), C.snapshot(0.0, cars), None)
     assert not (r.accepted and r.order.endswith("O3/A0"))
 
@@ -131,13 +130,13 @@ def test_going_first_at_full_speed_when_the_gap_needs_it():
     420 m there is no such plan. (The tangent band of the acceleration limit is narrow far from
     its linearisation point: the plan is linearised on the nominal profile, then at its own
     solution; a full-acceleration profile is the fallback.)"""
-    cfg = PlannerConfig(v_max=22.22, unseen_oncoming=False)
+    cfg = PlannerConfig.from_flat(v_max=22.22, unseen_oncoming=False)
     near, far = C.oncoming(560.0), C.oncoming(680.0)
     r = C.planner(cfg, set_speed=19.44).plan(
         0.0, C.seed_ego(v=19.44), C.snapshot(0.0, [C.leader(140.0), far]), None)
     assert r.accepted and r.order.endswith("O0/A0"), r.reason
     assert r.trajectory.vx.max() > 0.98 * 22.22             # the gap needs almost v_max
-    assert _meeting_margin(r.trajectory, far) >= cfg.tau_onc
+    assert _meeting_margin(r.trajectory, far) >= cfg.margins.tau_onc
     r = C.planner(cfg, set_speed=19.44).plan(
         0.0, C.seed_ego(v=19.44), C.snapshot(0.0, [C.leader(140.0), near]), None)
     assert not (r.accepted and r.order.endswith("O0/A0"))
@@ -148,7 +147,7 @@ def _candidates(cars, cfg, ego=None):
     ego = ego or C.seed_ego()
     sit = read_situation(0.0, ego, C.snapshot(0.0, cars), None, pl.road, pl.lE, pl.wE, pl.vref,
                          (), cfg)
-    fr = Frame(C.W, 25.0, pl.lE, pl.wE, pl.vref, pl.v_max, cfg.max_time_in_left)
+    fr = Frame(C.W, 25.0, pl.lE, pl.wE, pl.vref, pl.v_max, cfg.limits.max_time_in_left)
     return candidate_orders(sit, fr, cfg)
 
 
@@ -159,11 +158,11 @@ def test_screens_only_reject_infeasible_orders(seed):
     rng = np.random.default_rng(seed)
     cars = [C.leader()] + [C.oncoming(float(x), id=f"o{i}")
                            for i, x in enumerate(150.0 + np.cumsum(rng.exponential(130.0, 6)))]
-    cfg = PlannerConfig(max_gaps=99, max_candidates=99, detection_range=1500.0)
+    cfg = PlannerConfig.from_flat(max_gaps=99, max_candidates=99, detection_range=1500.0)
     _, rejected = _candidates(cars, cfg)
     screened = {r.order for r in rejected if r.code in ("oncoming_ahead", "oncoming_passing")}
     assert screened, "nothing screened: the test would not test anything"
-    every, _ = _candidates(cars, dataclasses.replace(cfg, screen_orders=False))
+    every, _ = _candidates(cars, cfg.replace(screen_orders=False))
     solver = QpsolversBackend(cfg, "clarabel")
     tested = 0
     for cand in every:
@@ -192,7 +191,7 @@ def test_a_call_in_a_dense_stream_is_bounded_and_reproducible():
         for k in range(5):
             t = 2.0 * k
             r = pl.plan(t, ego, C.snapshot(t, C.propagate(cars, t)), prev)
-            assert r.iterations <= cfg.iteration_budget
+            assert r.iterations <= cfg.solve.iteration_budget
             out.append((r.status, r.order, r.iterations,
                         None if r.trajectory is None else r.trajectory.y.tobytes()))
         results.append(out)
@@ -202,7 +201,7 @@ def test_a_call_in_a_dense_stream_is_bounded_and_reproducible():
 def test_finding_2_braking_leader_plan_keeps_the_acceleration_limit():
     """Ego 8.5 m/s, leader 8 m/s 30 m ahead, set speed 22, empty road: with OSQP's own default
     tolerances (1e-3), the accepted plan keeps ax <= ax_max within 0.01 m/s^2."""
-    cfg = PlannerConfig(osqp_eps_abs=1e-3, osqp_eps_rel=1e-3)
+    cfg = PlannerConfig.from_flat(osqp_eps_abs=1e-3, osqp_eps_rel=1e-3)
     pl = C.planner(cfg)
     ego = EgoState(100.0, -1.75, 0.0, 8.5, 0.0, 0.0)
     r = pl.plan(0.0, ego, C.snapshot(0.0, [C.leader(130.0, v=8.0)]), None)

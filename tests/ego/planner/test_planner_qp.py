@@ -1,5 +1,4 @@
 """The QP itself: grid, difference operators, Hessian, the change of variables, the solvers."""
-import dataclasses
 
 import numpy as np
 import pytest
@@ -18,12 +17,12 @@ def test_grid_has_one_size_and_covers_the_horizon():
     cfg = PlannerConfig()
     for S, dv0, dvr in ((280.0, 4.4, 7.0), (80.0, 0.5, 2.0), (700.0, 12.0, 9.0)):
         s = s_grid(S, dv0, dvr, cfg)
-        assert len(s) == cfg.intervals + 1
+        assert len(s) == cfg.grid.intervals + 1
         assert s[0] == 0.0 and s[-1] == pytest.approx(S) and np.all(np.diff(s) > 0)
         # the fine part covers fine_time seconds of nominal travel
         h = np.diff(s)
-        t_nom = np.sum(h[:cfg.fine_intervals] / nominal_speed(s[:cfg.fine_intervals], dv0, dvr, cfg))
-        assert t_nom == pytest.approx(cfg.fine_time, rel=0.15)
+        t_nom = np.sum(h[:cfg.grid.fine_intervals] / nominal_speed(s[:cfg.grid.fine_intervals], dv0, dvr, cfg))
+        assert t_nom == pytest.approx(cfg.grid.fine_time, rel=0.15)
 
 
 def test_lateral_operators_are_exact_on_polynomials():
@@ -75,7 +74,7 @@ def _qps(cfg=None):
         sit = read_situation(0.0, C.seed_ego(), C.snapshot(0.0, cars), None, pl.road, pl.lE,
                              pl.wE, pl.vref, (), cfg)
         cands, _ = candidate_orders(sit, Frame(C.W, 25.0, pl.lE, pl.wE, pl.vref, pl.v_max,
-                                               cfg.max_time_in_left), cfg)
+                                               cfg.limits.max_time_in_left), cfg)
         d = cands[0].data
         zbar = np.full(len(d.s), d.zref)
         zbar[0] = d.z0
@@ -118,7 +117,7 @@ def test_row_values_stay_within_the_assumed_norm():
 @pytest.mark.parametrize("other", ["clarabel", "piqp"])
 def test_osqp_agrees_with_interior_point_solvers(other):
     cfg, qps = _qps()
-    tight = dataclasses.replace(cfg, osqp_eps_abs=1e-6, osqp_eps_rel=1e-6, osqp_max_iter=50000)
+    tight = cfg.replace(osqp_eps_abs=1e-6, osqp_eps_rel=1e-6, osqp_max_iter=50000)
     for d, zbar in qps:
         qp = LethargyQP(d.key())
         Px, q, Ax, l, u = qp.assemble(d, zbar, cfg)

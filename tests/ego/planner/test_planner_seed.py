@@ -35,13 +35,13 @@ def test_seed_passes_beside_the_leader_and_returns_with_the_return_gap(seed):
     assert beside.any()
     # side by side: lateral clearance to the leader >= m_lat
     gap = (tr.y[beside] - 0.5 * C.EGO_WIDTH) - (-1.75 + 0.9)
-    assert gap.min() >= cfg.m_lat - 0.01
+    assert gap.min() >= cfg.margins.m_lat - 0.01
     # the footprint shares the leader's lane again only with the return gap in front of it
     share = (tr.y - 0.5 * C.EGO_WIDTH < -1.75 + 0.9) & (tr.x > xl)
     first = np.flatnonzero(share)[0]
     bumper_gap = tr.x[first] - xl[first] - C.HALF
     assert bumper_gap >= return_gap(LEAD_V, tr.vx[first], cfg) * 0.98
-    assert bumper_gap >= cfg.return_time_gap * LEAD_V
+    assert bumper_gap >= cfg.margins.return_time_gap * LEAD_V
     assert tr.y[-1] == pytest.approx(-1.75, abs=1e-3)
 
 
@@ -49,10 +49,10 @@ def test_seed_plan_honours_every_limit(seed):
     pl, r = seed
     cfg = pl.cfg
     bad = C.limit_violations(r.trajectory, cfg, pl.v_max)
-    assert bad["ax"] <= cfg.tol_accel and bad["ay"] <= cfg.tol_accel, bad
+    assert bad["ax"] <= cfg.verify.tol_accel and bad["ay"] <= cfg.verify.tol_accel, bad
     assert bad["speed"] <= 0.01 and bad["vy"] <= 0.01 and bad["heading"] <= 1e-3, bad
     tr = r.trajectory
-    assert np.all(np.abs(tr.y) + 0.5 * C.EGO_WIDTH <= C.W + cfg.tol_pos)   # on the road
+    assert np.all(np.abs(tr.y) + 0.5 * C.EGO_WIDTH <= C.W + cfg.verify.tol_pos)   # on the road
     # a gentle manoeuvre (report Figs. 20-21)
     assert np.abs(tr.vy).max() < 1.5 and np.abs(tr.ax).max() < 1.0
 
@@ -114,7 +114,7 @@ def test_following_at_the_leader_speed_is_planned_from_vl_plus_eps():
 def test_the_road_speed_limit_caps_the_plan():
     """v_max defaults to set speed + 10 km/h but never above the road's limit."""
     pl = C.planner(set_speed=24.5, speed_limit=25.0)
-    assert pl.v_max == pytest.approx(25.0 - PlannerConfig().speed_limit_margin)
+    assert pl.v_max == pytest.approx(25.0 - PlannerConfig().limits.speed_limit_margin)
     r = pl.plan(0.0, C.seed_ego(v=24.0), C.snapshot(0.0, [C.leader(v=18.0),
                                                             C.oncoming(900.0)]), None)
     assert r.accepted, r.reason
@@ -133,13 +133,13 @@ def test_a_pass_longer_than_the_left_lane_limit_is_not_started():
     r = pl.plan(0.0, C.seed_ego(v=23.5), C.snapshot(0.0, [C.leader(v=23.0)]), None)
     assert not r.accepted and r.code == "occupancy", r.reason
     assert r.iterations == 0
-    r = C.planner(PlannerConfig(max_time_in_left=60.0), set_speed=25.0, speed_limit=25.0).plan(
+    r = C.planner(PlannerConfig.from_flat(max_time_in_left=60.0), set_speed=25.0, speed_limit=25.0).plan(
         0.0, C.seed_ego(v=23.5), C.snapshot(0.0, [C.leader(v=23.0)]), None)
     assert r.code != "occupancy" and r.iterations > 0
 
 
 def test_accepted_plans_stay_within_the_left_lane_time_limit():
-    cfg = PlannerConfig(max_time_in_left=10.0)
+    cfg = PlannerConfig.from_flat(max_time_in_left=10.0)
     r = C.planner(cfg).plan(0.0, C.seed_ego(), C.snapshot(0.0, [C.leader(v=17.0)]), None)
     if r.accepted:
         assert (C.in_left(r.trajectory).sum() - 1) * 0.05 <= 10.0 + 0.05
@@ -156,14 +156,14 @@ def test_lateral_limits_are_kept_where_they_bind():
     ego = C.seed_ego(v=22.0)
     pl0 = C.planner()
     base = pl0.plan(0.0, ego, C.snapshot(0.0, cars), None)
-    cfg = PlannerConfig(ay_max=1.0, jy_max=1.5)
+    cfg = PlannerConfig.from_flat(ay_max=1.0, jy_max=1.5)
     pl = C.planner(cfg)
     soft = pl.plan(0.0, ego, C.snapshot(0.0, cars), None)
     assert base.accepted and soft.accepted, (base.reason, soft.reason)
     ay0 = np.abs(np.diff(base.trajectory.vy) / 0.05).max()
     assert ay0 > 1.0 + 0.1, "the default plan does not use the lateral range: no test"
     assert C.limit_violations(base.trajectory, PlannerConfig(), pl0.v_max)["ay"] <= 0.01
-    assert C.limit_violations(soft.trajectory, cfg, pl.v_max)["ay"] <= cfg.tol_accel
+    assert C.limit_violations(soft.trajectory, cfg, pl.v_max)["ay"] <= cfg.verify.tol_accel
 
     def move_time(tr):   # from leaving the own-lane centre to the left-lane centre
         k0 = np.flatnonzero(tr.y > -1.75 + 0.1)[0]
