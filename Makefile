@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test bench soak clean
+.PHONY: setup demo test bench soak docs clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -21,6 +21,10 @@ demo: $(STAMP)
 ## test: the whole test suite
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+## docs: the configuration tables of docs/ from the dataclasses (tests/test_config_docs.py checks them)
+docs: $(STAMP)
+	COSIM_WRITE_DOCS=1 $(BIN)/python -m pytest -q tests/test_config_docs.py
 
 ## bench: every benchmark; rewrites bench/RESULTS.md
 bench: $(STAMP)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .settings import Group, Tree, setting
+from .settings import Group, Tree, setting, settings_of
 
 __all__ = ["AccConfig", "ControlConfig", "CruiseConfig", "LateralConfig", "OvertakeConfig",
            "SafetyConfig"]
@@ -121,3 +121,6 @@ class ControlConfig(Tree):
     overtake: OvertakeConfig = field(default_factory=OvertakeConfig)
     lateral: LateralConfig = field(default_factory=LateralConfig)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
+
+
+settings_of(ControlConfig)   # setting names unique across the groups (TypeError otherwise)

@@ -120,7 +120,6 @@ def _scalar_problem(s: Setting, x: Any, shown: Any) -> str | None:
     return None
 
 
-G = TypeVar("G", bound="Group")
 T = TypeVar("T", bound="Tree")
 
 
@@ -159,33 +158,27 @@ class Tree:
         """The configuration with the named settings set, every other at its default.
 
         ValueError names every problem of every group; an unknown name is a TypeError."""
-        where = settings_of(cls)
-        unknown = sorted(set(values) - set(where))
-        if unknown:
-            raise TypeError(f"{cls.__name__} has no setting {', '.join(map(repr, unknown))}")
-        return cls._build({n: v for n, v in values.items()}, {})
+        return cls._build(values, {})
 
     def replace(self: T, **values: Any) -> T:
         """A copy with the named settings changed (flat names, as ``from_flat``)."""
-        where = settings_of(type(self))
-        unknown = sorted(set(values) - set(where))
-        if unknown:
-            raise TypeError(f"{type(self).__name__} has no setting {', '.join(map(repr, unknown))}")
         return type(self)._build(values, {g: getattr(self, g) for g in self.groups()})
 
     @classmethod
     def _build(cls: type[T], values: dict[str, Any], base: dict[str, Group]) -> T:
         where = settings_of(cls)
+        unknown = sorted(set(values) - set(where))
+        if unknown:
+            raise TypeError(f"{cls.__name__} has no setting {', '.join(map(repr, unknown))}")
         parts: dict[str, Group] = {}
         problems: list[str] = []
         for gname, gcls in cls.groups().items():
             mine = {n: v for n, v in values.items() if where[n].group == gname}
-            if not mine and gname in base:
-                parts[gname] = base[gname]
-                continue
             try:
-                parts[gname] = (dataclasses.replace(base[gname], **mine) if gname in base
-                                else gcls(**mine))
+                if gname not in base:
+                    parts[gname] = gcls(**mine)
+                else:
+                    parts[gname] = dataclasses.replace(base[gname], **mine) if mine else base[gname]
             except ValueError as e:
                 problems.append(str(e))
         if problems:
@@ -221,3 +214,39 @@ def settings_of(cls: type) -> dict[str, Setting]:
                                 f"{out[s.name].group!r} and {gname!r}")
             out[s.name] = dataclasses.replace(s, group=gname)
     return out
+
+
+def _shown(v: Any) -> str:
+    if v is None:
+        return "null"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, tuple):
+        return "(" + ", ".join(_shown(x) for x in v) + ")"
+    return repr(v).replace("-", "−")
+
+
+def _allowed(s: Setting) -> str:
+    if s.kind is bool:
+        return "true, false"
+    text = s.spec.bounds_text().replace(">=", "≥").replace("<=", "≤").replace("-", "−")
+    if s.kind is int:
+        text = "integer" + (" " + text if text else "")
+    if s.spec.items is not None:
+        text = f"{s.spec.items} numbers" + (", each " + text if text else "")
+    if s.nullable:
+        text = (text + ", " if text else "") + "or null"
+    return text or "–"
+
+
+def markdown_table(tree: type) -> str:
+    """The settings of a Tree as the Markdown table of docs/ (tests/test_config_docs.py checks
+    that docs/ holds exactly this; `make docs` writes it)."""
+    rows = ["| setting | group | default | unit | allowed | meaning |",
+            "|---|---|---|---|---|---|"]
+    for s in settings_of(tree).values():
+        rows.append(f"| `{s.name}` | {s.group} | {_shown(s.default)} | {s.spec.unit or '–'} | "
+                    f"{_allowed(s)} | {s.spec.doc} |")
+    return "\n".join(rows) + "\n"

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ego.settings import Group, Tree, setting
+from ego.settings import Group, Tree, setting, settings_of
 
 __all__ = ["Fallback", "Grid", "Limits", "Margins", "Orders", "Output", "PlannerConfig", "Scope",
            "Solve", "Verify", "Weights"]
@@ -218,3 +218,6 @@ class PlannerConfig(Tree):
     verify: Verify = field(default_factory=Verify)
     fallback: Fallback = field(default_factory=Fallback)
     output: Output = field(default_factory=Output)
+
+
+settings_of(PlannerConfig)   # setting names unique across the groups (TypeError otherwise)
