@@ -14,6 +14,7 @@ from typing import Callable
 
 from ego import bicycle
 from ego.driver import EgoDriver
+from ego.lanes import uses_left_lane
 from ego.types import Command, EgoState, TrafficSnapshot
 from ego.vehicle import VehicleParams
 
@@ -73,7 +74,7 @@ class ClosedLoop:
         x, y = frames.front_to_centre(xf, yf, psi, self.p.length)
         r = 0.0 if prev is None else (psi - prev.psi) / self.dt
         state = EgoState(x=x, y=y, psi=psi, vx=speed, vy=0.0, yaw_rate=r)
-        if y + 0.5 * self.p.width > 0.0:
+        if uses_left_lane(y, 0.5 * self.p.width):
             mode = "overtake"
         elif self.sim.ego_has_leader(SUMO_LEADER_RANGE):
             mode = "follow"

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 
-from ego.lanes import half_extents
+from ego.lanes import half_extents, in_ego_lane, lateral_gap, uses_left_lane, wholly_in_ego_lane
 from ego.types import EgoState, TrafficSnapshot
 
 from . import geometry
@@ -77,7 +77,7 @@ class Referee:
             self.max_speed = speed
         hx, hy = half_extents(epsi, L, W)
         e_lo, e_hi = ey - hy, ey + hy                      # lateral extent of the ego
-        in_left = e_hi > 0.0
+        in_left = uses_left_lane(ey, hy)
         returning = self.in_left_now and not in_left       # this step it leaves the left lane
         self.in_left_now = in_left
         if in_left:
@@ -95,7 +95,7 @@ class Referee:
         if (e_lo < -w or e_hi > w) and not self.off_road:
             self.off_road = True
             self.first_off_road_t = t
-        wholly_in_lane = e_hi <= 0.0 and e_lo >= -w
+        wholly_in_lane = wholly_in_ego_lane(ey, hy, w)
         e_rear = ex - hx
         ego_rect = (ex, ey, epsi, L, W)
 
@@ -109,7 +109,7 @@ class Referee:
             else:
                 jhx, jhy = half_extents(psi, Lj, Wj)
             dx = abs(x - ex) - hx - jhx
-            dy = abs(y - ey) - hy - jhy
+            dy = lateral_gap(ey, hy, y, jhy)                # < 0: the footprints share a lane
             # the box distance is a lower bound of the true one: skip exact work when it cannot matter
             box = hypot(dx if dx > 0.0 else 0.0, dy if dy > 0.0 else 0.0)
             if box < self.min_gap or (dx < 0 and dy < 0):
@@ -151,7 +151,7 @@ class Referee:
                     return_margin = min(return_margin, dx / closing)
             # overtakes
             if vx > 0.0:
-                if vid not in self._overtaken and -w < y < 0.0 and x > ex:
+                if vid not in self._overtaken and in_ego_lane(y, w) and x > ex:
                     self._ahead.add(vid)
                 elif vid in self._ahead and wholly_in_lane and x + jhx < e_rear:
                     self._ahead.discard(vid)

@@ -31,7 +31,7 @@ import numpy as np
 
 from .control_config import ControlConfig
 from .controllers import CruiseControl, LateralController, SpacingControl, course_reference
-from .lanes import half_extents, same_direction
+from .lanes import half_extents, same_direction, uses_ego_lane, uses_left_lane
 from .planner_protocol import Planner
 from .safety import SafetyMonitor, reference_clear_time
 from .types import Command, EgoState, PlanResult, RoadGeometry, TrafficSnapshot, Trajectory
@@ -71,7 +71,7 @@ def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
         if x <= state.x or vx < 0.0 or not same_direction(psi):
             continue
         hx, hy = half_extents(psi, ln, wd)
-        if y - hy >= 0.0 or y + hy <= -w:
+        if not uses_ego_lane(y, hy, w):
             continue
         gap = x - hx - ego_front
         if gap < best_gap:
@@ -100,7 +100,7 @@ class _Reference:
         self.t_end = self.t[-1]
         # the reference "enters the left lane from t on" iff t < left_until: the end of the
         # last sample interval with some part of the footprint in the left lane
-        left = np.flatnonzero(np.asarray(traj.y, float) + ego_half_width > 0.0)
+        left = np.flatnonzero(uses_left_lane(np.asarray(traj.y, float), ego_half_width))
         if len(left) == 0:
             self.left_until = -math.inf
         else:

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .control_config import SafetyConfig
-from .lanes import half_extents
+from .lanes import bands_overlap, half_extents, in_ego_lane, same_direction
 
 NEW_ONCOMING_RANGE = 800.0   # m, an oncoming vehicle the plan did not know within this range
 NEW_LEADER_RANGE = 150.0     # m, a vehicle that cut in ahead within this range
@@ -87,10 +87,10 @@ class SafetyMonitor:
         for i, (vid, xj, yj, vxj, psij, lj, wj) in enumerate(zip(
                 traffic.ids, traffic.x, traffic.y, traffic.vx, traffic.psi, traffic.length,
                 traffic.width)):
-            if xj <= x or xj - x > 300.0 or math.cos(psij) <= 0.0:
+            if xj <= x or xj - x > 300.0 or not same_direction(psij):
                 continue
             jhx, jhy = (0.5 * lj, 0.5 * wj) if psij == 0.0 else half_extents(psij, lj, wj)
-            if yj + jhy + m <= lo or yj - jhy - m >= hi:
+            if not bands_overlap(yj - jhy - m, yj + jhy + m, lo, hi):
                 continue
             gap = xj - jhx - front
             a_j = 0.0 if ax_all is None else ax_all[i] * math.cos(psij)
@@ -161,8 +161,8 @@ class SafetyMonitor:
         for vid, xj, yj, psij in zip(traffic.ids, traffic.x, traffic.y, traffic.psi):
             if vid in known or xj <= ego_x:
                 continue
-            fwd = math.cos(psij) > 0.0
-            if fwd and -w < yj < 0.0 and xj - ego_x < NEW_LEADER_RANGE:
+            fwd = same_direction(psij)
+            if fwd and in_ego_lane(yj, w) and xj - ego_x < NEW_LEADER_RANGE:
                 return "new_vehicle"
             if not fwd and uses_left and xj - ego_x < NEW_ONCOMING_RANGE:
                 return "new_vehicle"

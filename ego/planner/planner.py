@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from ego.lanes import half_extents
+from ego.lanes import half_extents, uses_left_lane
 from ego.types import EgoState, PlanResult, RoadGeometry, TrafficSnapshot, Trajectory
 
 from .config import PlannerConfig
@@ -152,7 +152,7 @@ class OvertakePlanner:
         prev, since = sit.previous, sit.t
         if prev is not None and len(prev.t):
             _, hy = half_extents(0.0, self.lE, self.wE)
-            left = np.flatnonzero((prev.y + hy > 0.0) & (prev.t <= sit.t + 1e-9))
+            left = np.flatnonzero(uses_left_lane(prev.y, hy) & (prev.t <= sit.t + 1e-9))
             if len(left):
                 since = float(prev.t[left[0]])
         return max(0.0, self.cfg.limits.max_time_in_left - (sit.t - since))

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ego.lanes import half_extents
+from ego.lanes import half_extents, in_ego_lane, in_left_lane, same_direction, uses_left_lane
 from ego.prediction import Prediction, predict
 from ego.types import EgoState, RoadGeometry, TrafficSnapshot, Trajectory
 
@@ -45,7 +45,7 @@ def read_situation(t: float, ego: EgoState, traffic: TrafficSnapshot, previous: 
     vx = ego.vx * c - ego.vy * s_
     vy = ego.vx * s_ + ego.vy * c
     _, ego_hy = half_extents(ego.psi, ego_len, ego_wid)
-    in_left = ego.y + ego_hy > 0.0
+    in_left = uses_left_lane(ego.y, ego_hy)
     ax0 = 0.0
     if previous is not None and len(previous.t) and previous.t[0] <= t <= previous.t[-1]:
         ax0 = float(np.interp(t, previous.t, previous.ax))
@@ -58,10 +58,10 @@ def read_situation(t: float, ego: EgoState, traffic: TrafficSnapshot, previous: 
     L = np.asarray(traffic.length, float)
     W = np.asarray(traffic.width, float)
     dx = x - ego.x
-    fwd = np.cos(psi) > 0.0
+    fwd = same_direction(psi)
     seen = np.abs(dx) <= cfg.scope.detection_range
-    own = (y < 0.0) & (y > -w)                     # ego.lanes.in_ego_lane, vectorised
-    left = (y >= 0.0) & (y <= w)
+    own = in_ego_lane(y, w)
+    left = in_left_lane(y, w)
     half = 0.5 * (L + ego_len)
 
     # leader candidates: ahead in the own lane, or (ego in the left lane, or a platoon being

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ego.lanes import lateral_gap, uses_left_lane
 from ego.prediction import Prediction
 from ego.types import Trajectory
 
@@ -97,7 +98,7 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     edge = np.minimum(w - (y + hy), (y - hy) + w)
     if edge.min() < -cfg.verify.tol_pos:
         return _fail("road", f"off road by {-edge.min():.2f} m")
-    in_left = y + hy > 0.0
+    in_left = uses_left_lane(y, hy)
     allowed = cfg.limits.max_time_in_left if left_time_left is None else left_time_left
     occ = longest_run(in_left[1:], dt)
     if occ > allowed + 0.05:
@@ -107,7 +108,7 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     ox, ovx = pred.state_at(t)                       # (T, n)
     dxc = ox - x[:, None]                            # > 0: vehicle ahead of the ego
     gap_x = np.abs(dxc) - (hx[:, None] + pred.half_x[None, :])
-    gap_y = np.abs(y[:, None] - pred.y[None, :]) - (hy[:, None] + pred.half_y[None, :])
+    gap_y = lateral_gap(y[:, None], hy[:, None], pred.y[None, :], pred.half_y[None, :])
     clear = np.maximum(gap_x - cfg.verify.verify_lon_margin, gap_y - cfg.verify.verify_lat_margin)
     i, j = np.unravel_index(np.argmin(clear), clear.shape)
     cmin = float(clear[i, j])
