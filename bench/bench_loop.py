@@ -21,7 +21,7 @@ from cosim.runner import Run                       # noqa: E402
 from cosim.scenario import parse_scenario          # noqa: E402
 from cosim.sumo_sim import SumoSim                 # noqa: E402
 from cosim.traffic import initial_spawns           # noqa: E402
-from sumo_net import RoadSpec, build_network      # noqa: E402
+from sumo_net import build_network      # noqa: E402
 
 
 def scenario(n: int, duration: float):
@@ -72,7 +72,7 @@ def bare_sumo(s, steps: int, pushed: bool = False) -> float:
     """SUMO stepping the same traffic. pushed=False: the ego is a plain SUMO car (bare SUMO);
     pushed=True: the ego is pushed along a straight line with setSpeed + moveToXY and read with
     the context subscription, the SUMO-side work of the co-simulation without any of our code."""
-    net = build_network(RoadSpec(s.road.layout, s.road.length, s.road.lane_width, s.road.speed_limit))
+    net = build_network(s.road.geometry())
     sim = SumoSim(str(net), s.road.layout, s.road.length, s.simulation.step, s.simulation.seed,
                   s.road.speed_limit)
     with sim:

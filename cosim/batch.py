@@ -37,6 +37,7 @@ from . import outdir
 from .batch_file import Batch, load_batch, with_values
 from .errors import InputError
 from .sampling import run_seed, sample
+from .sumo_slot import SIMULATION_SLOT
 from .tables import (error_row, result_row, runs_table, summarise, to_markdown, write_runs,
                      write_summary, write_text_atomic)
 
@@ -55,8 +56,6 @@ _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 Task = tuple[int, dict, str]
 # a run function: (scenario dict, source) -> summary dict
 RunFn = Callable[[dict, str], dict]
-
-_RUN_LOCK = threading.Lock()   # one libsumo simulation at a time in this process
 
 
 # ---------------------------------------------------------------------------------- run functions
@@ -90,7 +89,7 @@ def execute_task(index: int, data: dict, source: str, run_fn: RunFn) -> tuple[in
 
     Holds the process-wide lock, so concurrent calls (threads) run one after the other.
     """
-    with _RUN_LOCK:
+    with SIMULATION_SLOT:
         return _guarded(index, data, source, run_fn)
 
 
@@ -323,7 +322,7 @@ _EVENT_TOPIC = "cosim-batch-run-start"
 def dask_task(index: int, data: dict, source: str, run_fn: RunFn, token: str) -> tuple[int, str, Any]:
     """One run inside a Dask worker (serialised with the process-wide lock). Tells the client
     when it starts (a worker event), so the client can time it out."""
-    with _RUN_LOCK:
+    with SIMULATION_SLOT:
         try:
             from distributed import get_worker
             w = get_worker()
@@ -460,17 +459,6 @@ def project_version() -> str | None:
         return None
 
 
-def sumo_version() -> str | None:
-    try:
-        import libsumo
-        v = getattr(libsumo, "__version__", None)
-        if v:
-            return str(v)
-        return str(libsumo.getVersion()[1])
-    except Exception:   # noqa: BLE001
-        return None
-
-
 def read_journal(out_dir: Path, runs: int | None = None) -> dict[int, dict]:
     """{run: row} of every complete line of DIR/runs.jsonl (the last one wins for a run)."""
     path = Path(out_dir) / JOURNAL
@@ -588,6 +576,8 @@ def _run_batch(batch: Batch, out: Path, engine: Any, resume: bool, force: bool,
             old_meta = json.loads(meta_path.read_text(encoding="utf-8"))
         except (OSError, ValueError):
             old_meta = {}
+    from .sumo_sim import sumo_version   # libsumo only once a batch runs
+
     start = _now()
     session = {"start_time": start, "end_time": None, **engine.describe(),
                "run_timeout_s": run_timeout}

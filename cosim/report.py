@@ -9,7 +9,8 @@ from pathlib import Path
 import pandas as pd
 
 from .errors import InputError
-from .tables import FORMATS, SUMMARY_KEYS, read_runs, runs_table, side_by_side, summarise
+from .keys import SUMMARY_KEYS
+from .tables import FORMATS, read_runs, runs_table, side_by_side, summarise
 
 
 def load_batch_dir(d: Path) -> tuple[pd.DataFrame, dict]:

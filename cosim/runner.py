@@ -10,9 +10,9 @@ import pandas as pd
 
 from ego.control_config import ControlConfig
 from ego.driver import EgoDriver
-from ego.types import EgoState, RoadGeometry
+from ego.types import EgoState
 from ego.vehicle import VehicleParams, vehicle_params
-from sumo_net import RoadSpec, build_network
+from sumo_net import build_network
 
 from . import outputs
 from .csv_log import CsvLog
@@ -26,17 +26,12 @@ from .plan_record import PlanRecord
 from .traffic_log import TrafficLog
 
 
-def road_geometry(s: Scenario) -> RoadGeometry:
-    r = s.road
-    return RoadGeometry(r.layout, r.length, r.lane_width, r.speed_limit)
-
-
 def make_planner(s: Scenario, params: VehicleParams):
     from ego.planner.config import PlannerConfig
     from ego.planner.planner import OvertakePlanner
 
     cfg = PlannerConfig.from_flat(**s.planner.settings())
-    return OvertakePlanner(cfg, road_geometry(s), params.length, params.width, s.ego.set_speed), cfg
+    return OvertakePlanner(cfg, s.road.geometry(), params.length, params.width, s.ego.set_speed), cfg
 
 
 def _round(x: float | None, nd: int = 6):
@@ -65,8 +60,7 @@ class Run:
         s, p = self.s, self.params
         wall0 = time.perf_counter()
         dt = s.simulation.step
-        net = build_network(RoadSpec(s.road.layout, s.road.length, s.road.lane_width,
-                                     s.road.speed_limit))
+        net = build_network(s.road.geometry())
         control = ControlConfig.from_flat(**control_settings(s.control))
         planner, replan = None, None
         if self.driver_kind == "planner" and s.planner.enabled:
@@ -74,7 +68,7 @@ class Run:
             replan = cfg.scope.replan_period
         driver = None
         if self.driver_kind == "planner":
-            driver = EgoDriver(p, road_geometry(s), control, s.ego.set_speed, dt,
+            driver = EgoDriver(p, s.road.geometry(), control, s.ego.set_speed, dt,
                                planner=planner, replan_period=replan,
                                keep_plan_trajectories=self.keep_plan_trajectories,
                                plan_sink=self.plans)

@@ -17,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 from ego.control_config import ControlConfig
 from ego.planner.config import PlannerConfig
 from ego.settings import Setting, settings_of
+from ego.types import RoadGeometry
 
 from .errors import InputError
 from .yaml_input import MAX_FILE_BYTES, read_yaml  # noqa: F401 - MAX_FILE_BYTES re-exported
@@ -37,6 +38,10 @@ class Road(_Strict):
     length: Annotated[float, Field(gt=0, le=100_000)] = 5000.0      # m
     lane_width: Annotated[float, Field(ge=2.0, le=6.0)] = 3.5       # m
     speed_limit: Annotated[float, Field(gt=0, le=70)] = 25.0        # m/s
+
+    def geometry(self) -> RoadGeometry:
+        """The road as the ego stack and the network builder take it (one way: file -> run)."""
+        return RoadGeometry(self.layout, self.length, self.lane_width, self.speed_limit)
 
 
 class Simulation(_Strict):

@@ -9,7 +9,6 @@ subscription around the ego.
 from __future__ import annotations
 
 import math
-import threading
 
 import libsumo
 import traci.constants as tc
@@ -17,8 +16,7 @@ import traci.constants as tc
 from sumo_net import EGO_EDGE, LEFT_EDGE, LEFT_LANE_INDEX
 
 from . import frames
-
-_RUN_LOCK = threading.Lock()   # libsumo is one simulation per process: never two at once
+from .sumo_slot import SIMULATION_SLOT
 
 VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LENGTH, tc.VAR_WIDTH,
         tc.VAR_ACCELERATION]
@@ -29,8 +27,13 @@ EGO_ID = "ego"
 MAX_SPEED = 70.0     # m/s, every vehicle type's maximum speed
 
 
-def sumo_version() -> str:
-    return str(libsumo.__version__)
+def sumo_version() -> str | None:
+    """The version of the libsumo in use (batch.json), None if it does not say."""
+    try:
+        v = getattr(libsumo, "__version__", None)
+        return str(v) if v else str(libsumo.getVersion()[1])
+    except Exception:   # noqa: BLE001 - a missing version is not worth failing a batch for
+        return None
 
 
 class SumoSim:
@@ -61,12 +64,12 @@ class SumoSim:
 
     # ---- life cycle -------------------------------------------------------------------------
     def start(self) -> None:
-        if not _RUN_LOCK.acquire(blocking=False):
+        if not SIMULATION_SLOT.take():
             raise RuntimeError("a libsumo simulation is already running in this process")
         try:
             libsumo.start(self.args)
         except Exception:
-            _RUN_LOCK.release()
+            SIMULATION_SLOT.give_back()
             raise
         self._started = True
         libsumo.route.add("r_ego_lane", [EGO_EDGE[self.layout]])
@@ -78,7 +81,7 @@ class SumoSim:
             try:
                 libsumo.close()
             finally:
-                _RUN_LOCK.release()
+                SIMULATION_SLOT.give_back()
 
     def __enter__(self) -> "SumoSim":
         self.start()

@@ -30,6 +30,9 @@ class EgoState:
 
 @dataclass(frozen=True, slots=True)
 class RoadGeometry:
+    """The road, the one type of it: a scenario's `road:` block becomes one
+    (cosim.scenario.Road.geometry), the ego stack and the network builder (sumo_net) take it."""
+
     layout: str            # "two_way" | "one_way"
     length: float          # m
     lane_width: float      # m

@@ -13,8 +13,9 @@ import hashlib
 import os
 import subprocess
 import tempfile
-from dataclasses import dataclass
 from pathlib import Path
+
+from ego.types import RoadGeometry
 
 LAYOUTS = ("two_way", "one_way")
 
@@ -24,16 +25,10 @@ LEFT_EDGE = {"two_way": "WB", "one_way": "R"}
 LEFT_LANE_INDEX = {"two_way": 0, "one_way": 1}
 
 
-@dataclass(frozen=True)
-class RoadSpec:
-    layout: str          # "two_way" | "one_way"
-    length: float        # m
-    lane_width: float    # m
-    speed_limit: float   # m/s
-
-    def key(self) -> str:
-        text = f"v1|{self.layout}|{self.length:.6f}|{self.lane_width:.6f}|{self.speed_limit:.6f}"
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+def network_key(road: RoadGeometry) -> str:
+    """The cache key of a road's network: its four numbers."""
+    text = f"v1|{road.layout}|{road.length:.6f}|{road.lane_width:.6f}|{road.speed_limit:.6f}"
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def cache_dir() -> Path:
@@ -49,7 +44,7 @@ def netconvert_binary() -> str:
     return str(Path(sumo.SUMO_HOME) / "bin" / "netconvert")
 
 
-def _nodes_xml(spec: RoadSpec) -> str:
+def _nodes_xml(spec: RoadGeometry) -> str:
     return (
         "<nodes>\n"
         '  <node id="W" x="0" y="0"/>\n'
@@ -58,7 +53,7 @@ def _nodes_xml(spec: RoadSpec) -> str:
     )
 
 
-def _edges_xml(spec: RoadSpec) -> str:
+def _edges_xml(spec: RoadGeometry) -> str:
     common = f'numLanes="{{n}}" speed="{spec.speed_limit:.4f}" width="{spec.lane_width:.4f}"'
     if spec.layout == "two_way":
         one = common.format(n=1)
@@ -72,7 +67,7 @@ def _edges_xml(spec: RoadSpec) -> str:
     return f'<edges>\n  <edge id="R" from="W" to="E" {two} spreadType="center"/>\n</edges>\n'
 
 
-def build_network(spec: RoadSpec, directory: Path | None = None) -> Path:
+def build_network(spec: RoadGeometry, directory: Path | None = None) -> Path:
     """Return the path of the network for `spec`, building it with netconvert if not cached.
 
     Safe with concurrent batch workers: each builds in a private temp dir and renames the
@@ -81,7 +76,7 @@ def build_network(spec: RoadSpec, directory: Path | None = None) -> Path:
     if spec.layout not in LAYOUTS:
         raise ValueError(f"unknown road layout {spec.layout!r}; expected one of {LAYOUTS}")
     out_dir = directory or cache_dir()
-    target = out_dir / f"{spec.layout}-{spec.key()}.net.xml"
+    target = out_dir / f"{spec.layout}-{network_key(spec)}.net.xml"
     if target.exists():
         return target
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import yaml
 
-from cosim.tables import SUMMARY_KEYS
+from cosim.keys import SUMMARY_KEYS
 
 BASE = {
     "name": "batch-test",

@@ -3,7 +3,8 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from sumo_net import RoadSpec, build_network
+from ego.types import RoadGeometry
+from sumo_net import build_network
 
 
 def lanes(path):
@@ -22,7 +23,7 @@ def lanes(path):
 
 @pytest.mark.parametrize("width", [3.0, 3.5])
 def test_two_way_lanes_centres_and_opposite_neighbours(tmp_path, width):
-    net = build_network(RoadSpec("two_way", 1234.0, width, 22.0), tmp_path)
+    net = build_network(RoadGeometry("two_way", 1234.0, width, 22.0), tmp_path)
     ls = lanes(net)
     assert set(ls) == {"EB_0", "WB_0"}
     eb, wb = ls["EB_0"], ls["WB_0"]
@@ -35,7 +36,7 @@ def test_two_way_lanes_centres_and_opposite_neighbours(tmp_path, width):
 
 
 def test_one_way_lanes_centred_on_the_centre_line(tmp_path):
-    net = build_network(RoadSpec("one_way", 800.0, 3.5, 25.0), tmp_path)
+    net = build_network(RoadGeometry("one_way", 800.0, 3.5, 25.0), tmp_path)
     ls = lanes(net)
     assert set(ls) == {"R_0", "R_1"}
     assert ls["R_0"][0] == [(0.0, -1.75), (800.0, -1.75)]
@@ -43,9 +44,9 @@ def test_one_way_lanes_centred_on_the_centre_line(tmp_path):
 
 
 def test_networks_are_cached_by_parameters(tmp_path):
-    a = build_network(RoadSpec("two_way", 1000.0, 3.5, 25.0), tmp_path)
+    a = build_network(RoadGeometry("two_way", 1000.0, 3.5, 25.0), tmp_path)
     mtime = a.stat().st_mtime_ns
-    assert build_network(RoadSpec("two_way", 1000.0, 3.5, 25.0), tmp_path) == a
+    assert build_network(RoadGeometry("two_way", 1000.0, 3.5, 25.0), tmp_path) == a
     assert a.stat().st_mtime_ns == mtime          # not rebuilt
-    b = build_network(RoadSpec("two_way", 1000.0, 3.25, 25.0), tmp_path)
+    b = build_network(RoadGeometry("two_way", 1000.0, 3.25, 25.0), tmp_path)
     assert b != a and b.exists()

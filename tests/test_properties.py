@@ -10,7 +10,8 @@ import os
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cosim.runner import SUMMARY_KEYS, run_scenario
+from cosim.keys import SUMMARY_KEYS
+from cosim.runner import run_scenario
 from cosim.scenario import parse_scenario
 
 OUTCOMES = {"overtake", "no_overtake", "aborted", "collision", "off_road", "error"}

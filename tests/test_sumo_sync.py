@@ -7,7 +7,8 @@ from cosim.sumo_sim import SumoSim
 from ego import bicycle
 from ego.types import EgoState
 from ego.vehicle import vehicle_params
-from sumo_net import RoadSpec, build_network
+from ego.types import RoadGeometry
+from sumo_net import build_network
 
 
 def test_frames_round_trip():
@@ -23,7 +24,7 @@ def test_frames_round_trip():
 
 def test_ego_pose_in_sumo_equals_integrated_state_every_step():
     p = vehicle_params("volvo_s60")
-    net = build_network(RoadSpec("two_way", 2000.0, 3.5, 25.0))
+    net = build_network(RoadGeometry("two_way", 2000.0, 3.5, 25.0))
     dt = 0.05
     state = EgoState(x=100.0, y=-1.75, psi=0.0, vx=20.0, vy=0.0, yaw_rate=0.0)
     with SumoSim(str(net), "two_way", 2000.0, dt, 1, 25.0) as sim:

@@ -3,7 +3,8 @@ import math
 import pandas as pd
 import pytest
 
-from cosim.tables import (SUMMARY_COLUMNS, SUMMARY_KEYS, error_row, result_row, runs_table,
+from cosim.keys import SUMMARY_KEYS
+from cosim.tables import (SUMMARY_COLUMNS, error_row, result_row, runs_table,
                           summarise, to_latex, to_markdown, wilson_interval, read_runs, write_runs)
 
 
