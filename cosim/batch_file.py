@@ -19,7 +19,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, ValidationError
 
 from .errors import InputError
@@ -91,14 +90,6 @@ class _Missing:
 
 
 MISSING = _Missing()
-
-
-def get_path(data: dict, path: str) -> Any:
-    """The value at a dotted path (PathError if it addresses nothing)."""
-    _, key, value = _walk(data, path)
-    if value is MISSING:
-        raise PathError(f"no key {key!r}")
-    return value
 
 
 def set_path(data: dict, path: str, value: Any) -> None:
@@ -278,8 +269,9 @@ def type_problem(base: dict, path: str, stand_ins: list[tuple[str, Any]], where:
 
 
 def looks_like_batch(data: Any) -> bool:
-    """True for the YAML of a batch file (vs a scenario file): a `scenario` path and no road."""
-    return isinstance(data, dict) and isinstance(data.get("scenario"), str) and "road" not in data
+    """True for the YAML of a batch file (vs a scenario file, which has no `scenario` key): a
+    mapping with a `scenario` path."""
+    return isinstance(data, dict) and isinstance(data.get("scenario"), str)
 
 
 def load_batch(path: str | Path,

@@ -8,7 +8,6 @@ import secrets
 from pathlib import Path
 from typing import Any, Callable
 
-import pandas as pd
 
 
 def temp_beside(path: Path) -> Path:
@@ -47,9 +46,3 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 def write_json(path: Path, obj) -> None:
     atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False, allow_nan=False) + "\n")
-
-
-def write_csv(path: Path, df: pd.DataFrame) -> None:
-    # repr-exact floats: the same run gives the same file byte for byte; written by pandas in
-    # chunks, never as one string
-    atomic_write(path, lambda p: df.to_csv(p, index=False, float_format=None, lineterminator="\n"))

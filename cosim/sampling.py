@@ -16,7 +16,6 @@ Latin-hypercube sampling share one code path; discrete ones also list their grid
 """
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 from statistics import NormalDist
@@ -182,13 +181,9 @@ def _grid_values(dists: Sequence[Distribution]) -> list[list]:
     return values
 
 
-def grid_cells(dists: Sequence[Distribution]) -> list[tuple]:
-    """The full factorial product of the distributions' grid values (first path varies slowest)."""
-    return list(itertools.product(*_grid_values(dists)))
-
-
 def grid_cell(values: Sequence[Sequence], i: int) -> tuple:
-    """Cell i of the product of `values` in grid_cells' order, without listing the others."""
+    """Cell i of the product of `values` (itertools.product's order: the first path varies
+    slowest), without listing the others."""
     cell = []
     for vs in reversed(values):
         i, j = divmod(i, len(vs))

@@ -218,11 +218,6 @@ class SumoSim:
         """{vehID: {var: value}} of the vehicles within the sensor range, the ego included."""
         return libsumo.vehicle.getContextSubscriptionResults(EGO_ID)
 
-    def ego_pose_in_sumo(self) -> tuple[float, float, float, float]:
-        """(x_front, y_front, angle_deg, speed) of the ego as SUMO holds it."""
-        x, y = libsumo.vehicle.getPosition(EGO_ID)
-        return x, y, libsumo.vehicle.getAngle(EGO_ID), libsumo.vehicle.getSpeed(EGO_ID)
-
     def ego_collisions(self) -> list[tuple[str, str]]:
         """(other vehicle, SUMO collision type) for this step's SUMO collisions involving the ego."""
         out = []

@@ -3,21 +3,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .batch_file import load_batch, looks_like_batch
 from .errors import InputError
 from .scenario import parse_scenario, read_yaml
-
-
-def is_batch(data) -> bool:
-    return isinstance(data, dict) and "scenario" in data and isinstance(data.get("scenario"), str)
 
 
 def validate_file(path: Path) -> list[str]:
     """Problems of a scenario or batch file (empty if it is valid)."""
     try:
         data = read_yaml(path)
-        if is_batch(data):
-            from .batch_file import load_batch
-
+        if looks_like_batch(data):
             load_batch(path)
         else:
             if not isinstance(data, dict):

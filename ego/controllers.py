@@ -44,8 +44,7 @@ class PID:
     charge up during large transients, e.g. an ACC approach, which would cause a slow tail).
     """
 
-    __slots__ = ("kp", "ki", "kd", "out_min", "out_max", "i_band", "integral", "_prev_meas",
-                 "output")
+    __slots__ = ("kp", "ki", "kd", "out_min", "out_max", "i_band", "integral", "_prev_meas")
 
     def __init__(self, kp: float, ki: float = 0.0, kd: float = 0.0,
                  out_min: float = -math.inf, out_max: float = math.inf,
@@ -62,12 +61,10 @@ class PID:
         self.out_max = out_max
         self.integral = 0.0          # the integral TERM (ki * int e), output units
         self._prev_meas: float | None = None
-        self.output = 0.0
 
     def reset(self, integral: float = 0.0) -> None:
         self.integral = integral
         self._prev_meas = None
-        self.output = 0.0
 
     def update(self, setpoint: float, measurement: float, dt: float, feedforward: float = 0.0,
                lo: float | None = None, hi: float | None = None) -> float:
@@ -92,9 +89,7 @@ class PID:
             i_new = self.integral            # clamping: do not integrate further into saturation
             u = base + i_new
         self.integral = i_new
-        u = _clamp(u, lo, hi)
-        self.output = u
-        return u
+        return _clamp(u, lo, hi)
 
 
 class CruiseControl:

@@ -63,11 +63,6 @@ def lateral_gap(y1: Y, hy1: Y, y2: Y, hy2: Y) -> Y:
     return abs(y1 - y2) - hy1 - hy2
 
 
-def share_lane(y1: Y, hy1: Y, y2: Y, hy2: Y) -> Y:
-    """The lateral extents [y - hy, y + hy] of two footprints overlap."""
-    return lateral_gap(y1, hy1, y2, hy2) < 0.0
-
-
 def bands_overlap(lo1: float, hi1: float, lo2: float, hi2: float) -> bool:
     """Two lateral bands [lo, hi] overlap (by more than a point)."""
     return lo1 < hi2 and lo2 < hi1

@@ -50,11 +50,6 @@ class Prediction:
             return x[0], v_end[0]
         return x, v_end
 
-    def constant_speed(self) -> "Prediction":
-        """The same vehicles, accelerations ignored (what the QP assumes)."""
-        return Prediction(self.t0, self.ids, self.x, self.y, self.vx, np.zeros_like(self.ax),
-                          self.half_x, self.half_y, self.length, self.accel_time)
-
 
 def predict(traffic: TrafficSnapshot, idx, accel_time: float, t0: float | None = None) -> Prediction:
     """The prediction of the snapshot's vehicles `idx` (indices), starting at the snapshot time

@@ -2,7 +2,7 @@
 import pytest
 
 from batch_helpers import BASE, write_base, write_batch
-from cosim.batch_file import get_path, load_batch, looks_like_batch, set_path, with_values
+from cosim.batch_file import load_batch, looks_like_batch, set_path, with_values
 from cosim.errors import InputError
 
 GOOD = {
@@ -47,7 +47,7 @@ def test_good_batch(base_dir):
 def test_paths():
     d = with_values(BASE, {"traffic.lead.speed": 12.5, "flows.oncoming.speed.mean": 18,
                            "ego.mass": 1500, "traffic.1.x": 900})
-    assert get_path(d, "traffic.lead.speed") == 12.5
+    assert next(v for v in d["traffic"] if v["id"] == "lead")["speed"] == 12.5
     assert d["flows"][0]["speed"]["mean"] == 18 and d["ego"]["mass"] == 1500
     assert d["traffic"][1]["x"] == 900
     assert BASE["traffic"][0]["speed"] == 15.0          # the base is not touched

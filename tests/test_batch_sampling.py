@@ -1,8 +1,15 @@
+import itertools
+
 import numpy as np
 import pytest
 
-from cosim.sampling import (Discrete, IntUniform, Normal, Uniform, grid_cell, grid_cells, grid_size,
+from cosim.sampling import (Discrete, IntUniform, Normal, Uniform, grid_cell, grid_size,
                             lhs_unit, range_values, run_seed, sample)
+
+def grid_cells(dists) -> list[tuple]:
+    """The full factorial product of the distributions' grid values, listed."""
+    return list(itertools.product(*(d.grid_values() for d in dists)))
+
 
 DISTS = {"a": Uniform(10.0, 20.0), "b": Discrete((1, 2, 3)), "c": Normal(5.0, 1.0)}
 

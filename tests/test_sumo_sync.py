@@ -2,13 +2,20 @@
 "Pushing the ego")."""
 import math
 
+import libsumo
+
 from cosim import frames
-from cosim.sumo_sim import SumoSim
+from cosim.sumo_sim import EGO_ID, SumoSim
 from ego import bicycle
-from ego.types import EgoState
+from ego.types import EgoState, RoadGeometry
 from ego.vehicle import vehicle_params
-from ego.types import RoadGeometry
 from sumo_net import build_network
+
+
+def ego_pose_in_sumo() -> tuple[float, float, float, float]:
+    """(x_front, y_front, angle_deg, speed) of the ego as SUMO holds it."""
+    x, y = libsumo.vehicle.getPosition(EGO_ID)
+    return x, y, libsumo.vehicle.getAngle(EGO_ID), libsumo.vehicle.getSpeed(EGO_ID)
 
 
 def test_frames_round_trip():
@@ -38,7 +45,7 @@ def test_ego_pose_in_sumo_equals_integrated_state_every_step():
             speed = math.hypot(state.vx, state.vy)
             sim.push_ego(state.x, state.y, state.psi, speed)
             sim.step()
-            xf, yf, angle, v = sim.ego_pose_in_sumo()
+            xf, yf, angle, v = ego_pose_in_sumo()
             ex, ey = frames.centre_to_front(state.x, state.y, state.psi, p.length)
             worst = max(worst, abs(xf - ex), abs(yf - ey))
             assert abs(xf - ex) < 1e-6 and abs(yf - ey) < 1e-6, k

@@ -156,7 +156,8 @@ class Solve(Group):
     osqp_scaling: int = setting(0, "", "Ruiz passes (the rows are scaled by hand, qp.py)")
     row_tol: tuple[float, ...] = setting(
         (0.005, 0.001, 0.02, 0.02, 0.05), "m/s², rad, m/s, m/s², m/s³",
-        "what `osqp_eps_abs` means on the C3, C4, C5, C6, C7 rows", gt=0, items=5)
+        "what `osqp_eps_abs` means on the C3, C4, C5, C6, C7 rows (C4 and C5 are one row, "
+        "in heading units: the C5 entry is not used)", gt=0, items=5)
     accel_tighten: float = setting(0.97, "", "C3 band scale: room for the solver's tolerance",
                                    gt=0, le=1)
     lat_tighten: float = setting(0.85, "", "C6/C7 band scale: room for their linearisation",

@@ -123,7 +123,6 @@ class LethargyQP:
         def t(k): return 2 * N + k
 
         zz = np.stack([z(k1), z(k1 + 1)], 1)
-        YYzz = np.stack([Y(k1), Y(k1 + 1), z(k1), z(k1 + 1)], 1)
         k2, k3 = np.arange(N - 2), np.arange(N - 3)
         blocks = [
             ("Dt", np.stack([t(k1 + 1), t(k1), z(k1), z(k1 + 1)], 1)),
@@ -191,7 +190,8 @@ class LethargyQP:
         put("Dt", one, -one, -0.5 * h, -0.5 * h)
         lu("Dt", 0.0, 0.0)
         ea = cfg.solve.osqp_eps_abs
-        k_ax, k_hd, k_vy, k_ay, k_jy = (ea / tol for tol in cfg.solve.row_tol)
+        # C5's row is C45's, in heading units: its tolerance is C4's
+        k_ax, k_hd, _, k_ay, k_jy = (ea / tol for tol in cfg.solve.row_tol)
         sy = 0.5 / d.Y_end                           # Y in lane widths (Y_end = w/2)
         sz = 1.0 / zbar                              # z relative to its linearisation point
         V[self.vals_of["BY"]] = sy
