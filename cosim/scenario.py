@@ -320,25 +320,41 @@ def time_problems(sim: Simulation) -> list[tuple[str, str]]:
 
 
 def semantic_problems(s: Scenario) -> list[tuple[str, str]]:
-    sim, road = s.simulation, s.road
-    out: list[tuple[str, str]] = time_problems(sim)
+    """Every check across fields, as (field, message), in the order of the file."""
+    params, ego = _ego_problems(s)
+    # footprints at t = 0 along x, per lane: (field, id, lane, x_lo, x_hi)
+    spans: list[tuple[str, str, str, float, float]] = []
+    if params is not None:
+        spans.append(("ego.x", "ego", "ego", s.ego.x - params.length / 2,
+                      s.ego.x + params.length / 2))
+    out = time_problems(s.simulation) + ego + _settings_problems(s)
+    out += _vehicle_problems(s, spans)               # adds the traffic's footprints to spans
+    return out + _footprint_problems(spans, s.road.length)
 
+
+def _ego_problems(s: Scenario) -> tuple[Any, list[tuple[str, str]]]:
+    """(the ego's vehicle parameters, None for an unknown preset; the ego's problems)."""
     from ego.vehicle import PRESETS, vehicle_params
 
+    road, out = s.road, []
     if s.ego.set_speed > road.speed_limit:
         out.append(("ego.set_speed", f"must be <= road.speed_limit ({road.speed_limit:g} m/s); "
                     f"got {s.ego.set_speed:g}"))
-
-    params = None
     if s.ego.vehicle not in PRESETS:
         out.append(("ego.vehicle", f"unknown vehicle preset {s.ego.vehicle!r}; known: "
                     f"{', '.join(sorted(PRESETS))}"))
-    else:
-        params = vehicle_params(s.ego.vehicle, **s.ego.overrides())
-        if params.width > road.lane_width:
-            out.append(("ego.width", f"the ego ({params.width:g} m) is wider than a lane "
-                        f"({road.lane_width:g} m)"))
+        return None, out
+    params = vehicle_params(s.ego.vehicle, **s.ego.overrides())
+    if params.width > road.lane_width:
+        out.append(("ego.width", f"the ego ({params.width:g} m) is wider than a lane "
+                    f"({road.lane_width:g} m)"))
+    return params, out
 
+
+def _settings_problems(s: Scenario) -> list[tuple[str, str]]:
+    """What the configuration dataclasses refuse across fields (each field is checked by the
+    generated schema already)."""
+    out = []
     if s.planner.model_fields_set - {"enabled"}:
         try:
             PlannerConfig.from_flat(**s.planner.settings())
@@ -349,11 +365,13 @@ def semantic_problems(s: Scenario) -> list[tuple[str, str]]:
             ControlConfig.from_flat(**control_settings(s.control))
         except ValueError as e:
             out.append(("control", str(e)))
+    return out
 
-    # Footprints at t = 0 along x, per lane: (field, id, lane, x_lo, x_hi)
-    spans: list[tuple[str, str, str, float, float]] = []
-    if params is not None:
-        spans.append(("ego.x", "ego", "ego", s.ego.x - params.length / 2, s.ego.x + params.length / 2))
+
+def _vehicle_problems(s: Scenario, spans: list) -> list[tuple[str, str]]:
+    """Ids, widths, speed changes and flows; the footprints of the traffic go to `spans`."""
+    sim, road = s.simulation, s.road
+    out: list[tuple[str, str]] = []
     ids: dict[str, str] = {}
     for i, v in enumerate(s.traffic):
         if v.id in ids:
@@ -388,11 +406,16 @@ def semantic_problems(s: Scenario) -> list[tuple[str, str]]:
             if head == f.id and n.isdigit():
                 out.append((f"traffic[{i}].id", f"{v.id!r} is the id of a vehicle of flows[{j}] "
                             f"(flow {f.id!r} names its vehicles {f.id}.0, {f.id}.1, ...)"))
+    return out
 
+
+def _footprint_problems(spans: list, road_length: float) -> list[tuple[str, str]]:
+    """Footprints off the road or overlapping another one in the same lane at t = 0."""
+    out = []
     for field, vid, _lane, lo, hi in spans:
-        if lo < 0 or hi > road.length:
+        if lo < 0 or hi > road_length:
             out.append((field, f"{vid} is off the road: its footprint [{lo:g}, {hi:g}] m is not "
-                        f"within [0, {road.length:g}] m"))
+                        f"within [0, {road_length:g}] m"))
     for a in range(len(spans)):
         for b in range(a + 1, len(spans)):
             _, ia, la, loa, hia = spans[a]

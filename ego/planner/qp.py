@@ -171,82 +171,107 @@ class LethargyQP:
 
     # ------------------------------------------------------------------ numeric assembly
     def assemble(self, d: QPData, zbar: np.ndarray, cfg):
-        """(Px, q, Ax, l, u) for the linearisation point zbar (node values)."""
-        N = self.N
-        V, l, u = self._V, self._l, self._u
+        """(Px, q, Ax, l, u) for the linearisation point zbar (node values): the rows, each
+        family built by its own method below (the table of docs/planner.md "The QP"), then the
+        cost, then the change of variables to deviations from [Y_end, zbar, tbar]."""
         h = np.diff(d.s)
-        inv = 1.0 / h
         zm = 0.5 * (zbar[:-1] + zbar[1:])            # interval midpoints of zbar
-        one = np.ones(N - 1)
-
-        def put(name, *cols_vals):
-            V[self.vals_of[name]] = np.column_stack(cols_vals).ravel()
-
-        def lu(name, lo, hi):
-            sl = self.rows_of[name]
-            l[sl] = lo
-            u[sl] = hi
-
-        put("Dt", one, -one, -0.5 * h, -0.5 * h)
-        lu("Dt", 0.0, 0.0)
         ea = cfg.solve.osqp_eps_abs
         # C5's row is C45's, in heading units: its tolerance is C4's
         k_ax, k_hd, _, k_ay, k_jy = (ea / tol for tol in cfg.solve.row_tol)
-        sy = 0.5 / d.Y_end                           # Y in lane widths (Y_end = w/2)
-        sz = 1.0 / zbar                              # z relative to its linearisation point
-        V[self.vals_of["BY"]] = sy
-        V[self.vals_of["Bz"]] = sz
-        V[self.vals_of["Bt"]] = 1.0
-        # C3: -q - ax_max T(zm) <= 0 and -q - ax_min T(zm) >= 0, T = 3 zbar^2 zm - 2 zbar^3
-        # (the tangent of z^3 lies below it: an inner approximation of |ax| limits), rows
-        # divided by zbar_m^3 (m/s^2)
         tight = d.tight or {}
-        ka_ = cfg.solve.accel_tighten * tight.get("ax", 1.0)
-        amax = cfg.limits.ax_max * ka_
-        amin = cfg.limits.ax_min * ka_
+        self._rows_travel_time(h)
+        self._rows_accel(h, zm, k_ax, cfg.limits, cfg.solve.accel_tighten * tight.get("ax", 1.0))
+        self._rows_heading(d, h, zm, k_hd, cfg.limits)
+        ay_lim = self._rows_lateral(h, zbar, k_ay, k_jy, cfg, tight)
+        self._rows_first_interval(d, h, zbar, k_ay, ay_lim, cfg)
+        self._rows_ramps(d)
+        if self.has_occ:
+            self._rows_occupancy(d, h)
+        self._rows_boxes(d, h, zbar)
+        Pv, qv = self._cost(d, h, zbar, zm, cfg.weights)
+        return self._shifted(Pv, qv, d, h, zbar, cfg)
+
+    def _put(self, name: str, *cols_vals) -> None:
+        """The coefficients of the rows `name`, one column per nonzero of each row."""
+        self._V[self.vals_of[name]] = np.column_stack(cols_vals).ravel()
+
+    def _lu(self, name: str, lo, hi) -> None:
+        """The bounds of the rows `name`."""
+        sl = self.rows_of[name]
+        self._l[sl] = lo
+        self._u[sl] = hi
+
+    def _rows_travel_time(self, h: np.ndarray) -> None:
+        """Dt: t_{k+1} - t_k = h_k (z_k + z_{k+1})/2 (s)."""
+        one = np.ones(self.N - 1)
+        self._put("Dt", one, -one, -0.5 * h, -0.5 * h)
+        self._lu("Dt", 0.0, 0.0)
+
+    def _rows_accel(self, h: np.ndarray, zm: np.ndarray, k_ax: float, lim, ka_: float) -> None:
+        """C3: -q - ax_max T(zm) <= 0 and -q - ax_min T(zm) >= 0, T = 3 zbar^2 zm - 2 zbar^3
+        (the tangent of z^3 lies below it: an inner approximation of |ax| limits), rows
+        divided by zbar_m^3 (m/s^2); ka_ the tightening of the band."""
+        inv = 1.0 / h
+        amax = lim.ax_max * ka_
+        amin = lim.ax_min * ka_
         r3 = k_ax / zm ** 3
         c2 = 1.5 * zm ** 2
-        put("C3a", (inv - amax * c2) * r3, (-inv - amax * c2) * r3)
-        put("C3b", (inv - amin * c2) * r3, (-inv - amin * c2) * r3)
-        lu("C3a", -INF, -2.0 * amax * k_ax)
-        lu("C3b", -2.0 * amin * k_ax, INF)
-        # C4 heading |p| <= tan(alpha)(1 + vL zm) and C5 lateral speed |p| <= vy_max zm, as one
-        # row per interval with zm frozen at zbar (the tighter of the two; the exact check
-        # re-evaluates both at the solution), in heading units
-        lim = np.minimum(cfg.limits.tan_heading * (1.0 + d.vL * zm), cfg.limits.vy_max * zm)
+        self._put("C3a", (inv - amax * c2) * r3, (-inv - amax * c2) * r3)
+        self._put("C3b", (inv - amin * c2) * r3, (-inv - amin * c2) * r3)
+        self._lu("C3a", -INF, -2.0 * amax * k_ax)
+        self._lu("C3b", -2.0 * amin * k_ax, INF)
+
+    def _rows_heading(self, d: QPData, h: np.ndarray, zm: np.ndarray, k_hd: float,
+                      lim) -> None:
+        """C4 heading |p| <= tan(alpha)(1 + vL zm) and C5 lateral speed |p| <= vy_max zm, as
+        one row per interval with zm frozen at zbar (the tighter of the two; the exact check
+        re-evaluates both at the solution), in heading units."""
+        inv = 1.0 / h
+        bound = np.minimum(lim.tan_heading * (1.0 + d.vL * zm), lim.vy_max * zm)
         r4 = k_hd / (1.0 + d.vL * zm)
-        put("C45", -inv * r4, inv * r4)
-        lu("C45", -lim * r4, lim * r4)
-        # C6 lateral acceleration at the inner nodes, ay = d(p/z)/dt = p'/z^2 + p ax, with
-        # p = dY/ds at the node (the mean of its intervals) and ax = -z'/z^3 frozen at zbar;
-        # |ay| <= ay_max uses the tangent of z^2 at zbar, 2 zbar z - zbar^2 <= z^2, an inner
-        # approximation that loosens as the ego slows down (more lateral motion per metre).
-        # C7 lateral jerk, jy ~ p''/z^3 <= jy_max with the tangent of z^3 (as C3).
-        # Rows divided by zbar^2 (m/s^2) and zbar_m^3 (m/s^3); checked exactly (check.py)
+        self._put("C45", -inv * r4, inv * r4)
+        self._lu("C45", -bound * r4, bound * r4)
+
+    def _rows_lateral(self, h: np.ndarray, zbar: np.ndarray, k_ay: float, k_jy: float, cfg,
+                      tight: dict) -> np.ndarray:
+        """C6 lateral acceleration at the inner nodes, ay = d(p/z)/dt = p'/z^2 + p ax, with
+        p = dY/ds at the node (the mean of its intervals) and ax = -z'/z^3 frozen at zbar;
+        |ay| <= ay_max uses the tangent of z^2 at zbar, 2 zbar z - zbar^2 <= z^2, an inner
+        approximation that loosens as the ego slows down (more lateral motion per metre).
+        C7 lateral jerk, jy ~ p''/z^3 <= jy_max with the tangent of z^3 (as C3).
+        Rows divided by zbar^2 (m/s^2) and zbar_m^3 (m/s^3); checked exactly (check.py).
+        Returns the (tightened) lateral-acceleration limit (m/s^2)."""
         A, J = lateral_operators(h)
         zi = zbar[1:-1]
         ax_bar = -(zbar[2:] - zbar[:-2]) / (h[:-1] + h[1:]) / zi ** 3
         pa0, pa1 = -0.5 * ax_bar / h[:-1], 0.5 * ax_bar / h[1:]
         r6 = k_ay / zi ** 2
         ay_lim = cfg.limits.ay_max * cfg.solve.lat_tighten * tight.get("ay", 1.0)
-        cY = (A[:, 0] * r6 + pa0 * k_ay, A[:, 1] * r6 - (pa0 + pa1) * k_ay, A[:, 2] * r6 + pa1 * k_ay)
+        cY = (A[:, 0] * r6 + pa0 * k_ay, A[:, 1] * r6 - (pa0 + pa1) * k_ay,
+              A[:, 2] * r6 + pa1 * k_ay)
         cz = 2.0 * ay_lim * zi * r6                  #  ay_row <= ay_lim (2 zbar z - zbar^2)/zbar^2
-        put("C6a", *cY, -cz)
-        put("C6b", *cY, cz)
-        lu("C6a", -INF, -ay_lim * k_ay)
-        lu("C6b", ay_lim * k_ay, INF)
+        self._put("C6a", *cY, -cz)
+        self._put("C6b", *cY, cz)
+        self._lu("C6a", -INF, -ay_lim * k_ay)
+        self._lu("C6b", ay_lim * k_ay, INF)
         zj = 0.5 * (zbar[1:-2] + zbar[2:-1])
         r7 = k_jy / zj ** 3
         jy_lim = cfg.limits.jy_max * cfg.solve.lat_tighten * tight.get("jy", 1.0)
         cJ = tuple(J[:, i] * r7 for i in range(4))
         cz7 = 1.5 * jy_lim * zj ** 2 * r7            # tangent 3 zbar^2 zm - 2 zbar^3, zm = (z1+z2)/2
-        put("C7a", *cJ, -cz7, -cz7)
-        put("C7b", *cJ, cz7, cz7)
-        lu("C7a", -INF, -2.0 * jy_lim * k_jy)
-        lu("C7b", 2.0 * jy_lim * k_jy, INF)
-        # the first interval is fixed by the (clipped) measured state: its rows are free; the
-        # lateral acceleration at node 1 stays within a jerk step of the measured one, so that
-        # a new plan does not jump in course angle
+        self._put("C7a", *cJ, -cz7, -cz7)
+        self._put("C7b", *cJ, cz7, cz7)
+        self._lu("C7a", -INF, -2.0 * jy_lim * k_jy)
+        self._lu("C7b", 2.0 * jy_lim * k_jy, INF)
+        return ay_lim
+
+    def _rows_first_interval(self, d: QPData, h: np.ndarray, zbar: np.ndarray, k_ay: float,
+                             ay_lim, cfg) -> None:
+        """The first interval is fixed by the (clipped) measured state: its C3 and C45 rows are
+        free; the lateral acceleration at node 1 stays within a jerk step of the measured one,
+        so that a new plan does not jump in course angle."""
+        V, l, u = self._V, self._l, self._u
         for name in ("C3a", "C3b", "C45"):
             i = self.rows_of[name].start
             l[i], u[i] = -INF, INF
@@ -261,44 +286,61 @@ class LethargyQP:
             i = self.rows_of[name].start
             V[self.vals_of[name].start + 3] = 0.0
             l[i], u[i] = lo6 * k_ay, hi6 * k_ay
+
+    def _rows_ramps(self, d: QPData) -> None:
+        """R_r: Y_k + c_r t_k <= d_r,k, scaled to unit norm: eps_abs is then a distance to the
+        row's half-space (m)."""
+        N = self.N
         for r in range(self.R):
-            # ramps scaled to unit norm: eps_abs is then a distance to the row's half-space
             c = d.ramp_c[r]
             rn = 1.0 / np.sqrt(1.0 + c * c)
-            put(f"R{r}", np.full(N, rn), np.full(N, c * rn if c != 0.0 else 1e-12))
-            lu(f"R{r}", -INF, d.ramp_d[r] * rn)
-        if self.has_occ:
-            ka, kb, T = d.occ
-            w = np.zeros(N)
-            hk = h[ka:kb]
-            w[ka:kb] += 0.5 * hk
-            w[ka + 1:kb + 1] += 0.5 * hk
-            V[self.vals_of["Occ"]] = w / max(T, 1.0)
-            lu("Occ", -INF, T / max(T, 1.0))
-        # boxes, with the fixed initial and terminal samples
+            self._put(f"R{r}", np.full(N, rn), np.full(N, c * rn if c != 0.0 else 1e-12))
+            self._lu(f"R{r}", -INF, d.ramp_d[r] * rn)
+
+    def _rows_occupancy(self, d: QPData, h: np.ndarray) -> None:
+        """Occ: the travel time over the left-lane window is at most T (s), scaled by T."""
+        ka, kb, T = d.occ
+        w = np.zeros(self.N)
+        hk = h[ka:kb]
+        w[ka:kb] += 0.5 * hk
+        w[ka + 1:kb + 1] += 0.5 * hk
+        self._V[self.vals_of["Occ"]] = w / max(T, 1.0)
+        self._lu("Occ", -INF, T / max(T, 1.0))
+
+    def _rows_boxes(self, d: QPData, h: np.ndarray, zbar: np.ndarray) -> None:
+        """BY, Bz, Bt: the corridor, the speed band and the time bounds, with the fixed initial
+        and terminal samples; Y in lane widths (Y_end = w/2), z relative to zbar."""
+        N, V = self.N, self._V
+        sy = 0.5 / d.Y_end
+        sz = 1.0 / zbar
+        V[self.vals_of["BY"]] = sy
+        V[self.vals_of["Bz"]] = sz
+        V[self.vals_of["Bt"]] = 1.0
         ymin, ymax = d.ymin.copy(), d.ymax.copy()
         Y1 = d.Y0 + h[0] * d.p0
         ymin[0] = ymax[0] = d.Y0
         ymin[1] = ymax[1] = Y1
         ymin[-2:] = ymax[-2:] = d.Y_end
-        lu("BY", ymin * sy, ymax * sy)
+        self._lu("BY", ymin * sy, ymax * sy)
         zl = np.array(d.z_lo, float, copy=True)
         zh = np.full(N, d.z_hi)
         z1 = min(max(d.z0 + h[0] * d.q0, zl[1]), d.z_hi)
         zl[0] = zh[0] = d.z0
         zl[1] = zh[1] = z1
-        lu("Bz", zl * sz, zh * sz)
+        self._lu("Bz", zl * sz, zh * sz)
         if self.has_tb:
             tl, th = d.t_lo.copy(), d.t_hi.copy()
             tl[0] = th[0] = 0.0
-            lu("Bt", tl, th)
+            self._lu("Bt", tl, th)
         else:
-            lu("Bt", 0.0, 0.0)
+            self._lu("Bt", 0.0, 0.0)
 
-        # cost: the authors' terms integrated over s (trapezoid node weights), scaled by
-        # 1/Scost; speed terms mapped to z with vbar = 1/zbar (docs/planner.md "Cost")
+    def _cost(self, d: QPData, h: np.ndarray, zbar: np.ndarray, zm: np.ndarray,
+              wt) -> tuple[np.ndarray, np.ndarray]:
+        """(P values, q): the authors' terms integrated over s (trapezoid node weights), scaled
+        by 1/Scost; speed terms mapped to z with vbar = 1/zbar (docs/planner.md "Cost")."""
+        N = self.N
         f = 1.0 / d.s_cost
-        wt = cfg.weights
         wn = np.zeros(N)
         wn[:-1] += 0.5 * h
         wn[1:] += 0.5 * h
@@ -316,7 +358,13 @@ class LethargyQP:
         Pv[:nY] = pY[2]
         Pv[nY:] = 2 * f * pZ
         qv = np.concatenate([-2 * f * wn * d.wy * d.yref, -2 * f * wn * Wz * d.zref, np.zeros(N)])
-        Px, Ax = Pv[self.P_perm], V[self.A_perm]
+        return Pv, qv
+
+    def _shifted(self, Pv: np.ndarray, qv: np.ndarray, d: QPData, h: np.ndarray,
+                 zbar: np.ndarray, cfg):
+        """(Px, q, Ax, l, u) in the solver's variables, with every inequality tightened."""
+        N, l, u = self.N, self._l, self._u
+        Px, Ax = Pv[self.P_perm], self._V[self.A_perm]
         lo, hi = l.copy(), u.copy()
         # every inequality row is tightened by the solver's tolerance in its own units, so that
         # a solution within tolerance honours the constraint itself (docs/planner.md "Solving")

@@ -59,7 +59,7 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     (None: cfg.limits.max_time_in_left); `ay_max`: lateral acceleration limit (abort manoeuvres
     have their own); `emergency`: the time-to-collision bound is not required (an ego already
     closing on a braking leader from beside it cannot keep it; docs/planner.md "Emergencies"),
-    every other check is."""
+    every other check is. The checks come in the order of the module docstring."""
     t = tr.t
     sel = np.ones(len(t), bool)
     if t_from is not None:
@@ -74,22 +74,10 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     dt = np.diff(t)
     if np.any(dt <= 0):
         return _fail("limits", "time not strictly increasing", -np.inf)
-    ta, tr_ = cfg.verify.tol_accel, cfg.verify.tol_rel
-    ax = np.diff(vx) / dt
-    if ax.max() > cfg.limits.ax_max + ta or ax.min() < cfg.limits.ax_min - ta:
-        return _fail("limits", f"ax out of limits ({ax.min():.2f}..{ax.max():.2f} m/s2)")
-    ay = np.diff(vy) / dt
-    ay_lim = cfg.limits.ay_max if ay_max is None else ay_max
-    if np.abs(ay).max() > ay_lim + ta:
-        return _fail("limits", f"|ay| {np.abs(ay).max():.2f} m/s2 over {ay_lim:.2f}")
-    if np.abs(vy).max() > cfg.limits.vy_max * (1 + tr_):
-        return _fail("limits", f"|vy| {np.abs(vy).max():.2f} m/s over limit")
     gam = np.arctan2(vy, np.maximum(vx, 1e-3))
-    amax = np.radians(cfg.limits.heading_max_deg) * (1 + tr_)
-    if np.abs(gam).max() > amax:
-        return _fail("limits", f"heading {np.degrees(np.abs(gam).max()):.1f} deg over limit")
-    if vx.max() > v_max * (1 + tr_) or vx.min() < -1e-6:
-        return _fail("limits", f"speed {vx.min():.2f}..{vx.max():.2f} m/s out of range")
+    bad = _kinematics(dt, vx, vy, gam, v_max, ay_max, cfg)
+    if bad is not None:
+        return bad
     # ego footprint, enlarged for the course angle (small, straight road)
     g = np.abs(gam)
     hx = 0.5 * (ego_len * np.cos(g) + ego_wid * np.sin(g))
@@ -105,11 +93,41 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
         return _fail("occupancy", f"{occ:.1f} s in the left lane (at most {allowed:.1f} s)")
     if len(pred) == 0:
         return Verdict(True, "", "", np.inf)
+    return _traffic(t, x, y, vx, hx, hy, in_left, pred, overtaken, emergency, cfg)
+
+
+def _kinematics(dt: np.ndarray, vx: np.ndarray, vy: np.ndarray, gam: np.ndarray, v_max: float,
+                ay_max: float | None, cfg) -> Verdict | None:
+    """ax, |ay|, |vy|, heading and speed within their limits and the tolerances."""
+    ta, tr_ = cfg.verify.tol_accel, cfg.verify.tol_rel
+    lim = cfg.limits
+    ax = np.diff(vx) / dt
+    if ax.max() > lim.ax_max + ta or ax.min() < lim.ax_min - ta:
+        return _fail("limits", f"ax out of limits ({ax.min():.2f}..{ax.max():.2f} m/s2)")
+    ay = np.diff(vy) / dt
+    ay_lim = lim.ay_max if ay_max is None else ay_max
+    if np.abs(ay).max() > ay_lim + ta:
+        return _fail("limits", f"|ay| {np.abs(ay).max():.2f} m/s2 over {ay_lim:.2f}")
+    if np.abs(vy).max() > lim.vy_max * (1 + tr_):
+        return _fail("limits", f"|vy| {np.abs(vy).max():.2f} m/s over limit")
+    amax = np.radians(lim.heading_max_deg) * (1 + tr_)
+    if np.abs(gam).max() > amax:
+        return _fail("limits", f"heading {np.degrees(np.abs(gam).max()):.1f} deg over limit")
+    if vx.max() > v_max * (1 + tr_) or vx.min() < -1e-6:
+        return _fail("limits", f"speed {vx.min():.2f}..{vx.max():.2f} m/s out of range")
+    return None
+
+
+def _traffic(t: np.ndarray, x: np.ndarray, y: np.ndarray, vx: np.ndarray, hx: np.ndarray,
+             hy: np.ndarray, in_left: np.ndarray, pred: Prediction, overtaken: tuple,
+             emergency: bool, cfg) -> Verdict:
+    """Clearance, time to collision, return margin and cut-in against the predicted traffic."""
     ox, ovx = pred.state_at(t)                       # (T, n)
     dxc = ox - x[:, None]                            # > 0: vehicle ahead of the ego
     gap_x = np.abs(dxc) - (hx[:, None] + pred.half_x[None, :])
     gap_y = lateral_gap(y[:, None], hy[:, None], pred.y[None, :], pred.half_y[None, :])
-    clear = np.maximum(gap_x - cfg.verify.verify_lon_margin, gap_y - cfg.verify.verify_lat_margin)
+    vf = cfg.verify
+    clear = np.maximum(gap_x - vf.verify_lon_margin, gap_y - vf.verify_lat_margin)
     i, j = np.unravel_index(np.argmin(clear), clear.shape)
     cmin = float(clear[i, j])
     if cmin < 0:
@@ -139,7 +157,7 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
             idx = np.flatnonzero(behind)
             need = np.array([return_gap(float(ovx[m, k]), float(vx[m]), cfg) for m in idx[:1]])
             have = gap_x[idx[0], k]
-            if have < need[0] * 0.98 - cfg.verify.tol_pos:
+            if have < need[0] * 0.98 - vf.tol_pos:
                 return _fail("cut_in", f"returns {have:.1f} m in front of {pred.ids[k]} "
                              f"(needs {need[0]:.1f} m) at t={t[idx[0]]:.2f} s", cmin)
     return Verdict(True, "", "", cmin)
