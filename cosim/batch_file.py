@@ -295,7 +295,6 @@ def load_batch(path: str | Path,
     except ValidationError as e:
         raise InputError(_pydantic_problems(src, e)) from None
 
-    problems: list[str] = []
     scenario_path = (path.parent / m.scenario)
     if not scenario_path.is_file():
         raise InputError(f"{src}: scenario: file not found: {scenario_path}")
@@ -305,6 +304,25 @@ def load_batch(path: str | Path,
     except InputError as e:
         raise InputError([f"{src}: scenario: the base scenario {scenario_path} is invalid"] + e.problems) from None
 
+    dists, problems = _vary(m, base, scenario_path, src, parse)
+    runs, more = _runs(m, dists, src)
+    problems += more
+    for i, g in enumerate(m.group_by):
+        if g not in m.vary:
+            problems.append(f"{src}: group_by[{i}]: {g!r} is not a varied path"
+                            + (f" (varied: {', '.join(m.vary)})" if m.vary else " (nothing is varied)"))
+    if problems:
+        raise InputError(problems)
+    name = m.name or path.stem
+    return Batch(path=path, raw=raw, scenario_path=scenario_path, base=base, runs=runs,
+                 seed=m.seed, sampling=m.sampling, vary=dists, group_by=list(m.group_by), name=name)
+
+
+def _vary(m: _BatchModel, base: dict, scenario_path: Path, src: str,
+          parse: Callable[[dict, str], Any]) -> tuple[dict[str, Distribution], list[str]]:
+    """The distribution of every varied path, and the problems of the `vary` block: paths that
+    cannot be varied or address nothing in the base scenario, values of the wrong kind."""
+    problems: list[str] = []
     dists: dict[str, Distribution] = {}
     for p, spec in m.vary.items():
         where = f"{src}: vary[{p}]"
@@ -343,6 +361,13 @@ def load_batch(path: str | Path,
                 continue
         dists[p] = d
 
+    return dists, problems
+
+
+def _runs(m: _BatchModel, dists: dict[str, Distribution], src: str) -> tuple[int, list[str]]:
+    """How many runs the batch has (a grid without `runs`: its cells), and the problems of
+    `runs` and of a grid."""
+    problems: list[str] = []
     if m.sampling == "grid":
         for p, d in dists.items():
             if d.count() is None:
@@ -364,12 +389,4 @@ def load_batch(path: str | Path,
         problems.append(f"{src}: runs: at most {MAX_RUNS} runs per batch (got {m.runs}); "
                         f"split the family into several batches with different seeds")
 
-    for i, g in enumerate(m.group_by):
-        if g not in m.vary:
-            problems.append(f"{src}: group_by[{i}]: {g!r} is not a varied path"
-                            + (f" (varied: {', '.join(m.vary)})" if m.vary else " (nothing is varied)"))
-    if problems:
-        raise InputError(problems)
-    name = m.name or path.stem
-    return Batch(path=path, raw=raw, scenario_path=scenario_path, base=base, runs=runs,
-                 seed=m.seed, sampling=m.sampling, vary=dists, group_by=list(m.group_by), name=name)
+    return runs, problems
