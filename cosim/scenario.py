@@ -22,7 +22,8 @@ from ego.types import RoadGeometry
 from .errors import InputError
 from .yaml_input import MAX_FILE_BYTES, read_yaml  # noqa: F401 - MAX_FILE_BYTES re-exported
 
-MAX_SPEED = 70.0    # m/s, the fastest any vehicle may drive (SUMO's vehicle types are capped there)
+MAX_SPEED = 70.0    # m/s, the fastest any vehicle may drive (cosim/sumo_sim.py caps SUMO's vehicle
+                    # types there, and no speed of a file may exceed it)
 
 
 class _Strict(BaseModel):
@@ -37,7 +38,7 @@ class Road(_Strict):
     layout: Literal["two_way", "one_way"] = "two_way"
     length: Annotated[float, Field(gt=0, le=100_000)] = 5000.0      # m
     lane_width: Annotated[float, Field(ge=2.0, le=6.0)] = 3.5       # m
-    speed_limit: Annotated[float, Field(gt=0, le=70)] = 25.0        # m/s
+    speed_limit: Annotated[float, Field(gt=0, le=MAX_SPEED)] = 25.0  # m/s
 
     def geometry(self) -> RoadGeometry:
         """The road as the ego stack and the network builder take it (one way: file -> run)."""
@@ -135,7 +136,7 @@ class Vehicle(_Strict):
     id: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.\-]+$")]
     lane: Literal["ego", "left"]
     x: float                              # m, footprint centre
-    speed: Annotated[float, Field(ge=0, le=70)]    # m/s
+    speed: Annotated[float, Field(ge=0, le=MAX_SPEED)]    # m/s
     length: Annotated[float, Field(gt=0, le=30)] = 4.6   # m
     width: Annotated[float, Field(gt=0, le=3.5)] = 1.8   # m
     driver: Literal["constant", "sumo"] = "constant"
@@ -151,7 +152,7 @@ class Vehicle(_Strict):
 
 
 class SpeedDist(_Strict):
-    mean: Annotated[float, Field(ge=0, le=70)]
+    mean: Annotated[float, Field(ge=0, le=MAX_SPEED)]     # m/s
     std: NonNeg = 0.0
 
 
@@ -159,7 +160,7 @@ class Flow(_Strict):
     id: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.\-]+$")]
     lane: Literal["ego", "left"]
     rate: Annotated[float, Field(ge=0, le=3600)]   # vehicles per hour
-    speed: SpeedDist | Annotated[float, Field(ge=0, le=70)]
+    speed: SpeedDist | Annotated[float, Field(ge=0, le=MAX_SPEED)]   # m/s
     begin: NonNeg = 0.0
     end: NonNeg | None = None       # s; default: the run's duration
     driver: Literal["constant", "sumo"] = "sumo"

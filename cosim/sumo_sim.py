@@ -16,6 +16,7 @@ import traci.constants as tc
 from sumo_net import EGO_EDGE, LEFT_EDGE, LEFT_LANE_INDEX
 
 from . import frames
+from .scenario import MAX_SPEED     # m/s, every vehicle type's maximum speed
 from .sumo_slot import SIMULATION_SLOT
 
 VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LENGTH, tc.VAR_WIDTH,
@@ -24,7 +25,6 @@ _POS, _SPEED, _ANGLE, _LANE, _LEN, _WID, _ACC = VARS
 VAR_POSITION, VAR_SPEED, VAR_ANGLE = _POS, _SPEED, _ANGLE
 
 EGO_ID = "ego"
-MAX_SPEED = 70.0     # m/s, every vehicle type's maximum speed
 
 
 def sumo_version() -> str | None:
