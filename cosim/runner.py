@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ego.control_config import ControlConfig
 from ego.driver import EgoDriver
 from ego.types import EgoState
 from ego.vehicle import VehicleParams, vehicle_params
@@ -19,7 +18,7 @@ from .csv_log import CsvLog
 from .keys import SAFETY_KEYS, SUMMARY_KEYS
 from .loop import TRACE_COLUMNS, ClosedLoop, RunRecord
 from .referee import Referee
-from .scenario import Scenario, control_settings
+from .scenario import Scenario
 from .sumo_sim import SumoSim
 from .traffic import SpeedScript, initial_spawns
 from .plan_record import PlanRecord
@@ -27,10 +26,9 @@ from .traffic_log import TrafficLog
 
 
 def make_planner(s: Scenario, params: VehicleParams):
-    from ego.planner.config import PlannerConfig
     from ego.planner.planner import OvertakePlanner
 
-    cfg = PlannerConfig.from_flat(**s.planner.settings())
+    cfg = s.planner.config()
     return OvertakePlanner(cfg, s.road.geometry(), params.length, params.width, s.ego.set_speed), cfg
 
 
@@ -61,7 +59,7 @@ class Run:
         wall0 = time.perf_counter()
         dt = s.simulation.step
         net = build_network(s.road.geometry())
-        control = ControlConfig.from_flat(**control_settings(s.control))
+        control = s.control.config()
         planner, replan = None, None
         if self.driver_kind == "planner" and s.planner.enabled:
             planner, cfg = make_planner(s, p)

@@ -8,7 +8,7 @@ speed limit, ids that clash with a flow's vehicles, unknown vehicle presets and 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 import reprlib
 
@@ -16,7 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
 from ego.control_config import ControlConfig
 from ego.planner.config import PlannerConfig
-from ego.settings import Setting, settings_of
+from ego.settings import Setting, Tree, settings_of
 from ego.types import RoadGeometry
 
 from .errors import InputError
@@ -104,26 +104,41 @@ def _known_solver(v: str | None) -> str | None:
     return v
 
 
-class _PlannerBase(_Strict):
-    """The `planner:` block: `enabled`, then every setting of ego.planner.config.PlannerConfig
-    (generated below); a setting left out takes the planner's default."""
+class _Block(_Strict):
+    """A block of settings of a configuration tree; a setting left out takes its default."""
 
+    tree: ClassVar[type[Tree]]
+    not_settings: ClassVar[frozenset[str]] = frozenset()
+
+    def settings(self) -> dict[str, Any]:
+        """The settings the user set (an explicit null, e.g. replan_period, included)."""
+        return {k: getattr(self, k) for k in self.model_fields_set if k not in self.not_settings}
+
+    def config(self) -> Any:
+        """The configuration these settings make: the one way from a file to the ego stack
+        (ValueError for what the dataclasses refuse across fields)."""
+        return self.tree.from_flat(**self.settings())
+
+
+class _PlannerBase(_Block):
+    """The `planner:` block: `enabled`, then every setting of ego.planner.config.PlannerConfig
+    (generated below)."""
+
+    tree = PlannerConfig
+    not_settings = frozenset({"enabled"})
     enabled: bool = True                 # false: never plan (cruise / ACC only, lane keeping)
 
     _solvers = field_validator("solver", "fallback_solver", check_fields=False)(_known_solver)
 
-    def settings(self) -> dict[str, Any]:
-        """The planner settings the user set (an explicit null replan_period included)."""
-        return {k: getattr(self, k) for k in self.model_fields_set if k != "enabled"}
+
+class _ControlBase(_Block):
+    """The `control:` block: every setting of ego.control_config.ControlConfig (generated)."""
+
+    tree = ControlConfig
 
 
 Planner = _block_model("Planner", PlannerConfig, _PlannerBase)
-Control = _block_model("Control", ControlConfig, _Strict)
-
-
-def control_settings(block: BaseModel) -> dict[str, Any]:
-    """The fields of a `control:` block the user set."""
-    return {k: getattr(block, k) for k in block.model_fields_set}
+Control = _block_model("Control", ControlConfig, _ControlBase)
 
 
 class SpeedChange(_Strict):
@@ -356,14 +371,14 @@ def _settings_problems(s: Scenario) -> list[tuple[str, str]]:
     """What the configuration dataclasses refuse across fields (each field is checked by the
     generated schema already)."""
     out = []
-    if s.planner.model_fields_set - {"enabled"}:
+    if s.planner.settings():
         try:
-            PlannerConfig.from_flat(**s.planner.settings())
+            s.planner.config()
         except ValueError as e:
             out.append(("planner", f"inconsistent settings: {e}"))
-    if s.control.model_fields_set:
+    if s.control.settings():
         try:
-            ControlConfig.from_flat(**control_settings(s.control))
+            s.control.config()
         except ValueError as e:
             out.append(("control", str(e)))
     return out
