@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 import typing
 from dataclasses import dataclass, field
 from functools import cache
@@ -23,6 +24,7 @@ __all__ = ["Group", "Setting", "Spec", "Tree", "setting", "settings_of"]
 
 _SPEC = "setting"
 _OPS = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
+_COMPARE = {">": operator.gt, ">=": operator.ge, "<": operator.lt, "<=": operator.le}
 
 
 @dataclass(frozen=True, slots=True)
@@ -114,8 +116,7 @@ def _scalar_problem(s: Setting, x: Any, shown: Any) -> str | None:
     if not math.isfinite(x):
         return f"{s.name} must be finite (got {shown!r})"
     for op, b in s.spec.bounds():
-        ok = {">": x > b, ">=": x >= b, "<": x < b, "<=": x <= b}[op]
-        if not ok:
+        if not _COMPARE[op](x, b):
             return f"{s.name} must be {op} {b:g} (got {shown!r})"
     return None
 
