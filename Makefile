@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test bench soak docs clean
+.PHONY: setup demo test bench soak config-tables clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -22,8 +22,8 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
-## docs: the configuration tables of docs/ from the dataclasses (tests/test_config_docs.py checks them)
-docs: $(STAMP)
+## config-tables: the configuration tables of docs/ from the dataclasses (tests/test_config_docs.py checks them)
+config-tables: $(STAMP)
 	COSIM_WRITE_DOCS=1 $(BIN)/python -m pytest -q tests/test_config_docs.py
 
 ## bench: every benchmark; rewrites bench/RESULTS.md

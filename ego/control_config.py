@@ -1,6 +1,6 @@
 """Gains and limits of the driving stack: one typed tree of groups, every setting with its unit,
-default, bounds and meaning declared once (ego/settings.py; docs/architecture.md "Control
-configuration" lists them, and tests/test_config_docs.py keeps that table in step with this file).
+default, bounds and meaning declared once (ego/settings.py). They are listed in
+docs/architecture.md "Control configuration"; tests/test_config_docs.py keeps that table in step.
 
 Defaults tuned in closed loop with the ``volvo_s60`` preset at dt = 0.05 s over 10-30 m/s (see
 tests/test_controllers.py). Code reads ``cfg.cruise.cc_kp``; a scenario's flat ``control:``
@@ -113,8 +113,8 @@ class SafetyConfig(Group):
 
 @dataclass(frozen=True, slots=True)
 class ControlConfig(Tree):
-    """Every gain and limit of the driving stack, by group (docs/architecture.md "Control
-    configuration")."""
+    """Every gain and limit of the driving stack, by group
+    (docs/architecture.md "Control configuration")."""
 
     cruise: CruiseConfig = field(default_factory=CruiseConfig)
     acc: AccConfig = field(default_factory=AccConfig)

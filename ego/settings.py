@@ -1,5 +1,5 @@
-"""Typed configuration trees (docs/planner.md "Configuration", docs/architecture.md "Control
-configuration").
+"""Typed configuration trees (docs/planner.md "Configuration",
+docs/architecture.md "Control configuration").
 
 A configuration (``PlannerConfig``, ``ControlConfig``) is a frozen dataclass of *groups*; a group
 is a frozen dataclass of *settings*. Each setting declares its default, unit, bounds and meaning
@@ -244,7 +244,7 @@ def _allowed(s: Setting) -> str:
 
 def markdown_table(tree: type) -> str:
     """The settings of a Tree as the Markdown table of docs/ (tests/test_config_docs.py checks
-    that docs/ holds exactly this; `make docs` writes it)."""
+    that docs/ holds exactly this; `make config-tables` writes it)."""
     rows = ["| setting | group | default | unit | allowed | meaning |",
             "|---|---|---|---|---|---|"]
     for s in settings_of(tree).values():

@@ -1,7 +1,7 @@
 """The configuration tables of docs/ are the configuration trees, setting for setting: a setting
 added, renamed or changed (default, unit, bounds, meaning) without its docs fails here.
 
-`make docs` (these tests with COSIM_WRITE_DOCS=1) rewrites the tables from the dataclasses."""
+`make config-tables` (these tests with COSIM_WRITE_DOCS=1) rewrites the tables from the dataclasses."""
 from __future__ import annotations
 
 import os
@@ -16,7 +16,7 @@ from ego.settings import markdown_table
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 # (page, configuration tree): the generated table sits between these two lines
 TABLES = [("planner.md", PlannerConfig), ("architecture.md", ControlConfig)]
-BEGIN = "<!-- generated from {name} by `make docs`: edit the dataclass, not this table -->"
+BEGIN = "<!-- generated from {name} by `make config-tables`: edit the dataclass, not this table -->"
 END = "<!-- end of the generated table -->"
 
 
@@ -36,5 +36,5 @@ def test_docs_table_is_the_configuration(page, tree):
     if os.environ.get("COSIM_WRITE_DOCS") == "1" and table != markdown_table(tree):
         path.write_text(head + markdown_table(tree) + tail, encoding="utf-8")
         return
-    assert table == markdown_table(tree), f"docs/{page} is out of date: run `make docs`"
+    assert table == markdown_table(tree), f"docs/{page} is out of date: run `make config-tables`"
 
