@@ -9,7 +9,6 @@ subscription around the ego.
 from __future__ import annotations
 
 import math
-import threading
 from dataclasses import dataclass
 
 import libsumo
@@ -19,22 +18,23 @@ from ego.types import TrafficSnapshot
 from sumo_net import EGO_EDGE, LEFT_EDGE, LEFT_LANE_INDEX
 
 from . import frames
-
-_RUN_LOCK = threading.Lock()   # libsumo is one simulation per process: never two at once
+from .scenario import MAX_SPEED     # m/s, every vehicle type's maximum speed
+from .sumo_slot import SIMULATION_SLOT
 
 VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LENGTH, tc.VAR_WIDTH,
         tc.VAR_ACCELERATION]
 _POS, _SPEED, _ANGLE, _LANE, _LEN, _WID, _ACC = VARS
 
 EGO_ID = "ego"
-MAX_SPEED = 70.0     # m/s, every vehicle type's maximum speed
 
 
-def sumo_version() -> str:
-    v = getattr(libsumo, "__version__", None)
-    if v:
-        return str(v)
-    return str(libsumo.getVersion()[1])
+def sumo_version() -> str | None:
+    """The version of the libsumo in use (batch.json), None if it does not say."""
+    try:
+        v = getattr(libsumo, "__version__", None)
+        return str(v) if v else str(libsumo.getVersion()[1])
+    except Exception:   # noqa: BLE001 - a missing version is not worth failing a batch for
+        return None
 
 
 @dataclass(slots=True)        # not frozen: built every step, and frozen __init__ is slow
@@ -88,12 +88,12 @@ class SumoSim:
 
     # ---- life cycle -------------------------------------------------------------------------
     def start(self) -> None:
-        if not _RUN_LOCK.acquire(blocking=False):
+        if not SIMULATION_SLOT.take():
             raise RuntimeError("a libsumo simulation is already running in this process")
         try:
             libsumo.start(self.args)
         except Exception:
-            _RUN_LOCK.release()
+            SIMULATION_SLOT.give_back()
             raise
         self._started = True
         libsumo.route.add("r_ego_lane", [EGO_EDGE[self.layout]])
@@ -105,7 +105,7 @@ class SumoSim:
             try:
                 libsumo.close()
             finally:
-                _RUN_LOCK.release()
+                SIMULATION_SLOT.give_back()
 
     def __enter__(self) -> "SumoSim":
         self.start()
