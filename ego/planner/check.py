@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .extract import Nodes
-from .qp import QPData
+from .qp import INF, QPData
 
 
 @dataclass(frozen=True, slots=True)
@@ -25,7 +25,7 @@ class CheckResult:
                            # "occupancy"
     ratios: dict | None = None   # value / limit of ax (per interval), ay (per interval of the
                                  # node speeds) and jy (per inner node), for the repair passes
-    stay_excess: float = 0.0     # s, the true stay in the left lane beyond the Occ row's bound
+    stay_excess: float = 0.0     # s, the true stay in the left lane beyond its limit
 
 
 def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max: float) -> CheckResult:
@@ -79,9 +79,11 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
         # the true stay: the footprint crosses the lane line between nodes (linear in time,
         # as the trajectory is)
         stay = left_stay(n.t, Y, d.y_left)
-        if stay > T + 0.01:
-            stay_excess = stay - T
-            bad.append((stay_excess / T, f"{stay:.2f} s in the left lane > {T:.2f}", "occupancy"))
+        limit = T if d.stay_limit == INF else d.stay_limit
+        if stay > limit + 0.01:
+            stay_excess = stay - limit
+            bad.append((stay_excess / limit, f"{stay:.2f} s in the left lane > {limit:.2f}",
+                        "occupancy"))
     if not bad:
         return CheckResult(True)
     _, what, kind = max(bad)

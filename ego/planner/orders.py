@@ -233,7 +233,8 @@ def _order(pl: _Platoon, io: int, ia: int, name: str, sit: Situation, fr: Frame,
                   sit.ay, 0.5 * fr.lane_width, cor.ymin, cor.ymax, cor.yref, cor.t_lo, cor.t_hi,
                   [r.c for r in cor.ramps], [r.d for r in cor.ramps], 10.0 * dv_ref, cor.wy, occ,
                   # the footprint turned by a 3 deg course angle reaches 0.15 m further out
-                  y_left=fr.lane_width - 0.5 * fr.ego_wid - 0.15)
+                  y_left=fr.lane_width - 0.5 * fr.ego_wid - 0.15,
+                  stay_limit=fr.left_time_left)
     needs_speed = io < len(pl.onc_r) or ia > 0 or not (pl.onc_r or pl.adj_r)
     onc_ids = [o.id for o in sit.oncoming]
     adj_ids = [a.id for a in sit.adjacent]

@@ -59,6 +59,7 @@ class QPData:
                                # limits, set where the exact check found them broken
     y_left: float = INF        # m, Y above which the ego's footprint is in the left lane (the
                                # exact check of the time there)
+    stay_limit: float = INF    # s, the longest stay the check allows (occ's T before repairs)
 
     def key(self) -> tuple:
         has_tb = bool(np.isfinite(self.t_lo).any() or np.isfinite(self.t_hi).any())

@@ -121,7 +121,7 @@ class SolveStrategy:
                 break
             if chk.stay_excess > 0.0:
                 # the lane-line crossings fall between nodes: shorten the Occ row's bound by
-                # the excess (and 10 % more)
+                # the stay's excess over its limit (and 10 % more)
                 ka, kb, T = d.occ
                 d.occ = (ka, kb, max(T - 1.1 * chk.stay_excess, 0.1))
             d.tight = tightened(d.tight, chk.ratios, len(d.s))
