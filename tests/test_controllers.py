@@ -144,25 +144,23 @@ def test_steer_rate_keeps_the_lateral_jerk_at_speed(vx):
     rate = min(CFG.lateral.steer_rate_max, CFG.lateral.lat_jerk_max / (vx ** 2 / L + 2 * P.cf / P.mass))
     assert max(np.abs(np.diff([0.0] + d))) == pytest.approx(rate * DT, rel=1e-9)
     # closed loop: a 0.05 rad step of the course reference
-    lat = LateralController(CFG.lateral, P)
-    s = EgoState(0.0, 0.0, 0.0, vx, 0.0, 0.0)
-    ay = []
-    for _ in range(100):
-        n = step(s, 0.0, lat.update(0.05, s.psi, DT, s.vx), DT, P)
-        ay.append((n.vy - s.vy) / DT + n.vx * n.yaw_rate)
-        s = n
-    jerk = np.abs(np.diff(ay)) / DT
-    assert jerk.max() < 1.5 * CFG.lateral.lat_jerk_max
+    assert _peak_lateral_jerk(LateralController(CFG.lateral, P), vx, 100) < 1.5 * CFG.lateral.lat_jerk_max
     # without the cap (lat_jerk_max huge) the same step is far harsher at 25 m/s
     if vx == 25.0:
         fast = LateralController(ControlConfig.from_flat(lat_jerk_max=1e6).lateral, P)
-        s = EgoState(0.0, 0.0, 0.0, vx, 0.0, 0.0)
-        ay = []
-        for _ in range(20):
-            n = step(s, 0.0, fast.update(0.05, s.psi, DT, s.vx), DT, P)
-            ay.append((n.vy - s.vy) / DT + n.vx * n.yaw_rate)
-            s = n
-        assert (np.abs(np.diff(ay)) / DT).max() > 3 * CFG.lateral.lat_jerk_max
+        assert _peak_lateral_jerk(fast, vx, 20) > 3 * CFG.lateral.lat_jerk_max
+
+
+def _peak_lateral_jerk(lat: LateralController, vx: float, steps: int) -> float:
+    """Largest |d a_y / dt| (m/s^3) on the bicycle model at vx after a 0.05 rad step of the
+    course reference, a_y = dvy/dt + vx r at the CoG (report eq. 2)."""
+    s = EgoState(0.0, 0.0, 0.0, vx, 0.0, 0.0)
+    ay = []
+    for _ in range(steps):
+        n = step(s, 0.0, lat.update(0.05, s.psi, DT, s.vx), DT, P)
+        ay.append((n.vy - s.vy) / DT + n.vx * n.yaw_rate)
+        s = n
+    return float((np.abs(np.diff(ay)) / DT).max())
 
 
 def test_course_reference_correction():
