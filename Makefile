@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test docs bench soak clean
+.PHONY: setup demo test docs bench soak config-tables clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -27,6 +27,10 @@ test: $(STAMP)
 ## (NO_MKDOCS_2_WARNING: the theme's banner about MkDocs 2, see pyproject.toml)
 docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site
+
+## config-tables: the configuration tables of docs/ from the dataclasses (tests/test_config_docs.py checks them)
+config-tables: $(STAMP)
+	COSIM_WRITE_DOCS=1 $(BIN)/python -m pytest -q tests/test_config_docs.py
 
 ## bench: every benchmark; rewrites bench/RESULTS.md
 bench: $(STAMP)

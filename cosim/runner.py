@@ -6,11 +6,10 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable
 
-from ego.controllers import ControlConfig
 from ego.driver import EgoDriver
-from ego.types import EgoState, PlanResult, RoadGeometry
+from ego.types import EgoState, PlanResult
 from ego.vehicle import VehicleParams, vehicle_params
-from sumo_net import RoadSpec, build_network
+from sumo_net import build_network
 
 from . import outputs
 from .ego_agent import EgoAgent
@@ -20,7 +19,7 @@ from .planner_agent import PlannerAgent
 from .recorder import RunRecorder, failed_summary
 from .referee import Referee
 from .run_options import PLANS_DETAIL, RunOptions
-from .scenario import Scenario, control_settings
+from .scenario import Scenario
 from .sumo_agent import SumoAgent
 from .sumo_outputs import SumoOutputs
 from .sumo_sim import SumoSim
@@ -33,17 +32,11 @@ if TYPE_CHECKING:
     from ego.planner.planner import OvertakePlanner
 
 
-def road_geometry(s: Scenario) -> RoadGeometry:
-    r = s.road
-    return RoadGeometry(r.layout, r.length, r.lane_width, r.speed_limit)
-
-
 def make_planner(s: Scenario, params: VehicleParams) -> tuple[OvertakePlanner, PlannerConfig]:
-    from ego.planner.config import PlannerConfig
     from ego.planner.planner import OvertakePlanner
 
-    cfg = PlannerConfig(**s.planner.settings())
-    return OvertakePlanner(cfg, road_geometry(s), params.length, params.width, s.ego.set_speed), cfg
+    cfg = s.planner.config()
+    return OvertakePlanner(cfg, s.road.geometry(), params.length, params.width, s.ego.set_speed), cfg
 
 
 def make_agent(s: Scenario, kind: str, params: VehicleParams, plans: PlanRecord,
@@ -55,12 +48,12 @@ def make_agent(s: Scenario, kind: str, params: VehicleParams, plans: PlanRecord,
                      yaw_rate=0.0)
     if kind != "planner":
         return SumoAgent(params, start, s.ego.set_speed, dt, s.ego.sensor_range)
-    control = ControlConfig(**control_settings(s.control))
+    control = s.control.config()
     planner, replan = None, None
     if s.planner.enabled:
         planner, cfg = make_planner(s, params)
-        replan = cfg.replan_period
-    driver = EgoDriver(params, road_geometry(s), control, s.ego.set_speed, dt, planner=planner,
+        replan = cfg.scope.replan_period
+    driver = EgoDriver(params, s.road.geometry(), control, s.ego.set_speed, dt, planner=planner,
                        replan_period=replan, keep_plan_trajectories=keep_plan_trajectories,
                        plan_sink=plans)
     return PlannerAgent(driver, params, start, dt, s.ego.sensor_range)
@@ -103,8 +96,7 @@ class Run:
     def execute(self) -> tuple[dict, RunRecorder, list[PlanResult]]:
         s, p = self.s, self.params
         wall0 = time.perf_counter()
-        net = self.net = build_network(RoadSpec(s.road.layout, s.road.length, s.road.lane_width,
-                                                s.road.speed_limit))
+        net = self.net = build_network(s.road.geometry())
         agent = make_agent(s, self.driver_kind, p, self.plans, self.keep_plan_trajectories)
         referee = Referee(s.road.lane_width, p.length, p.width, s.simulation.step)
         recorder = RunRecorder(referee, self.plans, self.trace, self.traffic)

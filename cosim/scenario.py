@@ -8,17 +8,22 @@ speed limit, ids that clash with a flow's vehicles, unknown vehicle presets and 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
-import dataclasses
 import reprlib
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator
 
+from ego.control_config import ControlConfig
+from ego.planner.config import PlannerConfig
+from ego.settings import Setting, Tree, settings_of
+from ego.types import RoadGeometry
+
 from .errors import InputError
 from .yaml_input import MAX_FILE_BYTES, read_yaml  # noqa: F401 - MAX_FILE_BYTES re-exported
 
-MAX_SPEED = 70.0    # m/s, the fastest any vehicle may drive (SUMO's vehicle types are capped there)
+MAX_SPEED = 70.0    # m/s, the fastest any vehicle may drive (cosim/sumo_sim.py caps SUMO's vehicle
+                    # types there, and no speed of a file may exceed it)
 
 
 class _Strict(BaseModel):
@@ -33,7 +38,11 @@ class Road(_Strict):
     layout: Literal["two_way", "one_way"] = "two_way"
     length: Annotated[float, Field(gt=0, le=100_000)] = 5000.0      # m
     lane_width: Annotated[float, Field(ge=2.0, le=6.0)] = 3.5       # m
-    speed_limit: Annotated[float, Field(gt=0, le=70)] = 25.0        # m/s
+    speed_limit: Annotated[float, Field(gt=0, le=MAX_SPEED)] = 25.0  # m/s
+
+    def geometry(self) -> RoadGeometry:
+        """The road as the ego stack and the network builder take it (one way: file -> run)."""
+        return RoadGeometry(self.layout, self.length, self.lane_width, self.speed_limit)
 
 
 class Simulation(_Strict):
@@ -65,84 +74,71 @@ class Ego(_Strict):
         return {k: getattr(self, k) for k in keys if getattr(self, k) is not None}
 
 
-class _PlannerBase(_Strict):
-    """Planner settings with their checks; any field left out takes the planner's default."""
+def _setting_type(st: Setting) -> Any:
+    """The pydantic type of one setting: its type and bounds, as the dataclass declares them."""
+    bounds = {k: getattr(st.spec, k) for k in ("gt", "ge", "lt", "le")
+              if getattr(st.spec, k) is not None}
+    t: Any = Annotated[st.kind, Field(**bounds)] if bounds else st.kind
+    if st.spec.items is not None:
+        t = Annotated[tuple[t, ...], Field(min_length=st.spec.items, max_length=st.spec.items)]
+    return t | None if st.nullable else t
 
-    enabled: bool = True                 # false: never plan (cruise / ACC only, lane keeping)
-    horizon: Pos | None = None
-    replan_period: Pos | None = None     # null = optimise once at t = 0
-    solver: str | None = None
-    fallback_solver: str | None = None   # null: no fallback
-    v_max: Pos | None = None
-    eps_speed: Pos | None = None
-    ax_min: Annotated[float, Field(lt=0)] | None = None
-    ax_max: Pos | None = None
-    vy_max: Pos | None = None
-    ay_max: Pos | None = None
-    heading_max_deg: Annotated[float, Field(gt=0, lt=45)] | None = None
-    m_lat: NonNeg | None = None
-    m_road: NonNeg | None = None
-    m_lon: NonNeg | None = None
-    tau_f: NonNeg | None = None
-    w_y: NonNeg | None = None
-    w_dy: NonNeg | None = None
-    w_ddy: NonNeg | None = None
-    w_v: NonNeg | None = None
-    w_dv: NonNeg | None = None
-    w_ddv: NonNeg | None = None
-    min_speed_advantage: NonNeg | None = None
-    detection_range: Pos | None = None
 
-    @field_validator("solver", "fallback_solver")
-    @classmethod
-    def _known_solver(cls, v: str | None) -> str | None:
-        if v is None:
-            return v
-        import qpsolvers
+def _block_model(name: str, tree: type, base: type[BaseModel]) -> type[BaseModel]:
+    """A scenario block (`planner:`, `control:`): a flat mapping of the settings of a
+    configuration tree (ego/settings.py), every one optional, typed and bounded from the
+    dataclasses; the dataclass checks what spans several fields."""
+    fields: dict[str, Any] = {n: (_setting_type(st), st.default)
+                              for n, st in settings_of(tree).items()}
+    return create_model(name, __base__=base, **fields)
 
-        known = sorted(set(qpsolvers.available_solvers) | {"osqp"})
-        if v not in known:
-            raise ValueError(f"unknown solver {v!r}; installed: {', '.join(known)}")
+
+def _known_solver(v: str | None) -> str | None:
+    if v is None:
         return v
+    import qpsolvers
+
+    known = sorted(set(qpsolvers.available_solvers) | {"osqp"})
+    if v not in known:
+        raise ValueError(f"unknown solver {v!r}; installed: {', '.join(known)}")
+    return v
+
+
+class _Block(_Strict):
+    """A block of settings of a configuration tree; a setting left out takes its default."""
+
+    tree: ClassVar[type[Tree]]
+    not_settings: ClassVar[frozenset[str]] = frozenset()
 
     def settings(self) -> dict[str, Any]:
-        """The planner-config fields the user set (an explicit null replan_period included)."""
-        return {k: getattr(self, k) for k in self.model_fields_set if k != "enabled"}
+        """The settings the user set (an explicit null, e.g. replan_period, included)."""
+        return {k: getattr(self, k) for k in self.model_fields_set if k not in self.not_settings}
+
+    def config(self) -> Any:
+        """The configuration these settings make: the one way from a file to the ego stack
+        (ValueError for what the dataclasses refuse across fields)."""
+        return self.tree.from_flat(**self.settings())
 
 
-def _planner_model() -> type[BaseModel]:
-    """The `planner:` block: the checked fields above, plus every other field of
-    ego.planner.config.PlannerConfig (implementation settings), typed from the dataclass."""
-    import typing
+class _PlannerBase(_Block):
+    """The `planner:` block: `enabled`, then every setting of ego.planner.config.PlannerConfig
+    (generated below)."""
 
-    from ego.planner.config import PlannerConfig
+    tree = PlannerConfig
+    not_settings = frozenset({"enabled"})
+    enabled: bool = True                 # false: never plan (cruise / ACC only, lane keeping)
 
-    hints = typing.get_type_hints(PlannerConfig)
-    extra = {f.name: (hints[f.name] | None, None) for f in dataclasses.fields(PlannerConfig)
-             if f.name not in _PlannerBase.model_fields}
-    return create_model("Planner", __base__=_PlannerBase, **extra)
+    _solvers = field_validator("solver", "fallback_solver", check_fields=False)(_known_solver)
 
 
-Planner = _planner_model()
+class _ControlBase(_Block):
+    """The `control:` block: every setting of ego.control_config.ControlConfig (generated)."""
+
+    tree = ControlConfig
 
 
-def _control_model() -> type[BaseModel]:
-    """The `control:` block mirrors ego.controllers.ControlConfig, every field optional."""
-    import typing
-
-    from ego.controllers import ControlConfig
-
-    hints = typing.get_type_hints(ControlConfig)
-    fields = {f.name: (hints[f.name] | None, None) for f in dataclasses.fields(ControlConfig)}
-    return create_model("Control", __base__=_Strict, **fields)
-
-
-Control = _control_model()
-
-
-def control_settings(block: BaseModel) -> dict[str, Any]:
-    """The fields of a `control:` block the user set."""
-    return {k: getattr(block, k) for k in block.model_fields_set}
+Planner = _block_model("Planner", PlannerConfig, _PlannerBase)
+Control = _block_model("Control", ControlConfig, _ControlBase)
 
 
 class SpeedChange(_Strict):
@@ -155,7 +151,7 @@ class Vehicle(_Strict):
     id: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.\-]+$")]
     lane: Literal["ego", "left"]
     x: float                              # m, footprint centre
-    speed: Annotated[float, Field(ge=0, le=70)]    # m/s
+    speed: Annotated[float, Field(ge=0, le=MAX_SPEED)]    # m/s
     length: Annotated[float, Field(gt=0, le=30)] = 4.6   # m
     width: Annotated[float, Field(gt=0, le=3.5)] = 1.8   # m
     driver: Literal["constant", "sumo"] = "constant"
@@ -171,7 +167,7 @@ class Vehicle(_Strict):
 
 
 class SpeedDist(_Strict):
-    mean: Annotated[float, Field(ge=0, le=70)]
+    mean: Annotated[float, Field(ge=0, le=MAX_SPEED)]     # m/s
     std: NonNeg = 0.0
 
 
@@ -179,7 +175,7 @@ class Flow(_Strict):
     id: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.\-]+$")]
     lane: Literal["ego", "left"]
     rate: Annotated[float, Field(ge=0, le=3600)]   # vehicles per hour
-    speed: SpeedDist | Annotated[float, Field(ge=0, le=70)]
+    speed: SpeedDist | Annotated[float, Field(ge=0, le=MAX_SPEED)]   # m/s
     begin: NonNeg = 0.0
     end: NonNeg | None = None       # s; default: the run's duration
     driver: Literal["constant", "sumo"] = "sumo"
@@ -247,6 +243,9 @@ def _describe(err: dict) -> str:
         if isinstance(bound, (int, float)):
             bound = f"{bound:g}"
         return f"must be {op} {bound} (got {shown})"
+    if kind in ("too_short", "too_long"):
+        n = ctx.get("min_length") if kind == "too_short" else ctx.get("max_length")
+        return f"must be a list of {n} values (got {shown})"
     if kind == "finite_number":
         return f"must be a finite number (got {shown})"
     if kind in ("float_type", "float_parsing", "int_type", "int_parsing", "int_from_float"):
@@ -337,44 +336,58 @@ def time_problems(sim: Simulation) -> list[tuple[str, str]]:
 
 
 def semantic_problems(s: Scenario) -> list[tuple[str, str]]:
-    sim, road = s.simulation, s.road
-    out: list[tuple[str, str]] = time_problems(sim)
+    """Every check across fields, as (field, message), in the order of the file."""
+    params, ego = _ego_problems(s)
+    # footprints at t = 0 along x, per lane: (field, id, lane, x_lo, x_hi)
+    spans: list[tuple[str, str, str, float, float]] = []
+    if params is not None:
+        spans.append(("ego.x", "ego", "ego", s.ego.x - params.length / 2,
+                      s.ego.x + params.length / 2))
+    out = time_problems(s.simulation) + ego + _settings_problems(s)
+    out += _vehicle_problems(s, spans)               # adds the traffic's footprints to spans
+    return out + _footprint_problems(spans, s.road.length)
 
+
+def _ego_problems(s: Scenario) -> tuple[Any, list[tuple[str, str]]]:
+    """(the ego's vehicle parameters, None for an unknown preset; the ego's problems)."""
     from ego.vehicle import PRESETS, vehicle_params
 
+    road, out = s.road, []
     if s.ego.set_speed > road.speed_limit:
         out.append(("ego.set_speed", f"must be <= road.speed_limit ({road.speed_limit:g} m/s); "
                     f"got {s.ego.set_speed:g}"))
-
-    params = None
     if s.ego.vehicle not in PRESETS:
         out.append(("ego.vehicle", f"unknown vehicle preset {s.ego.vehicle!r}; known: "
                     f"{', '.join(sorted(PRESETS))}"))
-    else:
-        params = vehicle_params(s.ego.vehicle, **s.ego.overrides())
-        if params.width > road.lane_width:
-            out.append(("ego.width", f"the ego ({params.width:g} m) is wider than a lane "
-                        f"({road.lane_width:g} m)"))
+        return None, out
+    params = vehicle_params(s.ego.vehicle, **s.ego.overrides())
+    if params.width > road.lane_width:
+        out.append(("ego.width", f"the ego ({params.width:g} m) is wider than a lane "
+                    f"({road.lane_width:g} m)"))
+    return params, out
 
-    if s.planner.model_fields_set - {"enabled"}:
-        from ego.planner.config import PlannerConfig
 
+def _settings_problems(s: Scenario) -> list[tuple[str, str]]:
+    """What the configuration dataclasses refuse across fields (each field is checked by the
+    generated schema already)."""
+    out = []
+    if s.planner.settings():
         try:
-            PlannerConfig(**s.planner.settings())
-        except (TypeError, ValueError, AssertionError) as e:
-            out.append(("planner", f"inconsistent settings{': ' + str(e) if str(e) else ''}"))
-    if s.control.model_fields_set:
-        from ego.controllers import ControlConfig
-
+            s.planner.config()
+        except ValueError as e:
+            out.append(("planner", f"inconsistent settings: {e}"))
+    if s.control.settings():
         try:
-            ControlConfig(**control_settings(s.control))
-        except (TypeError, ValueError) as e:
+            s.control.config()
+        except ValueError as e:
             out.append(("control", str(e)))
+    return out
 
-    # Footprints at t = 0 along x, per lane: (field, id, lane, x_lo, x_hi)
-    spans: list[tuple[str, str, str, float, float]] = []
-    if params is not None:
-        spans.append(("ego.x", "ego", "ego", s.ego.x - params.length / 2, s.ego.x + params.length / 2))
+
+def _vehicle_problems(s: Scenario, spans: list) -> list[tuple[str, str]]:
+    """Ids, widths, speed changes and flows; the footprints of the traffic go to `spans`."""
+    sim, road = s.simulation, s.road
+    out: list[tuple[str, str]] = []
     ids: dict[str, str] = {}
     for i, v in enumerate(s.traffic):
         if v.id in ids:
@@ -409,11 +422,16 @@ def semantic_problems(s: Scenario) -> list[tuple[str, str]]:
             if head == f.id and n.isdigit():
                 out.append((f"traffic[{i}].id", f"{v.id!r} is the id of a vehicle of flows[{j}] "
                             f"(flow {f.id!r} names its vehicles {f.id}.0, {f.id}.1, ...)"))
+    return out
 
+
+def _footprint_problems(spans: list, road_length: float) -> list[tuple[str, str]]:
+    """Footprints off the road or overlapping another one in the same lane at t = 0."""
+    out = []
     for field, vid, _lane, lo, hi in spans:
-        if lo < 0 or hi > road.length:
+        if lo < 0 or hi > road_length:
             out.append((field, f"{vid} is off the road: its footprint [{lo:g}, {hi:g}] m is not "
-                        f"within [0, {road.length:g}] m"))
+                        f"within [0, {road_length:g}] m"))
     for a in range(len(spans)):
         for b in range(a + 1, len(spans)):
             _, ia, la, loa, hia = spans[a]
