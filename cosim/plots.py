@@ -4,6 +4,7 @@
 spacetime.png (cosim/plot_spacetime.py)."""
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -65,6 +66,11 @@ def _shade_modes(ax, trace: pd.DataFrame) -> bool:
     return True
 
 
+def _natural(vid: str) -> list:
+    """Sort key of a vehicle id: numbers as numbers (onc.2 before onc.10)."""
+    return [(0, int(p), "") if p.isdigit() else (1, 0, p) for p in re.split(r"(\d+)", vid)]
+
+
 def plot_timeline(path: Path, data: RunData) -> Path:
     """Report Fig. 25: the ego's y against t, and each vehicle's x − x_ego over the whole range
     of the data; up to DISTINCT vehicles in colours of their own, more by class."""
@@ -76,11 +82,13 @@ def plot_timeline(path: Path, data: RunData) -> Path:
     a1.set_ylabel("Y position (m)")
     a1.legend(fontsize=8)
     a2.axhline(0.0, color="0.6", lw=0.8, label="ego")
-    ids = sorted(traffic.id.unique()) if len(traffic) else []
+    ids = sorted(traffic.id.unique(), key=_natural) if len(traffic) else []
     ego_x = tr.set_index("t").x
     own = len(ids) <= DISTINCT
     palette = plt.get_cmap("tab20")
-    for i, (vid, g) in enumerate(traffic.groupby("id", sort=True) if ids else ()):
+    groups = dict(tuple(traffic.groupby("id", sort=False))) if ids else {}
+    for i, vid in enumerate(ids):
+        g = groups[vid]
         dx = g.x.to_numpy() - ego_x.reindex(g.t).to_numpy()
         # tab20 in pairs of a dark and a light shade: the dark ones first
         colour = palette((2 * i) % 20 + (i // 10) % 2) if own else CLASS_COLOURS[g.cls.iloc[0]]
