@@ -23,10 +23,14 @@ class _Parser(argparse.ArgumentParser):
 
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="cosim", description="Autonomous-overtaking co-simulation with SUMO.")
+    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("run", help="one closed-loop run of a scenario file")
-    r.add_argument("scenario", type=Path)
+    r.add_argument("scenario", type=Path, help="the scenario file (YAML, docs/formats.md)")
+    r.add_argument("--set", action="append", default=None, metavar="PATH=VALUE", dest="overrides",
+                   help="override a scenario key by its dotted path, as a batch's vary does "
+                        "(repeatable), e.g. --set simulation.seed=7 --set traffic.lead.speed=14")
     r.add_argument("--out", type=Path, default=None, help="output directory (default runs/<name>)")
     r.add_argument("--plot", action="store_true", help="write PNG figures of the run")
     r.add_argument("--driver", choices=["planner", "sumo"], default=None,
@@ -47,31 +51,45 @@ def _parser() -> argparse.ArgumentParser:
                         "tripinfo-output=tripinfo.xml")
 
     b = sub.add_parser("batch", help="many randomised runs of a scenario family")
-    b.add_argument("batch", type=Path)
+    b.add_argument("batch", type=Path, help="the batch file (YAML, docs/formats.md)")
     b.add_argument("--out", type=Path, default=None, help="output directory (default runs/<batch name>)")
-    b.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
-    b.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
+    b.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: cores); not with --scheduler")
+    b.add_argument("--scheduler", default=None,
+                   help="address of a Dask distributed scheduler (its workers run the batch)")
     b.add_argument("--resume", action="store_true", help="skip runs already in the output directory")
     b.add_argument("--force", action="store_true", help="start over in a non-empty output directory")
     b.add_argument("--run-timeout", type=float, default=600.0, help="seconds before a run is killed")
 
     rep = sub.add_parser("report", help="summary tables of a batch directory")
-    rep.add_argument("dir", type=Path)
+    rep.add_argument("dir", type=Path, help="a batch output directory (cosim batch --out)")
     rep.add_argument("--by", action="append", default=None, metavar="PATH",
                      help="group by this varied path (repeatable)")
     rep.add_argument("--format", choices=["markdown", "csv", "latex"], default="markdown")
     rep.add_argument("--plot", action="store_true", help="write PNG plots into DIR/plots")
 
     pl = sub.add_parser("plot", help="redraw the figures of a run directory from its files")
-    pl.add_argument("dir", type=Path)
+    pl.add_argument("dir", type=Path, help="a run directory (cosim run --out)")
     pl.add_argument("--animate", action="store_true", help="also write the animation")
     pl.add_argument("--animation-format", choices=["gif", "mp4"], default="gif")
     pl.add_argument("--scenario", type=Path, default=None,
                     help="the run's scenario file (default DIR/scenario.yaml)")
 
     v = sub.add_parser("validate", help="check scenario and batch files, print every problem")
-    v.add_argument("files", type=Path, nargs="+")
+    v.add_argument("files", type=Path, nargs="+", help="scenario or batch files")
+
+    sc = sub.add_parser("schema", help="print the JSON schema of scenario or batch files (editors)")
+    sc.add_argument("kind", nargs="?", choices=["scenario", "batch"], default="scenario",
+                    help="which file's schema (default scenario)")
     return p
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+        return version("overtake-cosim")
+    except Exception:   # noqa: BLE001 - not installed (a source tree on sys.path)
+        return "unknown"
 
 
 def _print_summary(summary: dict, out: Path) -> None:
@@ -92,14 +110,23 @@ def cmd_run(args) -> int:
     from .outputs import copy_file
     from .run_options import SCENARIO_COPY, run_options
     from .runner import run_scenario
-    from .scenario import load_scenario
+    from .overrides import apply_overrides, refuse_batch_file
+    from .scenario import load_scenario_dict, parse_scenario
 
-    scn = load_scenario(args.scenario)
+    data = load_scenario_dict(args.scenario)
+    refuse_batch_file(data, args.scenario)
+    sets = getattr(args, "overrides", None) or []
+    source = str(args.scenario) + (" (with --set)" if sets else "")
+    scn = parse_scenario(apply_overrides(data, sets, str(args.scenario)), source)
     opts = run_options(args)
     out = args.out or Path("runs") / outdir.run_dir_name(scn.name)
     with outdir.locked(out):
         outdir.prepare(out, opts.files(), args.force)
-        copy_file(args.scenario, out / SCENARIO_COPY)
+        if sets:        # the scenario as run: `cosim run DIR/scenario.yaml` reproduces it
+            from .overrides import write_yaml_copy
+            write_yaml_copy(out / SCENARIO_COPY, data, args.scenario, sets)
+        else:
+            copy_file(args.scenario, out / SCENARIO_COPY)
         summary = run_scenario(scn, out, driver=args.driver, options=opts)
     _print_summary(summary, out)
     return 0
@@ -137,8 +164,15 @@ def cmd_plot(args) -> int:
     return plot_command(args)
 
 
+def cmd_schema(args) -> int:
+    from .schema import schema_text
+
+    sys.stdout.write(schema_text(args.kind))
+    return 0
+
+
 COMMANDS = {"run": cmd_run, "validate": cmd_validate, "batch": cmd_batch, "report": cmd_report,
-            "plot": cmd_plot}
+            "plot": cmd_plot, "schema": cmd_schema}
 
 
 def main(argv: list[str] | None = None) -> int:

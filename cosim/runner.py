@@ -33,9 +33,18 @@ if TYPE_CHECKING:
 
 
 def make_planner(s: Scenario, params: VehicleParams) -> tuple[OvertakePlanner, PlannerConfig]:
+    """The run's planner (the QP planner, or the class of `planner.class`) and the planner
+    configuration (whose replan_period says when it is called)."""
+    cfg = s.planner.config()
+    if s.planner.planner_class is not None:
+        from ego.planner_protocol import PlannerSetup
+
+        from .planner_class import build_planner
+        setup = PlannerSetup(s.road.geometry(), params, s.ego.set_speed, s.simulation.step,
+                             cfg.scope.replan_period, s.ego.sensor_range)
+        return build_planner(s.planner.planner_class, s.planner.options, setup), cfg  # type: ignore[return-value]
     from ego.planner.planner import OvertakePlanner
 
-    cfg = s.planner.config()
     return OvertakePlanner(cfg, s.road.geometry(), params.length, params.width, s.ego.set_speed), cfg
 
 

@@ -125,10 +125,38 @@ class _PlannerBase(_Block):
     (generated below)."""
 
     tree = PlannerConfig
-    not_settings = frozenset({"enabled"})
+    not_settings = frozenset({"enabled", "planner_class", "options"})
     enabled: bool = True                 # false: never plan (cruise / ACC only, lane keeping)
+    # a planner of one's own instead of the QP planner (cosim/planner_class.py): "pkg.mod:Class",
+    # built as Class(setup, **options); replan_period still sets when it is called
+    planner_class: str | None = Field(None, alias="class")
+    options: dict[str, Any] = Field(default_factory=dict)
 
     _solvers = field_validator("solver", "fallback_solver", check_fields=False)(_known_solver)
+
+    @field_validator("planner_class")
+    @classmethod
+    def _importable(cls, v: str | None) -> str | None:
+        if v is not None:
+            from .planner_class import load_class
+            load_class(v)
+        return v
+
+    @field_validator("options")
+    @classmethod
+    def _accepted_options(cls, v: dict, info: Any) -> dict:
+        if "planner_class" not in info.data:     # planner.class itself is wrong: said there
+            return v
+        spec = info.data["planner_class"]
+        if v and spec is None:
+            raise ValueError("options are for a planner class (planner.class); the QP planner "
+                             "takes its settings directly in planner:")
+        if spec is not None:
+            from .planner_class import load_class, options_problem
+            bad = options_problem(load_class(spec), v)
+            if bad:
+                raise ValueError(f"{spec}({', '.join(map(str, v)) or 'no options'}): {bad}")
+        return v
 
 
 class _ControlBase(_Block):

@@ -1,14 +1,31 @@
 """The interface between the driving stack (``ego.driver.EgoDriver``) and a trajectory planner.
 
-The QP planner of ``ego/planner/`` (or any test double) only has to provide ``plan``.
+The QP planner of ``ego/planner/`` (or any test double) only has to provide ``plan``. A planner
+of one's own is named in a scenario file by ``planner: {class: "package.module:Class",
+options: {...}}`` and built as ``Class(setup, **options)`` with the ``PlannerSetup`` below
+(docs/extending.md "A planner of your own").
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
-from .types import EgoState, PlanResult, TrafficSnapshot, Trajectory
+from .types import EgoState, PlanResult, RoadGeometry, TrafficSnapshot, Trajectory
+from .vehicle import VehicleParams
 
-__all__ = ["Planner"]
+__all__ = ["Planner", "PlannerSetup"]
+
+
+@dataclass(frozen=True)
+class PlannerSetup:
+    """What a planner class is built with (besides its own options), all in SI units."""
+
+    road: RoadGeometry            # layout, length (m), lane width (m), speed limit (m/s)
+    vehicle: VehicleParams        # the ego's length, width (m), mass (kg), lf, lr (m), cf, cr (N/rad)
+    set_speed: float              # m/s, the ego's cruise set speed
+    step: float                   # s, the simulation step (the driver calls plan at most once a step)
+    replan_period: float | None   # s between periodic calls; None: called once at t = 0
+    sensor_range: float           # m, radius within which traffic is seen
 
 
 @runtime_checkable

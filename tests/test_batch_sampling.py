@@ -65,11 +65,37 @@ def test_range_values():
     assert range_values(1, 2, 5) == [1]
 
 
-def test_normal_clip_and_inverse_cdf():
-    n = Normal(10.0, 2.0, min=9.0)
-    assert n.from_unit(0.5) == pytest.approx(10.0)
-    assert n.from_unit(0.0) == 9.0
+def test_normal_inverse_cdf_and_degenerate_cases():
+    assert Normal(10.0, 2.0).from_unit(0.5) == pytest.approx(10.0)
+    assert Normal(10.0, 2.0).from_unit(0.975) == pytest.approx(10.0 + 1.959964 * 2.0, rel=1e-6)
     assert Normal(3.0, 0.0).from_unit(0.3) == 3.0
+    assert Normal(3.0, 0.0, min=4.0).from_unit(0.3) == 4.0     # std 0 outside the bounds
+    # one bound: the median of N(10, 2) truncated below at 9 is above 10 (not 10, as clipping)
+    t = Normal(10.0, 2.0, min=9.0)
+    assert t.from_unit(0.0) >= 9.0
+    assert t.from_unit(0.5) > 10.0
+
+
+def test_bounded_normal_is_truncated_not_clipped():
+    """N(20, 3) within [18, 22] (the issue's example): clipping put 51 % of the draws on the
+    bounds; the truncated law puts none there, and its mean and sd are the truncated law's
+    (mean 20 by symmetry, sd 1.1207 from scipy.stats.truncnorm), not N(20, 3)'s."""
+    from scipy.stats import truncnorm
+
+    d = Normal(20.0, 3.0, min=18.0, max=22.0)
+    v = np.array([r["v"] for r in sample({"v": d}, "random", 20000, 11)])
+    assert v.min() > 18.0 and v.max() < 22.0
+    assert np.mean((v < 18.0 + 1e-6) | (v > 22.0 - 1e-6)) == 0.0
+    law = truncnorm(-2 / 3, 2 / 3, loc=20.0, scale=3.0)
+    assert v.mean() == pytest.approx(law.mean(), abs=0.03)          # 20
+    assert v.std() == pytest.approx(law.std(), abs=0.02)            # 1.1207
+    # asymmetric bounds: the mean moves away from the nearer bound, as the truncated law's
+    d2 = Normal(20.0, 3.0, min=19.0, max=30.0)
+    v2 = np.array([r["v"] for r in sample({"v": d2}, "lhs", 5000, 3)])
+    law2 = truncnorm(-1 / 3, 10 / 3, loc=20.0, scale=3.0)
+    assert v2.min() > 19.0
+    assert v2.mean() == pytest.approx(law2.mean(), abs=0.03)
+    assert v2.std() == pytest.approx(law2.std(), abs=0.03)
     vals = [r["c"] for r in sample(DISTS, "random", 4000, 3)]
     assert np.mean(vals) == pytest.approx(5.0, abs=0.1) and np.std(vals) == pytest.approx(1.0, abs=0.1)
 

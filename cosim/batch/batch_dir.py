@@ -18,7 +18,7 @@ from .plan import scenario_files
 META = "batch.json"
 # files a batch writes besides its scenario files
 BATCH_FILES = ("runs.jsonl", "runs.parquet", "runs.csv", "summary.csv", "summary.md", "batch.json",
-               "comparison.csv", "comparison.md")
+               "comparison.csv", "comparison.md", "paired.csv", "paired.md")
 
 
 def prepare_dir(out: Path, batch: Batch, resume: bool, force: bool) -> None:
@@ -29,8 +29,15 @@ def prepare_dir(out: Path, batch: Batch, resume: bool, force: bool) -> None:
         if not meta_path.is_file() and not (out / JOURNAL).is_file():
             raise InputError(f"{out}: not a batch directory (no batch.json or {JOURNAL}); cannot resume")
         if meta_path.is_file():
-            fp = read_meta(out).get("fingerprint")
+            previous = read_meta(out)
+            fp = previous.get("fingerprint")
             if fp and fp != batch.fingerprint():
+                if batch.sampling == "lhs" and previous.get("runs") not in (None, batch.runs):
+                    raise InputError(
+                        f"{out}: was made with runs: {previous.get('runs')} and sampling: lhs; "
+                        f"a Latin hypercube of {batch.runs} runs does not contain the one of "
+                        f"{previous.get('runs')}, so it cannot be extended with --resume (use "
+                        f"sampling: random to extend batches, or --force to start again)")
                 raise InputError(f"{out}: was made by a different batch (batch file or base scenario "
                                  f"changed); cannot resume it with {batch.path} (use --force to start again)")
     writes = [*BATCH_FILES, *scenario_files(batch.runs)]
@@ -81,6 +88,8 @@ def start_meta(batch: Batch, engine: dict, run_timeout: float | None, previous: 
         "sampling": batch.sampling,
         "varied": list(batch.vary),
         "group_by": batch.group_by,
+        "pair_by": batch.pair_by,
+        "pair_size": batch.pair_size,
         "project_version": project_version(),
         "sumo_version": sumo_version(),
         "python_version": platform.python_version(),

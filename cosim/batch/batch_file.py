@@ -117,6 +117,7 @@ class _BatchModel(BaseModel):
     sampling: Literal["random", "lhs", "grid"] = "random"
     vary: dict[StrictStr, Any] = Field(default_factory=dict)
     group_by: list[StrictStr] = Field(default_factory=list)
+    pair_by: list[StrictStr] = Field(default_factory=list)
     name: StrictStr | None = None
     description: StrictStr | None = None
 
@@ -135,12 +136,25 @@ class Batch:
     vary: dict[str, Distribution]   # in file order
     group_by: list[str] = field(default_factory=list)
     name: str = ""
+    pair_by: list[str] = field(default_factory=list)
+    pair_size: int = 1              # runs per sampled point: the combinations of paired values
+
+    @property
+    def points(self) -> int:
+        """The sampled points (runs / pair_size; = runs without pair_by)."""
+        return self.runs // self.pair_size
 
     def fingerprint(self) -> str:
-        """A hash of everything that determines the runs (batch settings and base scenario)."""
-        blob = json.dumps({"runs": self.runs, "seed": self.seed, "sampling": self.sampling,
-                           "vary": self.raw.get("vary", {}), "base": self.base},
-                          sort_keys=True, default=str)
+        """A hash of everything that determines the runs (batch settings and base scenario).
+
+        The number of runs is left out for random and grid sampling: run i's values and seed
+        depend on i alone, so a batch with more runs extends one with fewer (`--resume`). A
+        Latin hypercube depends on its size: there it is part of the hash."""
+        what = {"seed": self.seed, "sampling": self.sampling, "vary": self.raw.get("vary", {}),
+                "base": self.base, "pair_by": self.pair_by}
+        if self.sampling == "lhs":
+            what["runs"] = self.runs
+        blob = json.dumps(what, sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -307,8 +321,13 @@ def load_batch(path: str | Path,
         raise InputError([f"{src}: scenario: the base scenario {scenario_path} is invalid"] + e.problems) from None
 
     dists, problems = _distributions(m.vary, base, scenario_path, parse, src)
-    runs, more = _run_count(m, dists, src)
+    problems += _pair_problems(m, dists, src)
+    runs, more = _run_count(m, {p: d for p, d in dists.items() if p not in m.pair_by}, src)
     problems += more
+    pair_size = math.prod(dists[p].count() or 1 for p in m.pair_by if p in dists)
+    if runs * pair_size > MAX_RUNS and not more:
+        problems.append(f"{src}: runs: {runs} points x {pair_size} paired values = "
+                        f"{runs * pair_size} runs, more than the {MAX_RUNS} a batch may have")
     for i, g in enumerate(m.group_by):
         if g not in m.vary:
             problems.append(f"{src}: group_by[{i}]: {g!r} is not a varied path"
@@ -316,8 +335,28 @@ def load_batch(path: str | Path,
     if problems:
         raise InputError(problems)
     name = m.name or path.stem
-    return Batch(path=path, raw=raw, scenario_path=scenario_path, base=base, runs=runs,
-                 seed=m.seed, sampling=m.sampling, vary=dists, group_by=list(m.group_by), name=name)
+    return Batch(path=path, raw=raw, scenario_path=scenario_path, base=base,
+                 runs=runs * pair_size, seed=m.seed, sampling=m.sampling, vary=dists,
+                 group_by=list(m.group_by), name=name, pair_by=list(m.pair_by),
+                 pair_size=pair_size)
+
+
+def _pair_problems(m: _BatchModel, dists: dict[str, Distribution], src: str) -> list[str]:
+    """The problems of `pair_by`: each entry a varied path, once, with listed values."""
+    problems = []
+    for i, p in enumerate(m.pair_by):
+        where = f"{src}: pair_by[{i}]"
+        if p not in m.vary:
+            problems.append(f"{where}: {p!r} is not a varied path"
+                            + (f" (varied: {', '.join(m.vary)})" if m.vary else " (nothing is varied)"))
+        elif m.pair_by.index(p) != i:
+            problems.append(f"{where}: {p!r} is listed twice")
+        elif p in dists and dists[p].count() is None:
+            problems.append(f"{where}: {p!r} is {dists[p].describe()}; a paired path needs "
+                            f"listed values (choice, range or int_uniform)")
+        elif p in dists and dists[p].count() > 100:
+            problems.append(f"{where}: {p!r} has {dists[p].count()} values; pair at most 100")
+    return problems
 
 
 def _distributions(vary: dict[str, Any], base: dict, scenario_path: Path,

@@ -31,6 +31,9 @@ def batch_command(args: argparse.Namespace) -> int:
         timeout = DEFAULT_RUN_TIMEOUT
     if timeout <= 0:
         raise InputError(f"--run-timeout: must be > 0 (got {timeout})")
+    if workers is not None and getattr(args, "scheduler", None):
+        raise InputError("--workers and --scheduler: choose one (with --scheduler the Dask "
+                         "cluster's workers run the batch; size the cluster instead)")
     if getattr(args, "resume", False) and getattr(args, "force", False):
         raise InputError("--resume and --force: choose one")
     t0 = time.monotonic()

@@ -13,7 +13,7 @@ import yaml
 from ..errors import InputError
 from ..outputs import atomic_write_text
 from .batch_file import Batch, with_values
-from .sampling import run_seed, sample
+from .sampling import design, run_seed
 
 SCENARIO_DIR = "scenarios"
 # libyaml's safe dumper and loader when installed: the same documents, several times faster
@@ -48,12 +48,13 @@ def plan_runs(batch: Batch, out_dir: Path | None = None,
     if parse is None:
         from ..scenario import parse_scenario
         parse = parse_scenario
-    values = sample(batch.vary, batch.sampling, batch.runs, batch.seed)
+    # paired designs: the runs of one point share its draws and its seed (sampling.design)
+    runs = design(batch.vary, batch.sampling, batch.points, batch.seed, batch.pair_by)
     if out_dir is not None and write:
         (Path(out_dir) / SCENARIO_DIR).mkdir(parents=True, exist_ok=True)
     plans = []
-    for i, vals in enumerate(values):
-        seed = run_seed(batch.seed, i)
+    for i, (point, vals) in enumerate(runs):
+        seed = run_seed(batch.seed, point)
         data = with_values(batch.base, vals)
         data.setdefault("simulation", {})
         if isinstance(data["simulation"], dict):

@@ -18,6 +18,13 @@ from .tables import error_row, result_row, runs_table, write_runs
 TABLE_EVERY_S = 10.0
 
 
+def _is_terminal(f: Any) -> bool:
+    try:
+        return bool(f.isatty())
+    except (AttributeError, ValueError):
+        return False
+
+
 class Rows:
     """{run: row} of a batch directory: those a resumed batch finds in its journal, then every
     row recorded here."""
@@ -51,7 +58,12 @@ class Rows:
         return todo
 
     def show_progress(self, progress: bool | None) -> None:
-        """The progress bar on stderr (None: only on a terminal)."""
+        """The progress bar on stderr (None: tqdm's bar on a terminal, else a line every 10 s
+        or 5 % of the runs, progress.py; False: nothing)."""
+        if progress is None and not _is_terminal(sys.stderr):
+            from .progress import LineProgress
+            self.bar = LineProgress(self.batch.runs, len(self.rows), self.batch.name)
+            return
         from tqdm import tqdm
         self.bar = tqdm(total=self.batch.runs, initial=len(self.rows), unit="run",
                         desc=self.batch.name, file=sys.stderr,

@@ -18,9 +18,10 @@ from .batch_file import Batch, load_batch
 from .dask_engine import DaskEngine
 from .engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn
 from .local_engine import LocalEngine
+from .paired import paired_of_batch
 from .plan import plan_runs
 from .rows import Rows
-from .tables import summarise, write_runs, write_summary
+from .tables import summarise, write_paired, write_runs, write_summary
 
 
 @dataclass
@@ -97,6 +98,7 @@ def _finish(out: Path, batch: Batch, meta: dict, rows: Rows, interrupted: bool,
     try:
         write_runs(table, out)
         write_summary(summary, out)
+        write_paired(paired_of_batch(table, batch), out)
     except OSError:
         if not failed:      # a storage error of its own: let it surface
             raise

@@ -6,18 +6,26 @@ same sampled values on every machine, whatever the number of workers or the orde
 Distributions (one key each, as written in a batch file's ``vary``):
 
 - ``{uniform: [lo, hi]}``       continuous uniform on [lo, hi]
-- ``{normal: {mean: m, std: s}}`` normal, optionally truncated by clipping with ``min``/``max``
+- ``{normal: {mean: m, std: s}}`` normal; with ``min``/``max`` the normal truncated to
+  [min, max] (scipy.stats.truncnorm: no mass on the bounds; mean and std are those of the
+  untruncated normal, as scipy's loc and scale)
 - ``{int_uniform: [lo, hi]}``   integers lo..hi, both included, equally likely
 - ``{choice: [a, b, ...]}``     one of the listed values, equally likely
 - ``{range: [lo, hi, step]}``   the values lo, lo+step, ... <= hi, equally likely (grid values)
 
 Every distribution maps a unit number u in [0, 1) to a value (its inverse CDF), so random and
 Latin-hypercube sampling share one code path; discrete ones also list their grid values.
+Latin hypercubes are scipy.stats.qmc.LatinHypercube's.
+
+Paired designs (`pair_by`, `design`): the paired paths are left out of the sampling; each
+sampled point is run once per combination of their values, with the same draws and the same
+seed, so the runs of one point differ only in the paired values.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from statistics import NormalDist
 from typing import Any, Sequence
 
@@ -63,13 +71,26 @@ class Normal:
     min: float | None = None
     max: float | None = None
 
+    @cached_property
+    def _truncated(self) -> Any:
+        """The frozen scipy.stats.truncnorm of the bounds (None without bounds)."""
+        if self.min is None and self.max is None:
+            return None
+        from scipy.stats import truncnorm
+
+        a = -math.inf if self.min is None else (self.min - self.mean) / self.std
+        b = math.inf if self.max is None else (self.max - self.mean) / self.std
+        return truncnorm(a, b, loc=self.mean, scale=self.std)
+
     def from_unit(self, u: float) -> float:
-        if self.std == 0:
+        u = min(max(u, 1e-12), 1.0 - 1e-12)
+        if self.std == 0 or (self.min is not None and self.min == self.max):
             v = float(self.mean)
+        elif self._truncated is not None:
+            v = float(self._truncated.ppf(u))
         else:
-            u = min(max(u, 1e-12), 1.0 - 1e-12)
             v = NormalDist(self.mean, self.std).inv_cdf(u)
-        if self.min is not None:
+        if self.min is not None:        # std = 0 outside the bounds, and ppf's last ulp
             v = max(v, self.min)
         if self.max is not None:
             v = min(v, self.max)
@@ -79,7 +100,10 @@ class Normal:
         return None
 
     def describe(self) -> str:
-        return f"normal mean {self.mean} std {self.std}"
+        bounds = "" if self.min is None and self.max is None else \
+            f" truncated to [{self.min if self.min is not None else '-inf'}, " \
+            f"{self.max if self.max is not None else 'inf'}]"
+        return f"normal mean {self.mean} std {self.std}{bounds}"
 
     def count(self) -> int | None:
         return None          # continuous: no grid values
@@ -192,14 +216,17 @@ def grid_cell(values: Sequence[Sequence], i: int) -> tuple:
 
 
 def lhs_unit(n: int, d: int, batch_seed: int) -> np.ndarray:
-    """An n x d Latin-hypercube design on [0, 1)^d: each column has exactly one point in each of
-    the n strata [k/n, (k+1)/n)."""
+    """An n x d Latin-hypercube design on [0, 1)^d (scipy.stats.qmc.LatinHypercube): each column
+    has exactly one point in each of the n strata [k/n, (k+1)/n). It depends on n: the first n
+    points of a larger design are not a Latin hypercube, so an LHS batch cannot be extended."""
+    from scipy.stats import qmc
+
     rng = _rng(batch_seed, _KEY_LHS)
-    out = np.empty((n, d))
-    for j in range(d):
-        perm = rng.permutation(n)
-        out[:, j] = (perm + rng.random(n)) / n
-    return out
+    try:
+        engine = qmc.LatinHypercube(d=d, rng=rng)
+    except TypeError:           # scipy < 1.15 names it seed
+        engine = qmc.LatinHypercube(d=d, seed=rng)
+    return engine.random(n)
 
 
 def random_unit(run: int, d: int, batch_seed: int) -> np.ndarray:
@@ -224,3 +251,28 @@ def sample(dists: dict[str, Distribution], method: str, runs: int, batch_seed: i
         units = np.array([random_unit(i, len(ds), batch_seed) for i in range(runs)]).reshape(runs, len(ds))
     return [{p: d.from_unit(float(units[i, j])) for j, (p, d) in enumerate(zip(paths, ds))}
             for i in range(runs)]
+
+
+def pair_values(dists: dict[str, Distribution], pair_by: Sequence[str]) -> list[dict]:
+    """Every combination of the paired paths' values, first path slowest ([{}] if none)."""
+    if not pair_by:
+        return [{}]
+    values = _grid_values([dists[p] for p in pair_by])
+    n = math.prod(len(v) for v in values)
+    return [dict(zip(pair_by, grid_cell(values, k))) for k in range(n)]
+
+
+def design(dists: dict[str, Distribution], method: str, points: int, batch_seed: int,
+           pair_by: Sequence[str] = ()) -> list[tuple[int, dict]]:
+    """(point, {path: value}) of every run, index = run. Without `pair_by` each run is its own
+    point (`sample`). With it, the other paths are sampled for `points` points and run
+    point * K + k is point `point` with the k-th of the K combinations of paired values."""
+    rest = {p: d for p, d in dists.items() if p not in pair_by}
+    combos = pair_values(dists, pair_by)
+    drawn = sample(rest, method, points, batch_seed)
+    out = []
+    for i, vals in enumerate(drawn):
+        for combo in combos:
+            merged = {p: combo[p] if p in combo else vals[p] for p in dists}
+            out.append((i, merged))
+    return out

@@ -307,3 +307,12 @@ def write_summary(summary: pd.DataFrame, out_dir: Path) -> None:
     if comparison is not None:
         atomic_write_text(out_dir / "comparison.csv", to_csv(comparison))
         atomic_write_text(out_dir / "comparison.md", to_markdown(comparison))
+
+
+def write_paired(paired: pd.DataFrame | None, out_dir: Path) -> None:
+    """DIR/paired.csv and paired.md of a paired design (cosim/batch/paired.py); nothing if None."""
+    if paired is None:
+        return
+    out_dir = Path(out_dir)
+    atomic_write_text(out_dir / "paired.csv", to_csv(paired))
+    atomic_write_text(out_dir / "paired.md", to_markdown(paired))

@@ -1,0 +1,82 @@
+"""Planners of one's own: `planner: {class: "package.module:Class", options: {...}}` in a scenario
+file (docs/extending.md "A planner of your own").
+
+The class is imported when the scenario is validated, so a bad path is an input error naming
+`planner.class` (exit 2) before SUMO starts; the options are checked against its constructor's
+signature there too. The module is looked up on sys.path and, as `python -m` does, in the
+current directory (so `examples.gap_acceptance:GapAcceptancePlanner` works from the repository
+root). Each run builds one instance, `Class(setup, **options)` with an
+ego.planner_protocol.PlannerSetup, and the harness times every call itself (`solve_ms` is the
+wall time of `plan`, whatever the planner reports), so every planner is timed the same way.
+"""
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import inspect
+import os
+import sys
+import time
+from typing import Any
+
+from ego.planner_protocol import Planner, PlannerSetup
+from ego.types import EgoState, PlanResult, TrafficSnapshot, Trajectory
+
+
+def load_class(spec: str) -> type:
+    """The class named by "package.module:Class"; ValueError saying what is wrong."""
+    module_name, sep, name = spec.partition(":")
+    if not sep or not module_name or not name:
+        raise ValueError(f"must be 'package.module:Class' (got {spec!r})")
+    if os.getcwd() not in sys.path and "" not in sys.path:
+        sys.path.append(os.getcwd())
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as e:
+        raise ValueError(f"cannot import module {module_name!r} ({type(e).__name__}: {e})") from None
+    except Exception as e:   # noqa: BLE001 - the module itself fails on import
+        raise ValueError(f"importing {module_name!r} failed ({type(e).__name__}: {e})") from None
+    obj: Any = module
+    for part in name.split("."):
+        if not hasattr(obj, part):
+            raise ValueError(f"module {module_name!r} has no {name!r}")
+        obj = getattr(obj, part)
+    if not inspect.isclass(obj):
+        raise ValueError(f"{spec!r} is not a class (a {type(obj).__name__})")
+    if not callable(getattr(obj, "plan", None)):
+        raise ValueError(f"{spec!r} has no plan(t, ego, traffic, previous) method "
+                         f"(ego/planner_protocol.py)")
+    return obj
+
+
+def options_problem(cls: type, options: dict) -> str | None:
+    """Why `cls(setup, **options)` cannot be called (None if it can)."""
+    try:
+        inspect.signature(cls).bind(None, **options)
+    except TypeError as e:
+        return str(e)
+    except ValueError:          # no signature (a builtin): let the run find out
+        return None
+    return None
+
+
+class TimedPlanner:
+    """A planner whose every call the harness times: solve_ms = the wall time of plan (ms)."""
+
+    def __init__(self, inner: Planner):
+        self.inner = inner
+
+    def plan(self, t: float, ego: EgoState, traffic: TrafficSnapshot,
+             previous: Trajectory | None) -> PlanResult:
+        t0 = time.perf_counter()
+        res = self.inner.plan(t, ego, traffic, previous)
+        ms = 1000.0 * (time.perf_counter() - t0)
+        if not isinstance(res, PlanResult):
+            raise TypeError(f"{type(self.inner).__name__}.plan returned a "
+                            f"{type(res).__name__}, not an ego.types.PlanResult")
+        return dataclasses.replace(res, solve_ms=ms)
+
+
+def build_planner(spec: str, options: dict, setup: PlannerSetup) -> TimedPlanner:
+    """The run's instance of the planner class `spec`, timed by the harness."""
+    return TimedPlanner(load_class(spec)(setup, **options))
