@@ -65,8 +65,22 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("dir", type=Path, help="a batch output directory (cosim batch --out)")
     rep.add_argument("--by", action="append", default=None, metavar="PATH",
                      help="group by this varied path (repeatable)")
-    rep.add_argument("--format", choices=["markdown", "csv", "latex"], default="markdown")
-    rep.add_argument("--plot", action="store_true", help="write PNG plots into DIR/plots")
+    rep.add_argument("--bins", type=int, default=None, metavar="N",
+                     help="a continuous --by value (more than 12 distinct values) is grouped into "
+                          "N equal-width intervals (default 8; 0: one group per value)")
+    rep.add_argument("--columns", action="append", default=None, metavar="KEY,...",
+                     help="the summary columns to show, by key (repeatable or comma-separated; "
+                          "'all': every column); default: the main ones")
+    rep.add_argument("--format", choices=["markdown", "csv", "latex", "json", "parquet"],
+                     default="markdown",
+                     help="markdown and latex: headers with units, rounded; csv, json, parquet: "
+                          "the column keys (parquet needs --output)")
+    rep.add_argument("--output", "-o", type=Path, default=None, metavar="FILE",
+                     help="write the table to FILE (the comparison and paired tables, if any, "
+                          "to FILE-comparison and FILE-paired) instead of stdout")
+    rep.add_argument("--plot", action="store_true",
+                     help="write PNG plots into DIR/plots (of the --by paths if given; one curve "
+                          "per driver when ego.driver varies)")
 
     pl = sub.add_parser("plot", help="redraw the figures of a run directory from its files")
     pl.add_argument("dir", type=Path, help="a run directory (cosim run --out)")

@@ -5,7 +5,8 @@ The class is imported when the scenario is validated, so a bad path is an input 
 `planner.class` (exit 2) before SUMO starts; the options are checked against its constructor's
 signature there too. The module is looked up on sys.path and, as `python -m` does, in the
 current directory (so `examples.gap_acceptance:GapAcceptancePlanner` works from the repository
-root). Each run builds one instance, `Class(setup, **options)` with an
+root). `class: qp` names the project's QP planner, as leaving `class` out does, so that a batch
+can vary `planner.class` over ours and others. Each run builds one instance, `Class(setup, **options)` with an
 ego.planner_protocol.PlannerSetup, and the harness times every call itself (`solve_ms` is the
 wall time of `plan`, whatever the planner reports), so every planner is timed the same way.
 """
@@ -23,8 +24,14 @@ from ego.planner_protocol import Planner, PlannerSetup
 from ego.types import EgoState, PlanResult, TrafficSnapshot, Trajectory
 
 
-def load_class(spec: str) -> type:
-    """The class named by "package.module:Class"; ValueError saying what is wrong."""
+BUILTIN = "qp"      # planner.class: qp names the project's QP planner (as no class does)
+
+
+def load_class(spec: str) -> type | None:
+    """The class named by "package.module:Class" (None for BUILTIN); ValueError saying what is
+    wrong."""
+    if spec == BUILTIN:
+        return None
     module_name, sep, name = spec.partition(":")
     if not sep or not module_name or not name:
         raise ValueError(f"must be 'package.module:Class' (got {spec!r})")
@@ -49,8 +56,11 @@ def load_class(spec: str) -> type:
     return obj
 
 
-def options_problem(cls: type, options: dict) -> str | None:
+def options_problem(cls: type | None, options: dict) -> str | None:
     """Why `cls(setup, **options)` cannot be called (None if it can)."""
+    if cls is None:
+        return ("options are for a planner class of one's own; the QP planner takes its "
+                "settings directly in planner:") if options else None
     try:
         inspect.signature(cls).bind(None, **options)
     except TypeError as e:
@@ -79,4 +89,7 @@ class TimedPlanner:
 
 def build_planner(spec: str, options: dict, setup: PlannerSetup) -> TimedPlanner:
     """The run's instance of the planner class `spec`, timed by the harness."""
-    return TimedPlanner(load_class(spec)(setup, **options))
+    cls = load_class(spec)
+    if cls is None:
+        raise ValueError(f"{spec!r} is the built-in QP planner, not a class to build")
+    return TimedPlanner(cls(setup, **options))

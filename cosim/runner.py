@@ -36,7 +36,7 @@ def make_planner(s: Scenario, params: VehicleParams) -> tuple[OvertakePlanner, P
     """The run's planner (the QP planner, or the class of `planner.class`) and the planner
     configuration (whose replan_period says when it is called)."""
     cfg = s.planner.config()
-    if s.planner.planner_class is not None:
+    if s.planner.planner_class not in (None, "qp"):
         from ego.planner_protocol import PlannerSetup
 
         from .planner_class import build_planner

@@ -13,7 +13,7 @@ from .batch_file import load_batch
 from .engine import DEFAULT_RUN_TIMEOUT
 from .journal import JOURNAL
 from .runner import run_batch
-from .tables import to_markdown
+from .table_format import markdown, select_columns
 
 
 def batch_command(args: argparse.Namespace) -> int:
@@ -51,7 +51,7 @@ def batch_command(args: argparse.Namespace) -> int:
     dt = time.monotonic() - t0
     errors = res.meta.get("errors", 0)
     print(f"{res.done} of {res.total} runs ({res.ran} run now, {errors} errors) in {dt:.1f} s -> {out}")
-    print(to_markdown(res.summary), end="")
+    print(markdown(select_columns(res.summary, None, keep=batch.group_by)), end="")
     if res.interrupted:
         print(f"interrupted: {res.done} of {res.total} runs kept; continue with "
               f"`cosim batch {batch_path} --out {out} --resume`", file=sys.stderr)

@@ -165,24 +165,30 @@ def plot_driver_comparison(df: pd.DataFrame, path: str, out: Path, driver: str =
     ax.set_ylim(-0.02, 1.02)
     ax.grid(alpha=0.3)
     ax.legend(title=driver, fontsize=8)
-    ax.set_title("planner against SUMO's driver, Wilson 95 % bands")
+    ax.set_title(f"success rate per {driver}, Wilson 95 % bands")
     return _save(fig, Path(out) / f"compare_drivers_vs_{_safe(path)}.png")
 
 
-def make_plots(df: pd.DataFrame, varied: Sequence[str], out_dir: Path) -> list[Path]:
-    """Every figure of a batch into out_dir; returns the files written."""
+def make_plots(df: pd.DataFrame, varied: Sequence[str], out_dir: Path,
+               by: Sequence[str] | None = None, compare: str = "ego.driver") -> list[Path]:
+    """Every figure of a batch into out_dir; returns the files written.
+
+    `by` (cosim report --by): the success curves against those paths only (default: every
+    varied path). When `compare` (ego.driver, or a paired path) takes several values, each
+    curve is drawn once per value (one curve per driver), never mixing them."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = []
-    present = [p for p in varied if p in df.columns and df[p].notna().any()]
+    paths = list(by) if by else list(varied)
+    present = [p for p in paths if p in df.columns and df[p].notna().any()]
+    split = compare in df.columns and df[compare].nunique() > 1
     for p in present:
-        files.append(plot_success_vs(df, p, out))
+        if split and p != compare:
+            files.append(plot_driver_comparison(df, p, out, driver=compare))
+        else:
+            files.append(plot_success_vs(df, p, out))
     numeric = [p for p in present if _is_numeric(df[p]) and df[p].nunique() > 1]
-    if len(numeric) >= 2:
+    if len(numeric) >= 2 and not split:
         files.append(plot_success_map(df, numeric[0], numeric[1], out))
     files.append(plot_distributions(df, out))
-    if "ego.driver" in present and df["ego.driver"].nunique() > 1:
-        for p in present:
-            if p != "ego.driver":
-                files.append(plot_driver_comparison(df, p, out))
     return files

@@ -1,5 +1,7 @@
-"""`cosim report DIR [--by PATH ...] [--format markdown|csv|latex] [--plot]`: the summary tables
-of an existing batch directory, regrouped as asked, without rerunning anything."""
+"""`cosim report DIR [--by PATH ...] [--bins N] [--columns KEY,...] [--format
+markdown|csv|latex|json|parquet] [--output FILE] [--plot]`: the summary tables of an existing
+batch directory, regrouped as asked, without rerunning anything (docs/formats.md "cosim
+report")."""
 from __future__ import annotations
 
 import json
@@ -11,7 +13,11 @@ import pandas as pd
 from ..errors import InputError
 from ..keys import SUMMARY_KEYS
 from .journal import read_journal
-from .tables import FORMATS, read_runs, runs_table, side_by_side, summarise
+from .paired import paired_of_batch
+from .tables import COMPARE_COLUMN, binned, read_runs, runs_table, side_by_side, summarise
+
+REPORT_FORMATS = ("markdown", "csv", "latex", "json", "parquet")
+DEFAULT_BINS = 8        # a continuous --by without --bins: this many equal-width intervals
 
 
 def load_batch_dir(d: Path) -> tuple[pd.DataFrame, dict]:
@@ -50,36 +56,101 @@ def varied_columns(df: pd.DataFrame, meta: dict) -> list[str]:
     return [c for c in cols[2:end] if c not in SUMMARY_KEYS]
 
 
-def report(d: Path, by: list[str] | None = None) -> pd.DataFrame:
-    """The summary of batch directory `d` grouped by `by` (default: the batch file's group_by)."""
+def report(d: Path, by: list[str] | None = None, bins: int | None = None,
+           note=None) -> pd.DataFrame:
+    """The summary of batch directory `d` grouped by `by` (default: the batch file's group_by).
+
+    A numeric group column with more than 12 distinct values (a continuous draw) is grouped by
+    `bins` equal-width intervals (default 8; 0: one group per value); `note(text)` is told so."""
     df, meta = load_batch_dir(d)
+    return _report(df, meta, d, by, bins, note)
+
+
+def _report(df: pd.DataFrame, meta: dict, d: Path, by: list[str] | None, bins: int | None,
+            note=None) -> pd.DataFrame:
     by = list(meta.get("group_by", [])) if by is None else list(by)
     bad = [b for b in by if b not in df.columns]
     if bad:
         varied = varied_columns(df, meta)
         raise InputError([f"--by {b}: not a column of the runs table of {d}"
                           + (f" (varied paths: {', '.join(varied)})" if varied else "") for b in bad])
-    return summarise(df, by)
+    if bins is not None and bins < 0:
+        raise InputError(f"--bins: must be >= 0 (got {bins}; 0 = one group per value)")
+    n = DEFAULT_BINS if bins is None else bins
+    for b in by:
+        col = binned(df[b], bins=n) if n > 0 else df[b]
+        if col is not df[b]:
+            if note is not None:
+                note(f"{b}: {df[b].nunique()} distinct values, grouped into {n} equal-width "
+                     f"intervals (--bins N for another number, --bins 0 for one group per value)")
+            df = df.assign(**{b: col})
+    return summarise(df, by, bin_continuous=False)
+
+
+def _write(table: pd.DataFrame, fmt: str, columns: list[str] | None, by: list[str],
+           output: Path | None, name: str) -> None:
+    """One table in `fmt`: to stdout, or to `output` (parquet: required)."""
+    from . import table_format as tf
+
+    human = fmt in ("markdown", "latex")
+    t = tf.select_columns(table, columns, keep=by) if (human or columns) else table
+    if fmt == "parquet":
+        if output is None:
+            raise InputError("--format parquet: needs --output FILE (parquet is binary)")
+        t.to_parquet(_named(output, name), index=False)
+        return
+    text = {"markdown": tf.markdown, "latex": tf.latex, "csv": tf.rounded_csv,
+            "json": tf.records_json}[fmt](t)
+    if output is None:
+        sys.stdout.write(text)
+    else:
+        _named(output, name).write_text(text, encoding="utf-8")
+
+
+def _named(output: Path, name: str) -> Path:
+    """`output` for the summary, `output` with `-name` before its suffix for the others."""
+    output = Path(output)
+    return output if name == "summary" else output.with_name(f"{output.stem}-{name}{output.suffix}")
 
 
 def report_command(args) -> int:
     d = Path(args.dir)
     fmt = getattr(args, "format", None) or "markdown"
-    if fmt not in FORMATS:
-        raise InputError(f"--format: must be one of {', '.join(FORMATS)} (got {fmt!r})")
+    if fmt not in REPORT_FORMATS:
+        raise InputError(f"--format: must be one of {', '.join(REPORT_FORMATS)} (got {fmt!r})")
+    columns = _columns(getattr(args, "columns", None))
+    output = getattr(args, "output", None)
+    df, meta = load_batch_dir(d)
     by = getattr(args, "by", None)
-    summary = report(d, by)
-    sys.stdout.write(FORMATS[fmt](summary))
-    comparison = side_by_side(summary)
-    if comparison is not None:      # grouped by ego.driver: the drivers side by side
-        sys.stdout.write("\n" + FORMATS[fmt](comparison))
+    summary = _report(df, meta, d, by, getattr(args, "bins", None),
+                      note=lambda text: print(f"note: {text}", file=sys.stderr))
+    groups = list(summary.columns[:list(summary.columns).index("runs")])
+    _write(summary, fmt, columns, groups, output, "summary")
+    pair_by = list(meta.get("pair_by") or [])
+    compare = pair_by[0] if len(pair_by) == 1 else COMPARE_COLUMN
+    comparison = side_by_side(summary, compare)
+    if comparison is not None:      # grouped by ego.driver (or the paired path): side by side
+        if output is None and fmt in ("markdown", "latex", "csv"):
+            sys.stdout.write("\n")
+        _write(comparison, fmt, None, [g for g in groups if g != compare], output, "comparison")
+    paired = paired_of_batch(df, meta)
+    if paired is not None:          # a paired design: point by point
+        if output is None and fmt in ("markdown", "latex", "csv"):
+            sys.stdout.write("\n")
+        _write(paired, fmt, None, [], output, "paired")
     if getattr(args, "plot", False):
         from .. import outdir
         from .plots import make_plots
-        df, meta = load_batch_dir(d)
         with outdir.locked(d):         # not while a batch writes there
-            files = make_plots(df, varied_columns(df, meta), d / "plots")
+            files = make_plots(df, varied_columns(df, meta), d / "plots", by=by, compare=compare)
             outdir.Manifest(d).record(f.relative_to(d).as_posix() for f in files)
         for f in files:
             print(f"wrote {f}", file=sys.stderr)
     return 0
+
+
+def _columns(values: list[str] | None) -> list[str] | None:
+    """--columns a,b --columns c -> [a, b, c]; None if not given."""
+    if not values:
+        return None
+    return [c.strip() for v in values for c in v.split(",") if c.strip()]

@@ -21,7 +21,7 @@ from .local_engine import LocalEngine
 from .paired import paired_of_batch
 from .plan import plan_runs
 from .rows import Rows
-from .tables import summarise, write_paired, write_runs, write_summary
+from .tables import COMPARE_COLUMN, summarise, write_paired, write_runs, write_summary
 
 
 @dataclass
@@ -97,7 +97,7 @@ def _finish(out: Path, batch: Batch, meta: dict, rows: Rows, interrupted: bool,
     summary = summarise(table, batch.group_by)
     try:
         write_runs(table, out)
-        write_summary(summary, out)
+        write_summary(summary, out, batch.pair_by[0] if len(batch.pair_by) == 1 else COMPARE_COLUMN)
         write_paired(paired_of_batch(table, batch), out)
     except OSError:
         if not failed:      # a storage error of its own: let it surface

@@ -260,7 +260,9 @@ def to_latex(df: pd.DataFrame) -> str:
 
 
 def to_csv(df: pd.DataFrame) -> str:
-    return df.to_csv(index=False)
+    """CSV of a summary table: the column keys, floats to 6 significant digits (the runs table,
+    runs.csv, keeps full precision)."""
+    return df.to_csv(index=False, float_format="%.6g")
 
 
 FORMATS = {"markdown": to_markdown, "csv": to_csv, "latex": to_latex}
@@ -299,11 +301,11 @@ def side_by_side(summary: pd.DataFrame, column: str = COMPARE_COLUMN) -> pd.Data
     return pd.DataFrame(rows)
 
 
-def write_summary(summary: pd.DataFrame, out_dir: Path) -> None:
+def write_summary(summary: pd.DataFrame, out_dir: Path, compare: str = COMPARE_COLUMN) -> None:
     out_dir = Path(out_dir)
     atomic_write_text(out_dir / "summary.csv", to_csv(summary))
     atomic_write_text(out_dir / "summary.md", to_markdown(summary))
-    comparison = side_by_side(summary)
+    comparison = side_by_side(summary, compare)
     if comparison is not None:
         atomic_write_text(out_dir / "comparison.csv", to_csv(comparison))
         atomic_write_text(out_dir / "comparison.md", to_markdown(comparison))
