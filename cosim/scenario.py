@@ -153,9 +153,11 @@ class _PlannerBase(_Block):
                              "takes its settings directly in planner:")
         if spec is not None:
             from .planner_class import load_class, options_problem
-            bad = options_problem(load_class(spec), v)
+            planner = load_class(spec)
+            bad = options_problem(planner, v)
             if bad:
-                raise ValueError(f"{spec}({', '.join(map(str, v)) or 'no options'}): {bad}")
+                raise ValueError(bad if planner is None else
+                                 f"{spec}({', '.join(map(str, v)) or 'no options'}): {bad}")
         return v
 
 

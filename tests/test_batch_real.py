@@ -99,7 +99,7 @@ def test_report_regroups_and_plots(sequential, capsys):
     args = argparse.Namespace(dir=str(d), by=None, format="markdown", plot=True)
     assert report_command(args) == 0
     out = capsys.readouterr().out
-    assert out.startswith("| runs") and "success_ci_low" in out
+    assert out.split()[:2] == ["|", "runs"] and "success CI low" in out   # headers for people
     pngs = sorted(p.name for p in (d / "plots").glob("*.png"))
     assert pngs == ["distributions.png", "success_map_traffic.lead.speed__traffic.oncoming_car.x.png",
                     "success_vs_traffic.lead.speed.png", "success_vs_traffic.oncoming_car.x.png"]

@@ -79,7 +79,7 @@ def _report(df: pd.DataFrame, meta: dict, d: Path, by: list[str] | None, bins: i
     n = DEFAULT_BINS if bins is None else bins
     for b in by:
         col = binned(df[b], bins=n) if n > 0 else df[b]
-        if col is not df[b]:
+        if isinstance(col.dtype, pd.CategoricalDtype) and not isinstance(df[b].dtype, pd.CategoricalDtype):
             if note is not None:
                 note(f"{b}: {df[b].nunique()} distinct values, grouped into {n} equal-width "
                      f"intervals (--bins N for another number, --bins 0 for one group per value)")
