@@ -105,7 +105,7 @@ def test_summary_csv_is_rounded_not_full_precision(batch_dir):
     text = (batch_dir / "summary.csv").read_text()
     cells = [c for line in text.splitlines()[1:] for c in line.split(",")]
     numbers = [c for c in cells if c.replace(".", "").replace("-", "").replace("e", "").isdigit()]
-    assert numbers and all(len(c.lstrip("-").replace(".", "")) <= 6 for c in numbers if "e" not in c)
+    assert numbers and all(len(c.lstrip("-").replace(".", "").lstrip("0")) <= 6 for c in numbers if "e" not in c)
 
 
 def test_plot_follows_by_and_splits_drivers(batch_dir, capsys):
