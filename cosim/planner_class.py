@@ -20,6 +20,8 @@ import sys
 import time
 from typing import Any
 
+from pydantic import BaseModel, Field, ValidationInfo, field_validator
+
 from ego.planner_protocol import Planner, PlannerSetup
 from ego.types import EgoState, PlanResult, TrafficSnapshot, Trajectory
 
@@ -68,6 +70,40 @@ def options_problem(cls: type | None, options: dict) -> str | None:
     except ValueError:          # no signature (a builtin): let the run find out
         return None
     return None
+
+
+class PlannerClassFields(BaseModel):
+    """The `class` and `options` keys of a scenario's `planner:` block (cosim/scenario.py mixes
+    them in): checked when the file is, so a bad path is `planner.class: ...`, exit 2."""
+
+    # a planner of one's own instead of the QP planner: "pkg.mod:Class", built as
+    # Class(setup, **options); planner.replan_period still says when it is called
+    planner_class: str | None = Field(None, alias="class")
+    options: dict[str, Any] = Field(default_factory=dict)
+
+    @field_validator("planner_class")
+    @classmethod
+    def _importable(cls, v: str | None) -> str | None:
+        if v is not None:
+            load_class(v)
+        return v
+
+    @field_validator("options")
+    @classmethod
+    def _accepted_options(cls, v: dict, info: ValidationInfo) -> dict:
+        if "planner_class" not in info.data:     # planner.class itself is wrong: said there
+            return v
+        spec = info.data["planner_class"]
+        if v and spec is None:
+            raise ValueError("options are for a planner class (planner.class); the QP planner "
+                             "takes its settings directly in planner:")
+        if spec is not None:
+            planner = load_class(spec)
+            bad = options_problem(planner, v)
+            if bad:
+                raise ValueError(bad if planner is None else
+                                 f"{spec}({', '.join(map(str, v)) or 'no options'}): {bad}")
+        return v
 
 
 class TimedPlanner:

@@ -20,6 +20,7 @@ from ego.settings import Setting, Tree, settings_of
 from ego.types import RoadGeometry
 
 from .errors import InputError
+from .planner_class import PlannerClassFields
 from .yaml_input import MAX_FILE_BYTES, read_yaml  # noqa: F401 - MAX_FILE_BYTES re-exported
 
 MAX_SPEED = 70.0    # m/s, the fastest any vehicle may drive (cosim/sumo_sim.py caps SUMO's vehicle
@@ -120,45 +121,16 @@ class _Block(_Strict):
         return self.tree.from_flat(**self.settings())
 
 
-class _PlannerBase(_Block):
-    """The `planner:` block: `enabled`, then every setting of ego.planner.config.PlannerConfig
-    (generated below)."""
+class _PlannerBase(_Block, PlannerClassFields):
+    """The `planner:` block: `enabled`, `class` and `options` (a planner of one's own,
+    cosim/planner_class.py), then every setting of ego.planner.config.PlannerConfig (generated
+    below)."""
 
     tree = PlannerConfig
     not_settings = frozenset({"enabled", "planner_class", "options"})
     enabled: bool = True                 # false: never plan (cruise / ACC only, lane keeping)
-    # a planner of one's own instead of the QP planner (cosim/planner_class.py): "pkg.mod:Class",
-    # built as Class(setup, **options); replan_period still sets when it is called
-    planner_class: str | None = Field(None, alias="class")
-    options: dict[str, Any] = Field(default_factory=dict)
 
     _solvers = field_validator("solver", "fallback_solver", check_fields=False)(_known_solver)
-
-    @field_validator("planner_class")
-    @classmethod
-    def _importable(cls, v: str | None) -> str | None:
-        if v is not None:
-            from .planner_class import load_class
-            load_class(v)
-        return v
-
-    @field_validator("options")
-    @classmethod
-    def _accepted_options(cls, v: dict, info: Any) -> dict:
-        if "planner_class" not in info.data:     # planner.class itself is wrong: said there
-            return v
-        spec = info.data["planner_class"]
-        if v and spec is None:
-            raise ValueError("options are for a planner class (planner.class); the QP planner "
-                             "takes its settings directly in planner:")
-        if spec is not None:
-            from .planner_class import load_class, options_problem
-            planner = load_class(spec)
-            bad = options_problem(planner, v)
-            if bad:
-                raise ValueError(bad if planner is None else
-                                 f"{spec}({', '.join(map(str, v)) or 'no options'}): {bad}")
-        return v
 
 
 class _ControlBase(_Block):
