@@ -4,12 +4,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test docs bench soak config-tables clean
+.PHONY: setup demo test lint docs bench soak config-tables clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,docs]'
+	$(BIN)/python -m pip install --quiet -e '.[test,docs,lint]'
 	touch $(STAMP)
 
 setup: $(STAMP)
@@ -21,6 +21,11 @@ demo: $(STAMP)
 ## test: the whole test suite
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+## lint: ruff (style, pyflakes, bugbear, imports) and mypy over the packages (pyproject.toml)
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/mypy
 
 ## docs: the documentation site (docs/ and the API reference from the docstrings) into site/;
 ## strict: any warning, a broken link or anchor included, fails the build

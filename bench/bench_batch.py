@@ -111,7 +111,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="bench_batch_") as tmp:
         configs = [c.strip() for c in args.configs.split(",")]
         best: dict[str, dict] = {}
-        for rep in range(max(1, args.repeat)):
+        for _ in range(max(1, args.repeat)):
             for config in configs:
                 r = bench_in_subprocess(args.batch, args.runs, config, Path(tmp))
                 print(f"{r['config']:8s} {r['runs']} runs in {r['wall_s']:.1f} s: {r['runs_per_min']:.1f} runs/min "
@@ -145,7 +145,8 @@ def main(argv=None) -> int:
         "## Batch",
         "",
         f"Command: `python bench/bench_batch.py --runs {args.runs} --configs {args.configs}"
-        + (f" --repeat {args.repeat}` (the fastest of {args.repeat} interleaved repetitions)" if args.repeat > 1 else "`"),
+        + (f" --repeat {args.repeat}` (the fastest of {args.repeat} interleaved repetitions)"
+           if args.repeat > 1 else "`"),
         f"(batch `{args.batch.relative_to(ROOT) if args.batch.is_relative_to(ROOT) else args.batch}`, "
         f"{os.cpu_count()} cores, load average {load:.1f} at the start, Python {platform.python_version()}, "
         f"{time.strftime('%Y-%m-%d', time.gmtime())}).",

@@ -17,11 +17,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from cosim.runner import Run                       # noqa: E402
-from cosim.scenario import parse_scenario          # noqa: E402
-from cosim.sumo_sim import SumoSim                 # noqa: E402
-from cosim.traffic import initial_spawns           # noqa: E402
-from sumo_net import build_network      # noqa: E402
+from cosim.runner import Run  # noqa: E402
+from cosim.scenario import parse_scenario  # noqa: E402
+from cosim.sumo_sim import SumoSim  # noqa: E402
+from cosim.traffic import initial_spawns  # noqa: E402
+from sumo_net import build_network  # noqa: E402
 
 
 def scenario(n: int, duration: float):

@@ -27,8 +27,8 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests" / "ego" / "planner"))
 
 import osqp  # noqa: E402
-
 import planner_cases as C  # noqa: E402
+
 from ego.planner import PlannerConfig  # noqa: E402
 from ego.planner import solve as solve_stage  # noqa: E402
 

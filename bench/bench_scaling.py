@@ -24,6 +24,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests", "ego", "planner"))
 
 import planner_cases as C  # noqa: E402
+
 from ego.planner import OvertakePlanner, PlannerConfig  # noqa: E402
 from ego.planner import solve as solve_stage  # noqa: E402
 from ego.planner.qp import LethargyQP, objective  # noqa: E402
@@ -221,7 +222,7 @@ def section_b(runs, timeout):
     print("| QP | order | n vars | m rows | back-end | status | time ms | x baseline | "
           "objective | rel. obj vs best |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    for name, (cfg, qp, (Px, q, Ax, l, u), order) in final_qps(QP_CASES).items():
+    for name, (_cfg, qp, (Px, q, Ax, l, u), order) in final_qps(QP_CASES).items():
         prob, P = _problem(qp, Px, q, Ax, l, u)
         res = {}
         be = OsqpBackend(PlannerConfig.from_flat(fallback_solver=None))

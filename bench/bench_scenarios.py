@@ -13,8 +13,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from cosim.runner import run_scenario      # noqa: E402
-from cosim.scenario import load_scenario   # noqa: E402
+from cosim.runner import run_scenario  # noqa: E402
+from cosim.scenario import load_scenario  # noqa: E402
 
 DEFAULT = ["seed_single_reoptimisation", "seed_multiple_reoptimisation", "seed_infinite_time",
            "oncoming_wait", "oncoming_stream", "one_way_adjacent"]

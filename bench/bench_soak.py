@@ -27,8 +27,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from cosim.runner import Run, run_scenario      # noqa: E402
-from cosim.scenario import parse_scenario       # noqa: E402
+from cosim.runner import Run, run_scenario  # noqa: E402
+from cosim.scenario import parse_scenario  # noqa: E402
 
 PAGE = os.sysconf("SC_PAGE_SIZE")
 

@@ -33,10 +33,10 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from cosim.runner import run_scenario          # noqa: E402
-from cosim.scenario import parse_scenario      # noqa: E402
-from ego.planner import PlannerConfig          # noqa: E402
-from ego.planner.corridor import return_gap    # noqa: E402 - the planner's own return rule
+from cosim.runner import run_scenario  # noqa: E402
+from cosim.scenario import parse_scenario  # noqa: E402
+from ego.planner import PlannerConfig  # noqa: E402
+from ego.planner.corridor import return_gap  # noqa: E402 - the planner's own return rule
 
 EGO_LEN = 4.63   # m, Volvo S60
 

@@ -13,8 +13,9 @@ import csv
 import math
 import os
 import weakref
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import IO, Iterable, Sequence
+from typing import IO
 
 from .outputs import temp_beside
 

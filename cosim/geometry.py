@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import math
 
-
 Rect = tuple[float, float, float, float, float]   # (x centre, y centre, psi, length, width)
 
 

@@ -12,7 +12,7 @@
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from .ego_agent import EgoAgent
 from .recorder import RunEnd, RunRecorder

@@ -20,8 +20,8 @@ import errno
 import fcntl
 import os
 import re
+from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Iterable, Iterator
 
 from .errors import InputError
 

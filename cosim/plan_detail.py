@@ -20,6 +20,7 @@ from ego.types import PlanResult
 
 from .outputs import temp_beside
 from .run_options import PLANS_DETAIL  # noqa: F401 - the file's name, re-exported
+
 _LISTS = ("traj_t", "traj_x", "traj_y", "traj_vx", "traj_vy", "traj_ax",
           "corridor_x", "corridor_ymin", "corridor_ymax", "corridor_yref")
 SCHEMA = pa.schema([("t", pa.float64()), ("status", pa.string()), ("trigger", pa.string()),
@@ -56,6 +57,8 @@ class PlanDetailLog:
     def add(self, p: PlanResult) -> None:
         """An accepted call with its trajectory (calls without one are not drawn)."""
         tr, cor = p.trajectory, p.corridor or {}
+        if tr is None:
+            return
         row = {"t": float(p.t), "status": p.status, "trigger": p.trigger, "order": p.order}
         for name, arr in (("t", tr.t), ("x", tr.x), ("y", tr.y), ("vx", tr.vx), ("vy", tr.vy),
                           ("ax", tr.ax)):

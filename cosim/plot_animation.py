@@ -16,8 +16,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
 from .plot_data import RunData
-from .plot_style import (CLASS_COLOURS, CORRIDOR, EGO, PLAN, class_handles, footprints, lanes,
-                         plt)
+from .plot_style import CLASS_COLOURS, CORRIDOR, EGO, PLAN, class_handles, footprints, lanes, plt
 
 FPS = 10                    # frames per second of the animation
 SPEED = 2.0                 # simulated seconds per second of animation
@@ -87,7 +86,7 @@ class _Frames:
                             f"    {self.mode[k]}")
 
 
-def _save(fig, frames: "_Frames", n: int, path: Path, writer) -> None:
+def _save(fig, frames: _Frames, n: int, path: Path, writer) -> None:
     """Draw the n frames through the writer (each frame rendered once), atomically: into a
     temporary file with the same suffix (the writers choose the format from it) in the same
     directory, renamed into place."""

@@ -29,7 +29,7 @@ def plot_spacetime(path: Path, data: RunData) -> Path:
     tr = data.trace
     if len(data.traffic):
         segs, colours = _segments(data)
-        ax.add_collection(LineCollection(segs, colors=colours, lw=1.0))
+        ax.add_collection(LineCollection(list(segs), colors=colours, lw=1.0))
     ax.plot(tr.t, tr.x, color="black", lw=2.0)
     over = tr["mode"].eq("overtake")
     ax.plot(tr.t.where(over), tr.x.where(over), color="tab:orange", lw=2.0)

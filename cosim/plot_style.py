@@ -41,7 +41,7 @@ def lanes(ax, w: float) -> None:
 
 def footprints(x, y, length, width, colour, alpha=0.5, fill=True, lw=0.6) -> PatchCollection:
     """Axis-aligned footprints centred at (x, y): a collection to add to an axes."""
-    rects = [Rectangle((a - 0.5 * L, b - 0.5 * W), L, W) for a, b, L, W in zip(x, y, length, width)]
+    rects = [Rectangle((a - 0.5 * L, b - 0.5 * W), L, W) for a, b, L, W in zip(x, y, length, width, strict=True)]
     return PatchCollection(rects, facecolor=colour if fill else "none", edgecolor=colour,
                            alpha=alpha, lw=lw)
 

@@ -11,8 +11,18 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from .plot_data import RunData
-from .plot_style import (CLASS_COLOURS, CORRIDOR, EGO, PLAN, REFERENCE, class_handles,
-                         footprints, lanes, plt, save)
+from .plot_style import (
+    CLASS_COLOURS,
+    CORRIDOR,
+    EGO,
+    PLAN,
+    REFERENCE,
+    class_handles,
+    footprints,
+    lanes,
+    plt,
+    save,
+)
 
 FOOTPRINT_EVERY = 2.0       # s between two footprints of a vehicle
 MARGIN = 20.0               # m beyond the drawn paths
@@ -28,7 +38,7 @@ def _plans(ax, data: RunData) -> float:
     """The accepted plans up to the run's end (later parts were never driven) and their
     corridors; returns the largest x drawn."""
     x_hi = -np.inf
-    for i, p in enumerate(data.plans or ()):
+    for p in data.plans or ():
         tr = p.traj
         keep = tr["t"] <= data.t_end + 1e-9
         if keep.any():

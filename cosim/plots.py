@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.artist import Artist
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
@@ -41,12 +42,12 @@ def plot_run(out: Path, data: RunData) -> list[Path]:
 def _two_panels(path: Path, trace: pd.DataFrame, top, bottom) -> Path:
     """Two signals against time, one above the other; each is (values, y label, title)."""
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    for ax, (values, ylabel, title) in zip(axes, (top, bottom)):
+    for ax, (values, ylabel, title) in zip(axes, (top, bottom), strict=True):
         ax.plot(trace.t, values, color=EGO, label="ego")
         ax.set_ylabel(ylabel)
         ax.set_title(title)
         shaded = _shade_modes(ax, trace)
-        handles = [Line2D([], [], color=EGO, label="ego")]
+        handles: list[Artist] = [Line2D([], [], color=EGO, label="ego")]
         if shaded:
             handles.append(Patch(facecolor=OVERTAKE_SHADE, alpha=0.2, label="overtake mode"))
         ax.legend(handles=handles, fontsize=8, loc="best")
@@ -61,7 +62,7 @@ def _shade_modes(ax, trace: pd.DataFrame) -> bool:
         return False
     t = trace.t.to_numpy()
     edges = np.flatnonzero(np.diff(np.r_[0, over.astype(int), 0]))
-    for a, b in zip(edges[::2], edges[1::2]):
+    for a, b in zip(edges[::2], edges[1::2], strict=True):
         ax.axvspan(t[a], t[b - 1], color=OVERTAKE_SHADE, alpha=0.1, lw=0)
     return True
 

@@ -21,6 +21,7 @@ from .sumo_sim import SumoReading
 from .trace_log import TraceLog
 from .traffic_log import TrafficLog
 
+
 @dataclass(frozen=True)
 class RunEnd:
     """How a run ended: `end_reason` of the summary, and the error of a failed run."""

@@ -106,7 +106,6 @@ class Referee:
         w, L, W = self.w, self.L, self.W
         ex, ey, epsi = ego.x, ego.y, ego.psi
         evx = ego.vx * math.cos(epsi) - ego.vy * math.sin(epsi)     # inertial, report §1.2
-        e_lo, e_hi = ey - hy, ey + hy
         wholly_in_lane = wholly_in_ego_lane(ego.y, hy, w)
         e_rear = ex - hx
         ego_rect = (ex, ey, epsi, L, W)
@@ -115,7 +114,7 @@ class Referee:
         hypot = math.hypot
         return_margin = math.inf
         for vid, x, y, vx, psi, Lj, Wj in zip(traffic.ids, traffic.x, traffic.y, traffic.vx,
-                                               traffic.psi, traffic.length, traffic.width):
+                                               traffic.psi, traffic.length, traffic.width, strict=True):
             if psi == 0.0 or psi == math.pi or psi == -math.pi:
                 jhx, jhy = 0.5 * Lj, 0.5 * Wj
             else:

@@ -3,8 +3,9 @@ loop, the summary and the run files (docs/formats.md "Run files")."""
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
 from ego.driver import EgoDriver
 from ego.types import EgoState, PlanResult
@@ -155,7 +156,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = F
         return summary
     if out is not None:
         recorder.commit()
-        if sumo_files is not None:
+        if sumo_files is not None and run.net is not None:
             sumo_files.commit(run.net, scenario.road.layout, scenario.name,
                               scenario.simulation.step, max(recorder.t_end, 0.0))
         outputs.write_json(out / "summary.json", summary)   # last: its presence marks a complete run

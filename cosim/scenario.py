@@ -7,10 +7,10 @@ speed limit, ids that clash with a flow's vehicles, unknown vehicle presets and 
 """
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Annotated, Any, ClassVar, Literal
-
 import reprlib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator
 
@@ -137,8 +137,12 @@ class _ControlBase(_Block):
     tree = ControlConfig
 
 
-Planner = _block_model("Planner", PlannerConfig, _PlannerBase)
-Control = _block_model("Control", ControlConfig, _ControlBase)
+if TYPE_CHECKING:     # what a type checker needs of the generated models: their bases' methods
+    Planner = _PlannerBase
+    Control = _ControlBase
+else:
+    Planner = _block_model("Planner", PlannerConfig, _PlannerBase)
+    Control = _block_model("Control", ControlConfig, _ControlBase)
 
 
 class SpeedChange(_Strict):
@@ -199,8 +203,8 @@ class Scenario(_Strict):
     road: Road = Road()
     simulation: Simulation
     ego: Ego
-    planner: Planner = Planner()  # type: ignore[valid-type]
-    control: Control = Control()  # type: ignore[valid-type]
+    planner: Planner = Planner()
+    control: Control = Control()
     traffic: list[Vehicle] = []
     flows: list[Flow] = []
 
@@ -229,7 +233,7 @@ _SHORT.maxstring = _SHORT.maxother = 60
 _SHORT.maxlong = 40
 
 
-def _describe(err: dict) -> str:
+def _describe(err: Mapping[str, Any]) -> str:
     kind, ctx, got = err["type"], err.get("ctx") or {}, err.get("input")
     shown = _SHORT.repr(got)        # cut to a readable length: never repeat a huge value
     if kind == "missing":

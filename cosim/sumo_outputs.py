@@ -93,7 +93,7 @@ def _comment(text: str) -> ET.Element:
     """An XML comment (which may not hold "--", not even in a scenario's name)."""
     while "--" in text:
         text = text.replace("--", "- -")
-    return ET.Comment(f" {text} ")
+    return ET.Comment(f" {text} ")  # type: ignore[return-value]  # a comment is an Element
 
 
 def _attr(v: object) -> str:
@@ -107,7 +107,7 @@ def routes_xml(types: dict[str, dict[str, object]], layout: str, name: str) -> s
     root.append(_comment(f"vehicle types and routes of run {name!r}, as the run added them to "
                          f"SUMO through libsumo (written by cosim run with its SUMO outputs)"))
     for tid, attrs in types.items():
-        el = ET.SubElement(root, "vType", id=tid, **{k: _attr(v) for k, v in attrs.items()})
+        el = ET.SubElement(root, "vType", {"id": tid, **{k: _attr(v) for k, v in attrs.items()}})
         if tid == "ego_type":
             el.set("color", EGO_COLOUR)
     ET.SubElement(root, "route", id="r_ego_lane", edges=EGO_EDGE[layout])

@@ -18,7 +18,7 @@ from ego.types import TrafficSnapshot
 from sumo_net import EGO_EDGE, LEFT_EDGE, LEFT_LANE_INDEX
 
 from . import frames
-from .scenario import MAX_SPEED     # m/s, every vehicle type's maximum speed
+from .scenario import MAX_SPEED  # m/s, every vehicle type's maximum speed
 from .sumo_slot import SIMULATION_SLOT
 
 VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LENGTH, tc.VAR_WIDTH,
@@ -107,7 +107,7 @@ class SumoSim:
             finally:
                 SIMULATION_SLOT.give_back()
 
-    def __enter__(self) -> "SumoSim":
+    def __enter__(self) -> SumoSim:
         self.start()
         return self
 

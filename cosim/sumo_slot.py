@@ -19,7 +19,7 @@ class _SimulationSlot:
         self._lock = threading.RLock()
         self._running = False       # a simulation is started (at most one per process)
 
-    def __enter__(self) -> "_SimulationSlot":
+    def __enter__(self) -> _SimulationSlot:
         self._lock.acquire()
         return self
 

@@ -5,9 +5,9 @@ One row per step and surrounding vehicle in sensor range: t, id, x, y, speed, la
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from itertools import repeat
 from pathlib import Path
-from typing import Sequence
 
 from .csv_log import CsvLog
 

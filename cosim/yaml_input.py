@@ -20,8 +20,14 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from yaml.events import (AliasEvent, CollectionEndEvent, CollectionStartEvent, MappingStartEvent,
-                         NodeEvent, ScalarEvent)
+from yaml.events import (
+    AliasEvent,
+    CollectionEndEvent,
+    CollectionStartEvent,
+    MappingStartEvent,
+    NodeEvent,
+    ScalarEvent,
+)
 
 from .errors import InputError
 
@@ -31,7 +37,7 @@ MAX_NODES = 100_000               # values, once aliases are expanded
 MAX_CHARS = 2 * MAX_FILE_BYTES    # scalar characters, once aliases are expanded
 MAX_NUMBER_CHARS = 100            # a scalar this long that reads as a number is refused
 
-_Base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)    # libyaml's parser when installed
+_Base: type[yaml.SafeLoader] = getattr(yaml, "CSafeLoader", yaml.SafeLoader)    # libyaml's parser when installed
 _MERGE = "tag:yaml.org,2002:merge"
 _NUMBER_TAGS = ("tag:yaml.org,2002:int", "tag:yaml.org,2002:float")
 _KINDS = {stat.S_IFIFO: "a named pipe", stat.S_IFCHR: "a character device",
@@ -96,7 +102,7 @@ def _bound(text: str) -> dict[tuple[int, int], str]:
         if isinstance(ev, AliasEvent):
             if any(o.anchor == ev.anchor for o in stack):
                 raise _Problem(path, "recursive YAML alias (it would expand forever)", ev.start_mark)
-            n, c = size.get(ev.anchor, (1, 0))
+            n, c = size.get(ev.anchor or "", (1, 0))     # an alias always names its anchor
             nodes, chars = nodes + n, chars + c
         elif isinstance(ev, ScalarEvent):
             nodes, chars = nodes + 1, chars + len(ev.value)
@@ -115,7 +121,7 @@ def _bound(text: str) -> dict[tuple[int, int], str]:
                 stack[-1].key = "?"                  # a key that is a mapping or a list
             nodes += 1
             stack.append(_Open(path, isinstance(ev, MappingStartEvent), ev.anchor, nodes - 1, chars))
-            if stack[-1].mapping:
+            if stack[-1].mapping and ev.start_mark is not None:   # the parser always marks events
                 paths[(ev.start_mark.line, ev.start_mark.column)] = path
             if len(stack) > MAX_DEPTH:
                 raise _Problem(path, f"nested more than {MAX_DEPTH} levels deep", ev.start_mark)
@@ -130,7 +136,7 @@ def _bound(text: str) -> dict[tuple[int, int], str]:
     return paths
 
 
-class _Loader(_Base):
+class _Loader(_Base):  # type: ignore[valid-type,misc]  # a base chosen at import time
     """The safe loader; a duplicate key is an error naming its field; a value that its
     constructor cannot build (a date such as 2001-13-45) is an error, not a traceback."""
 
@@ -157,6 +163,7 @@ class _Loader(_Base):
                 except TypeError:
                     continue
                 if mark is not key_node.start_mark:
+                    assert mark is not None and key_node.start_mark is not None  # composed nodes have marks
                     raise _Problem(_child(where, key), f"duplicate key (lines {mark.line + 1} and "
                                    f"{key_node.start_mark.line + 1}); the last one would silently win")
         return super().construct_mapping(node, deep=deep)

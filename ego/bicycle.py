@@ -173,7 +173,10 @@ def steering_drag(state: EgoState, steer: float, p: VehicleParams) -> float:
     return 2.0 * p.cf / p.mass * (steer - (state.vy + p.lf * state.yaw_rate) / state.vx) * steer
 
 
-def lateral_matrices(vx: float, p: VehicleParams) -> tuple[tuple[tuple[float, float], tuple[float, float]], tuple[float, float]]:
+Matrix2 = tuple[tuple[float, float], tuple[float, float]]
+
+
+def lateral_matrices(vx: float, p: VehicleParams) -> tuple[Matrix2, tuple[float, float]]:
     """(A, B) of eq. 8 for the states (vy, r) at speed vx (m/s > 0), as nested tuples."""
     m, iz, lf, lr = p.mass, p.yaw_inertia, p.lf, p.lr
     c_sum = 2.0 * (p.cf + p.cr)

@@ -24,8 +24,8 @@ from __future__ import annotations
 import bisect
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -67,7 +67,7 @@ def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
     ego_front = state.x + ego_hx
     best_i, best_gap, best_v = -1, math.inf, 0.0
     for i, (x, y, vx, psi, ln, wd) in enumerate(zip(
-            traffic.x, traffic.y, traffic.vx, traffic.psi, traffic.length, traffic.width)):
+            traffic.x, traffic.y, traffic.vx, traffic.psi, traffic.length, traffic.width, strict=True)):
         if x <= state.x or vx < 0.0 or not same_direction(psi):
             continue
         hx, hy = half_extents(psi, ln, wd)
@@ -195,20 +195,25 @@ class EgoDriver:
         return None if self._ref is None else self._ref.traj
 
     def reference_active(self, t: float) -> bool:
-        return self._ref is not None and t < self._ref.t_end
+        return self._active_reference(t) is not None
+
+    def _active_reference(self, t: float) -> _Reference | None:
+        """The reference being driven at time t (s), None once it has run out or without one."""
+        ref = self._ref
+        return ref if ref is not None and t < ref.t_end else None
 
     def _maybe_plan(self, t: float, state: EgoState, traffic: TrafficSnapshot) -> None:
         if self.planner is None:
             return
         trigger = "periodic"
+        current = self._active_reference(t)
         if self._next_plan is not None and t < self._next_plan - _T_EPS:
-            active = self.reference_active(t)
-            uses_left = active and t < self._ref.left_until
-            trigger = self.safety.trigger(t, traffic, self._prediction if active else None,
+            uses_left = current is not None and t < current.left_until
+            trigger = self.safety.trigger(t, traffic, self._prediction if current is not None else None,
                                           uses_left, state.x, self.road.lane_width)
             if not trigger:
                 return
-        previous = self._ref.traj if self.reference_active(t) else None
+        previous = current.traj if current is not None else None
         try:
             res = self.planner.plan(t, state, traffic, previous)
         except Exception as exc:  # keep driving on the current reference; record the failure
@@ -254,12 +259,11 @@ class EgoDriver:
         dt = self.dt
         self._maybe_plan(t, state, traffic)
 
-        ref = self._ref
-        active = ref is not None and t < ref.t_end
-        overtake = active and t < ref.left_until
+        ref = self._active_reference(t)
+        overtake = ref is not None and t < ref.left_until
 
         # ---- lateral (report §3.2) ----
-        if active:
+        if ref is not None:
             x_r, y_ref, vx_r, vy_r, ax_r = ref.at(t)
             if lat.ff_preview > 0.0:
                 vxf, vyf = ref.velocity_at(t + lat.ff_preview)
@@ -297,9 +301,9 @@ class EgoDriver:
             accel = self.cruise.update(v_des, state.vx, dt)
 
         # ---- safety layer: guard and speed governor (ego/safety.py) ----
-        y_ahead = ref.y_at(t + safe.guard_look) if active else None
+        y_ahead = ref.y_at(t + safe.guard_look) if ref is not None else None
         clear = (reference_clear_time(ref.traj, t, self.params.length, self.params.width)
-                 if active else None)
+                 if ref is not None else None)
         verdict = self.safety.guard(t, state.x, state.y, state.psi, state.vx, traffic, y_ahead, clear)
         accel = self.safety.limit(accel, verdict)
         self.guard = self.safety.engaged

@@ -59,7 +59,7 @@ def predict(traffic: TrafficSnapshot, idx, accel_time: float, t0: float | None =
     L = np.asarray(traffic.length, float)[idx]
     W = np.asarray(traffic.width, float)[idx]
     hx, hy = np.empty(len(idx)), np.empty(len(idx))
-    for k, (p, ln, wd) in enumerate(zip(psi, L, W)):
+    for k, (p, ln, wd) in enumerate(zip(psi, L, W, strict=True)):
         hx[k], hy[k] = half_extents(float(p), float(ln), float(wd))
     vx = np.asarray(traffic.vx, float)[idx]
     acc = np.zeros(len(idx)) if traffic.ax is None else np.asarray(traffic.ax, float)[idx] * np.cos(psi)

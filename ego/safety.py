@@ -12,9 +12,10 @@ Every step, on the measured states (not on a prediction made at the last replan)
   overtake), the ego never closes below guard_gap on a vehicle it can still stop behind.
 * Replan triggers. The planner is called beside its period when a vehicle the tracked plan was
   verified against moves away from its predicted state (speed by `replan_dev_speed`, position by
-  `replan_dev_pos`, acceleration by `replan_dev_accel`), when a vehicle the plan did not know enters the ego lane ahead or comes
-  against a plan that uses the left lane, or when the guard engages; event replans at most
-  every `replan_min_interval` s (the periodic ones go on regardless).
+  `replan_dev_pos`, acceleration by `replan_dev_accel`), when a vehicle the plan did not know
+  enters the ego lane ahead or comes against a plan that uses the left lane, or when the guard
+  engages; event replans at most every `replan_min_interval` s (the periodic ones go on
+  regardless).
 * Speed governor: the acceleration never takes the ego above the road's speed limit.
 """
 from __future__ import annotations
@@ -86,7 +87,7 @@ class SafetyMonitor:
         best, best_id = 0.0, ""
         for i, (vid, xj, yj, vxj, psij, lj, wj) in enumerate(zip(
                 traffic.ids, traffic.x, traffic.y, traffic.vx, traffic.psi, traffic.length,
-                traffic.width)):
+                traffic.width, strict=True)):
             if xj <= x or xj - x > 300.0 or not same_direction(psij):
                 continue
             jhx, jhy = (0.5 * lj, 0.5 * wj) if psij == 0.0 else half_extents(psij, lj, wj)
@@ -158,7 +159,7 @@ class SafetyMonitor:
                         or abs(a_meas - a_pred) > cfg.replan_dev_accel):
                     return "prediction"
         known = set(pred.ids)
-        for vid, xj, yj, psij in zip(traffic.ids, traffic.x, traffic.y, traffic.psi):
+        for vid, xj, yj, psij in zip(traffic.ids, traffic.x, traffic.y, traffic.psi, strict=True):
             if vid in known or xj <= ego_x:
                 continue
             fwd = same_direction(psij)

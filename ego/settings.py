@@ -16,6 +16,7 @@ import dataclasses
 import math
 import operator
 import typing
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cache
 from typing import Any, TypeVar
@@ -82,7 +83,16 @@ def _kind(hint: Any) -> tuple[type, bool]:
     return hint, nullable
 
 
-@cache
+R = TypeVar("R")
+
+
+def _cached_per_class(f: Callable[[type], R]) -> Callable[[type], R]:
+    """functools.cache of a function of a class, typed as such (mypy would otherwise refuse a
+    dataclass type as a cache key, taking its unhashable instances for the class)."""
+    return cache(f)
+
+
+@_cached_per_class
 def _settings(cls: type) -> tuple[Setting, ...]:
     hints = typing.get_type_hints(cls)
     out = []
@@ -179,7 +189,7 @@ class Tree:
                 if gname not in base:
                     parts[gname] = gcls(**mine)
                 else:
-                    parts[gname] = dataclasses.replace(base[gname], **mine) if mine else base[gname]
+                    parts[gname] = dataclasses.replace(base[gname], **mine) if mine else base[gname]  # type: ignore[type-var]
             except ValueError as e:
                 problems.append(str(e))
         if problems:
@@ -191,7 +201,7 @@ class Tree:
         return {n: getattr(getattr(self, s.group), n) for n, s in settings_of(type(self)).items()}
 
 
-@cache
+@_cached_per_class
 def _groups(cls: type) -> dict[str, type[Group]]:
     hints = typing.get_type_hints(cls)
     out = {}
@@ -203,7 +213,7 @@ def _groups(cls: type) -> dict[str, type[Group]]:
     return out
 
 
-@cache
+@_cached_per_class
 def settings_of(cls: type) -> dict[str, Setting]:
     """{name: Setting} of every setting of a Tree, in declaration order; names are unique across
     the groups (TypeError otherwise), so a flat mapping of names maps onto the tree."""

@@ -70,7 +70,7 @@ class TrafficSnapshot:
     ax: Sequence[float] | None = None
 
     @staticmethod
-    def empty(t: float = 0.0) -> "TrafficSnapshot":
+    def empty(t: float = 0.0) -> TrafficSnapshot:
         return TrafficSnapshot(t, (), [], [], [], [], [], [], [])
 
     def __len__(self) -> int:

@@ -8,18 +8,18 @@ import textwrap
 import time
 from pathlib import Path
 
+import batch_helpers as H
 import pandas as pd
 import pytest
 
-import batch_helpers as H
 from cosim.batch.batch_file import load_batch
 from cosim.batch.command import batch_command
 from cosim.batch.journal import read_journal
 from cosim.batch.plan import plan_runs
 from cosim.batch.runner import run_batch
+from cosim.batch.tables import read_runs
 from cosim.errors import InputError
 from cosim.scenario import load_scenario_dict
-from cosim.batch.tables import read_runs
 
 FAMILY = {
     "scenario": "base.yaml",
@@ -248,6 +248,7 @@ def test_plan_is_deterministic(family, tmp_path):
 
 def test_report_from_the_journal_alone(family, tmp_path, capsys):
     import argparse
+
     from cosim.batch.report import report_command
     run_batch(family, tmp_path / "o", workers=1, run_fn=H.fake_run)
     for name in ("runs.parquet", "runs.csv"):

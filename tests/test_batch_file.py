@@ -1,7 +1,7 @@
 """Batch-file validation: every bad batch file gives its own clear InputError."""
 import pytest
-
 from batch_helpers import BASE, write_base, write_batch
+
 from cosim.batch.batch_file import load_batch, looks_like_batch, set_path, with_values
 from cosim.errors import InputError
 

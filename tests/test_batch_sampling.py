@@ -3,8 +3,19 @@ import itertools
 import numpy as np
 import pytest
 
-from cosim.batch.sampling import (Discrete, IntUniform, Normal, Uniform, grid_cell, grid_size,
-                            lhs_unit, range_values, run_seed, sample)
+from cosim.batch.sampling import (
+    Discrete,
+    IntUniform,
+    Normal,
+    Uniform,
+    grid_cell,
+    grid_size,
+    lhs_unit,
+    range_values,
+    run_seed,
+    sample,
+)
+
 
 def grid_cells(dists) -> list[tuple]:
     """The full factorial product of the distributions' grid values, listed."""

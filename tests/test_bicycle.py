@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 
 import numpy as np
@@ -187,7 +188,7 @@ def test_braking_to_standstill_stops_at_zero(steer):
         assert math.isfinite(s.vy) and math.isfinite(s.yaw_rate)
     assert vxs[-1] == 0.0 and s.vy == 0.0 and s.yaw_rate == 0.0
     if steer == 0.0:
-        assert all(b >= a for a, b in zip(xs, xs[1:]))  # never rolls back
+        assert all(b >= a for a, b in itertools.pairwise(xs))  # never rolls back
     x_stop = s.x
     s2 = run_const(s, -6.0, steer, 5.0)   # keeps standing, no reversing
     assert (s2.x, s2.y, s2.vx) == (x_stop, s.y, 0.0)

@@ -5,9 +5,9 @@ import pandas as pd
 import yaml
 
 from cosim.batch.runner import run_batch
+from cosim.batch.tables import side_by_side, summarise
 from cosim.runner import run_scenario
 from cosim.scenario import load_scenario
-from cosim.batch.tables import side_by_side, summarise
 from tests.conftest import SCENARIOS
 
 
@@ -26,7 +26,8 @@ def test_sumo_driver_overtakes_through_the_opposite_lane_with_the_same_referee(t
 def test_side_by_side_pivots_each_driver_into_its_own_columns():
     rows = []
     for drv, x in [("planner", 1), ("planner", 2), ("sumo", 1), ("sumo", 2)]:
-        rows.append({"run": len(rows), "ego.driver": drv, "x": x, "outcome": "overtake" if drv == "planner" else "no_overtake",
+        rows.append({"run": len(rows), "ego.driver": drv, "x": x,
+                     "outcome": "overtake" if drv == "planner" else "no_overtake",
                      "collisions": 0, "time_in_left_lane_s": 8.0 if drv == "planner" else 0.0,
                      "min_ttc_s": 3.0, "overtake_duration_s": 9.0 if drv == "planner" else math.nan})
     df = pd.DataFrame(rows * 3)

@@ -46,7 +46,8 @@ def traffic(t: float, *cars: tuple) -> TrafficSnapshot:
     if not cars:
         return TrafficSnapshot.empty(t)
     ids = tuple(c[0] for c in cars)
-    col = lambda k, default=0.0: np.array([c[k] if len(c) > k else default for c in cars], float)
+    def col(k, default=0.0):
+        return np.array([c[k] if len(c) > k else default for c in cars], float)
     n = len(cars)
     return TrafficSnapshot(t, ids, col(1), col(2), col(3), col(4), np.full(n, 4.6), np.full(n, 1.8))
 

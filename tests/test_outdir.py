@@ -10,8 +10,8 @@ import time
 
 import pandas as pd
 import yaml
-
 from proc_helpers import ROOT, run_cosim
+
 from tests.conftest import SCENARIOS, make_scenario
 
 SHORT = make_scenario(simulation={"duration": 2, "step": 0.05, "seed": 1},
@@ -103,7 +103,8 @@ def test_one_command_at_a_time_in_a_directory_and_a_dead_holders_lock_is_taken_o
         assert first.poll() is None and (out / ".cosim.lock").read_text().strip() == str(first.pid)
         in_use = f"{out} is in use by process {first.pid}"
         for args in (["batch", other, "--out", out], ["batch", other, "--out", out, "--force"],
-                     ["batch", batch, "--out", out, "--resume"], ["run", tmp_path / "base.yaml", "--out", out, "--force"],
+                     ["batch", batch, "--out", out, "--resume"],
+                     ["run", tmp_path / "base.yaml", "--out", out, "--force"],
                      ["report", out, "--plot"]):
             d = run_cosim(args, timeout=60)
             assert d.returncode == 2 and in_use in d.stderr and "Traceback" not in d.stderr, (args, d.stderr)
@@ -141,7 +142,7 @@ def test_result_files_respect_the_umask(tmp_path):
                                         "vary": {"ego.driver": {"choice": ["planner", "sumo"]}}})
     for umask in (0o027, 0o077):
         run_dir, batch_dir = tmp_path / f"run{umask:o}", tmp_path / f"batch{umask:o}"
-        keep = dict(preexec_fn=lambda: os.umask(umask))
+        keep = dict(preexec_fn=lambda umask=umask: os.umask(umask))
         ok(run_cosim(["run", tmp_path / "base.yaml", "--out", run_dir, "--plot"], **keep))
         ok(run_cosim(["batch", batch, "--out", batch_dir, "--workers", "1"], **keep))
         ok(run_cosim(["report", batch_dir, "--plot"], **keep))

@@ -13,7 +13,7 @@ def snap(t, *vehicles):
     """vehicles: (id, x, y, vx, psi, length, width)"""
     if not vehicles:
         return TrafficSnapshot.empty(t)
-    cols = list(zip(*vehicles))
+    cols = list(zip(*vehicles, strict=True))
     return TrafficSnapshot(t, tuple(cols[0]), *(np.array(c, float) for c in cols[1:]))
 
 

@@ -8,11 +8,11 @@ import os
 
 import pandas as pd
 import yaml
+from proc_helpers import run_cosim
 
 from cosim import loop as loop_mod
 from cosim.runner import run_scenario
 from cosim.scenario import parse_scenario
-from proc_helpers import run_cosim
 from tests.conftest import make_scenario
 
 

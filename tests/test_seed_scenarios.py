@@ -1,6 +1,5 @@
 """The report's desktop simulations (§5) in closed loop with SUMO, and the planner's fallbacks
 against an oncoming car."""
-import json
 
 import pandas as pd
 import pytest

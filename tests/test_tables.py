@@ -3,10 +3,19 @@ import math
 import pandas as pd
 import pytest
 
+from cosim.batch.tables import (
+    SUMMARY_COLUMNS,
+    error_row,
+    read_runs,
+    result_row,
+    runs_table,
+    summarise,
+    to_latex,
+    to_markdown,
+    wilson_interval,
+    write_runs,
+)
 from cosim.keys import SUMMARY_KEYS
-from cosim.batch.tables import (SUMMARY_COLUMNS, error_row, result_row, runs_table,
-                                summarise, to_latex, to_markdown, wilson_interval, read_runs,
-                                write_runs)
 
 
 @pytest.mark.parametrize("k,n,lo,hi", [

@@ -15,16 +15,25 @@ import copy
 import hashlib
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, ValidationError
 
 from ..errors import InputError
 from ..scenario import Scenario, _describe, _pydantic_problems, parse_scenario, read_yaml
-from .sampling import (Discrete, Distribution, IntUniform, Normal, Uniform, grid_size, range_count,
-                       range_values)
+from .sampling import (
+    Discrete,
+    Distribution,
+    IntUniform,
+    Normal,
+    Uniform,
+    grid_size,
+    range_count,
+    range_values,
+)
 
 DIST_KINDS = ("uniform", "normal", "int_uniform", "choice", "range")
 MAX_RUNS = 100_000          # runs of one batch (each is planned, written and journalled)

@@ -4,7 +4,8 @@ reports each result as it arrives (docs/formats.md "Batch results"; docs/cosim.m
 and `dask_engine.DaskEngine` (the workers of a Dask cluster)."""
 from __future__ import annotations
 
-from typing import Any, Callable, Protocol, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol
 
 DEFAULT_RUN_TIMEOUT = 600.0     # s, `--run-timeout`
 

@@ -11,7 +11,8 @@ import multiprocessing.connection as mpc
 import os
 import signal
 import time
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 from .engine import DEFAULT_RUN_TIMEOUT, OnResult, RunFn, Task
 from .run_guard import error_message, execute_task, run_scenario_data
@@ -84,7 +85,7 @@ class _Pool:
     """The workers of one `LocalEngine.run`: hands them tasks, waits for them, replaces the
     ones that die or hang."""
 
-    def __init__(self, engine: "LocalEngine", size: int, on_result: OnResult):
+    def __init__(self, engine: LocalEngine, size: int, on_result: OnResult):
         self.engine = engine
         self.on_result = on_result
         self.workers = [engine.new_worker() for _ in range(size)]

@@ -4,9 +4,10 @@ to DIR/scenarios/run_XXXXX.yaml so that `cosim run` of that file reproduces the 
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import yaml
 

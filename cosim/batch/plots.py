@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import pandas as pd
@@ -56,7 +56,7 @@ def success_by(df: pd.DataFrame, path: str, max_levels: int = MAX_LEVELS) -> pd.
     codes, pos, labels = _levels(df[path], max_levels)
     ok = (df["outcome"].astype(str) == "overtake").to_numpy()
     rows = []
-    for i, (x, lab) in enumerate(zip(pos, labels)):
+    for i, (x, lab) in enumerate(zip(pos, labels, strict=True)):
         m = (codes == i).to_numpy()
         n, k = int(m.sum()), int(ok[m].sum())
         if n == 0:
@@ -74,7 +74,7 @@ def plot_success_vs(df: pd.DataFrame, path: str, out: Path) -> Path:
     x = t["x"].to_numpy(float) if numeric else np.arange(len(t))
     ax.fill_between(x, t["low"], t["high"], alpha=0.25, step=None, label="Wilson 95 %")
     ax.plot(x, t["rate"], "o-", label="success rate")
-    for xi, r in zip(x, t.itertuples()):
+    for xi, r in zip(x, t.itertuples(), strict=True):
         ax.annotate(f"n={r.runs}", (xi, r.rate), textcoords="offset points", xytext=(0, 6),
                     ha="center", fontsize=7)
     if not numeric:

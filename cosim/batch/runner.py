@@ -8,9 +8,10 @@ resumed and uninterrupted batches, any number of workers and either engine give 
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from .. import outdir
 from .batch_dir import end_meta, prepare_dir, read_meta, start_meta, write_meta

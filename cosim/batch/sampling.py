@@ -17,9 +17,10 @@ Latin-hypercube sampling share one code path; discrete ones also list their grid
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from statistics import NormalDist
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -142,11 +143,12 @@ def range_count(lo: float, hi: float, step: float) -> float:
 
 def range_values(lo: float, hi: float, step: float) -> list:
     """lo, lo+step, ... up to hi included (with a tolerance for float steps); ints stay ints."""
-    if all(isinstance(v, int) and not isinstance(v, bool) for v in (lo, hi, step)):
+    if isinstance(lo, int) and isinstance(hi, int) and isinstance(step, int) \
+            and not any(isinstance(v, bool) for v in (lo, hi, step)):
         return list(range(lo, hi + 1, step))
     n = range_count(lo, hi, step)
     # round away the accumulated float noise (0.1 + 0.2 ...), keeping 12 significant digits
-    return [float(f"{lo + k * step:.12g}") for k in range(n)]
+    return [float(f"{lo + k * step:.12g}") for k in range(int(n))]
 
 
 # ---------------------------------------------------------------------------------- seeds
@@ -168,7 +170,10 @@ def _rng(batch_seed: int, *key: int) -> np.random.Generator:
 
 def grid_size(dists: Sequence[Distribution]) -> int:
     """The number of cells of the full factorial grid, computed without listing them."""
-    return math.prod(d.count() for d in dists)
+    counts = [d.count() for d in dists]
+    if any(c is None for c in counts):
+        raise ValueError("a grid needs values to list: a continuous distribution has none")
+    return math.prod(c for c in counts if c is not None)
 
 
 def _grid_values(dists: Sequence[Distribution]) -> list[list]:
@@ -217,10 +222,10 @@ def sample(dists: dict[str, Distribution], method: str, runs: int, batch_seed: i
         return [{} for _ in range(runs)]
     if method == "grid":
         values, size = _grid_values(ds), grid_size(ds)
-        return [dict(zip(paths, grid_cell(values, i % size))) for i in range(runs)]
+        return [dict(zip(paths, grid_cell(values, i % size), strict=True)) for i in range(runs)]
     if method == "lhs":
         units = lhs_unit(runs, len(ds), batch_seed)
     else:
         units = np.array([random_unit(i, len(ds), batch_seed) for i in range(runs)]).reshape(runs, len(ds))
-    return [{p: d.from_unit(float(units[i, j])) for j, (p, d) in enumerate(zip(paths, ds))}
+    return [{p: d.from_unit(float(units[i, j])) for j, (p, d) in enumerate(zip(paths, ds, strict=True))}
             for i in range(runs)]

@@ -2,8 +2,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -209,7 +210,7 @@ def summarise(df: pd.DataFrame, by: Sequence[str] = (), bin_continuous: bool = T
     rows = []
     for key, g in df.groupby(by, dropna=False, sort=True, observed=True):
         key = key if isinstance(key, tuple) else (key,)
-        rows.append({**dict(zip(by, key)), **_summary_of(g)})
+        rows.append({**dict(zip(by, key, strict=True)), **_summary_of(g)})
     out = pd.DataFrame(rows)
     for b in by:
         if isinstance(df[b].dtype, pd.CategoricalDtype):
@@ -235,8 +236,10 @@ def to_markdown(df: pd.DataFrame) -> str:
     num = [pd.api.types.is_numeric_dtype(df[c]) for c in df.columns]
     widths = [max([len(c)] + [len(r[i]) for r in cells]) for i, c in enumerate(cols)]
     def line(vals):
-        return "| " + " | ".join(v.rjust(w) if n else v.ljust(w) for v, w, n in zip(vals, widths, num)) + " |"
-    sep = "|" + "|".join(("-" * (w + 1) + ":") if n else ("-" * (w + 2)) for w, n in zip(widths, num)) + "|"
+        padded = (v.rjust(w) if n else v.ljust(w) for v, w, n in zip(vals, widths, num, strict=True))
+        return "| " + " | ".join(padded) + " |"
+    rules = (("-" * (w + 1) + ":") if n else ("-" * (w + 2)) for w, n in zip(widths, num, strict=True))
+    sep = "|" + "|".join(rules) + "|"
     return "\n".join([line(cols), sep] + [line(r) for r in cells]) + "\n"
 
 
@@ -290,8 +293,8 @@ def side_by_side(summary: pd.DataFrame, column: str = COMPARE_COLUMN) -> pd.Data
     rows = []
     for key, g in (keyed.groupby(others, sort=False, observed=True) if others else [((), keyed)]):
         key = key if isinstance(key, tuple) else (key,)
-        row = dict(zip(others, key))
-        by_value = {v: r for v, r in zip(g[column], g.to_dict("records"))}
+        row = dict(zip(others, key, strict=True))
+        by_value = {v: r for v, r in zip(g[column], g.to_dict("records"), strict=True)}
         for m in metrics:
             for v in values:
                 row[f"{m}[{v}]"] = by_value.get(v, {}).get(m, math.nan)

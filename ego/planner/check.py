@@ -66,7 +66,7 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
     tp = cfg.verify.tol_pos
     over(ymin - Y, 0.0, tp, "below ymin by", "m", "corridor")
     over(Y - ymax, 0.0, tp, "above ymax by", "m", "corridor")
-    for c, dr in zip(d.ramp_c, d.ramp_d):
+    for c, dr in zip(d.ramp_c, d.ramp_d, strict=True):
         fin = np.isfinite(dr)
         if fin.any():
             over((Y + c * n.t - dr)[fin] / np.sqrt(1.0 + c * c), 0.0, tp, "ramp violated by", "m", "ramp")
@@ -103,7 +103,7 @@ def left_stay(t: np.ndarray, Y: np.ndarray, y_left: float) -> float:
         return 0.0
     edges = np.flatnonzero(np.diff(np.concatenate([[0], above.astype(np.int8), [0]])))
     best = 0.0
-    for i, j in zip(edges[0::2], edges[1::2] - 1):      # runs of nodes i..j above
+    for i, j in zip(edges[0::2], edges[1::2] - 1, strict=True):      # runs of nodes i..j above
         start = t[i] if i == 0 else np.interp(y_left, [Y[i - 1], Y[i]], [t[i - 1], t[i]])
         end = t[j] if j == len(t) - 1 else np.interp(y_left, [Y[j + 1], Y[j]], [t[j + 1], t[j]])
         best = max(best, float(end - start))

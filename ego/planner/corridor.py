@@ -180,7 +180,7 @@ class Corridor:
     ramps: list = field(default_factory=list)       # active Ramps of the candidate
     k_go: int = 0          # ramps act on [k_go, k_hi]; the own lane before k_go
 
-    def with_ramps(self, ramps: list[Ramp], k_go: int) -> "Corridor":
+    def with_ramps(self, ramps: list[Ramp], k_go: int) -> Corridor:
         """The candidate's corridor: own lane before k_go, ramps masked to [k_go, k_hi]."""
         ymax = self.ymax
         if k_go > self.k_lo:

@@ -70,4 +70,4 @@ def s_grid(S: float, dv0: float, dv_ref: float, cfg) -> np.ndarray:
 
 def node_index(s: np.ndarray, x: float) -> int:
     """Index of the first node at or after x (clipped to the grid)."""
-    return int(min(max(np.searchsorted(s, x - 1e-9), 0), len(s) - 1))
+    return int(np.clip(np.searchsorted(s, x - 1e-9), 0, len(s) - 1))

@@ -13,8 +13,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .corridor import (Vehicle, adjacent_ramp, approach_speed_bound, build_corridor,
-                       escape_gap, leader_zones, oncoming_ramp, stay_behind)
+from .corridor import (
+    Corridor,
+    Ramp,
+    Vehicle,
+    adjacent_ramp,
+    approach_speed_bound,
+    build_corridor,
+    escape_gap,
+    leader_zones,
+    oncoming_ramp,
+    stay_behind,
+)
 from .grid import node_index, nominal_speed, s_grid
 from .qp import QPData
 from .screens import choose_k_go, kinematic_bounds, prune_ramps, screen_times
@@ -74,11 +84,11 @@ class _Platoon:
     index: int                # j: leaders 1..j+1 are overtaken
     ids: tuple
     s: np.ndarray
-    base: object              # Corridor without ramps
+    base: Corridor            # without ramps
     t_nom: np.ndarray
     k_go_max: int
     onc_r: list               # per oncoming car: (ramp if it stays ahead, if it passes first)
-    unseen_r: object
+    unseen_r: Ramp | None     # the unseen oncoming car's (scope.unseen_oncoming)
     adj_r: list               # per adjacent car: (ramp if the ego follows it, if it leads it)
     bounds: tuple             # kinematic_bounds of the grid (arrival times, screens.py)
 

@@ -26,7 +26,6 @@ from .situation import Situation, read_situation
 from .solve import Budget, SolveStrategy
 from .verify import verify
 
-
 # s: the ego crosses the lane line a little after its reference on the way out and on the way
 # back (the lateral tracking lag): the stay it drives exceeds the planned one by up to 0.4 s
 # (measured in scenarios/batch_compare_seed.yaml), so plans keep this much below the limit
@@ -112,6 +111,7 @@ class OvertakePlanner:
             if out.code:
                 rejected.append(Rejection(cand.name, out.code, out.detail, cand.primary))
                 continue
+            assert out.sol is not None          # an outcome without code has its solution
             tv = time.perf_counter()
             nd = nodes(cand.data.s, out.sol.Y, out.sol.z, ego.x, vL, self.road.lane_width)
             tr = trajectory(nd, t, self.road.lane_width, cfg.output.output_dt, cfg.output.tail_time)

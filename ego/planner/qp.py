@@ -169,7 +169,8 @@ class LethargyQP:
         self._Pv = np.empty(len(prow))
         self._l = np.empty(self.m)
         self._u = np.empty(self.m)
-        self._PY = None          # Y block of P and what it was built from (grid, weights)
+        # Y block of P and what it was built from (grid, weights, values, s_cost)
+        self._PY: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
         self.shift = np.zeros(self.n)   # [Y_end, zbar, tbar] of the last assembled problem
 
     # ------------------------------------------------------------------ numeric assembly
@@ -302,6 +303,7 @@ class LethargyQP:
 
     def _rows_occupancy(self, d: QPData, h: np.ndarray) -> None:
         """Occ: the travel time over the left-lane window is at most T (s), scaled by T."""
+        assert d.occ is not None           # the Occ row exists only with an occupancy bound
         ka, kb, T = d.occ
         w = np.zeros(self.N)
         hk = h[ka:kb]

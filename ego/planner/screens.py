@@ -16,6 +16,7 @@ import numpy as np
 
 from .corridor import Corridor, Ramp
 
+
 def kinematic_bounds(s: np.ndarray, z0: float, vL: float, v_max: float, cfg):
     """Bounds on the arrival time t_k at s_k from the kinematics alone: no earlier than at full
     acceleration to v_max, no later than at full braking to vL + eps (loosened by screen_slack,

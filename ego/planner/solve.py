@@ -119,7 +119,7 @@ class SolveStrategy:
         for _ in range(cfg.solve.repair_passes):
             if chk.ok or chk.ratios is None:
                 break
-            if chk.stay_excess > 0.0:
+            if chk.stay_excess > 0.0 and d.occ is not None:
                 # the lane-line crossings fall between nodes: shorten the Occ row's bound by
                 # the stay's excess over its limit (and 10 % more)
                 ka, kb, T = d.occ

@@ -7,9 +7,8 @@ import warnings
 from collections import OrderedDict
 
 import numpy as np
-import scipy.sparse as sp
-
 import osqp
+import scipy.sparse as sp
 
 from .qp import LethargyQP, Solution, objective
 
@@ -84,7 +83,7 @@ class OsqpBackend:
             raise FloatingPointError("non-finite solver output")
         return _solution(qp, x, float(res.info.obj_val), int(res.info.iter), status)
 
-    def problem(self, key: tuple) -> "osqp.OSQP":
+    def problem(self, key: tuple) -> osqp.OSQP:
         """The osqp object of a QP structure (benchmarks re-solve it)."""
         return self._cache[key][0]
 

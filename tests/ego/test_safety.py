@@ -56,7 +56,7 @@ def snap(t, cars):
     """cars: (id, x, y, vx, ax)"""
     if not cars:
         return TrafficSnapshot.empty(t)
-    c = list(zip(*cars))
+    c = list(zip(*cars, strict=True))
     return TrafficSnapshot(t, tuple(c[0]), list(c[1]), list(c[2]), list(c[3]),
                            [0.0 if v >= 0 else math.pi for v in c[3]], [4.6] * len(cars),
                            [1.8] * len(cars), list(c[4]))

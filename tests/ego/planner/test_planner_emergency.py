@@ -3,9 +3,9 @@ then accept a plan that gives up the time-to-collision bound but keeps every cle
 planner.md "Emergencies"); aborts start from the ego's lateral motion. Checked against the
 leader's true motion, computed here independently of the planner's prediction."""
 import numpy as np
+import planner_cases as C
 import pytest
 
-import planner_cases as C
 import ego.planner.orders as orders
 from ego.planner import PlannerConfig
 from ego.planner.corridor import lateral_clear_time

@@ -1,11 +1,10 @@
 """Fallbacks: solver faults, keeping the previous plan (re-checked on the measured states),
 aborts. No exception escapes a planner call."""
 import numpy as np
+import planner_cases as C
 import pytest
 
-import planner_cases as C
-from ego.planner import PlannerConfig
-from ego.planner import solvers
+from ego.planner import PlannerConfig, solvers
 from ego.types import EgoState
 
 

@@ -3,9 +3,9 @@ the screens, and the bounded cost of a call. Real QP solves; the trajectories ar
 against the other vehicles' true (constant-speed) motion here, not by the planner's code."""
 
 import numpy as np
+import planner_cases as C
 import pytest
 
-import planner_cases as C
 from ego.planner import PlannerConfig
 from ego.planner.orders import Frame, candidate_orders
 from ego.planner.qp import LethargyQP

@@ -1,10 +1,10 @@
 """The QP itself: grid, difference operators, Hessian, the change of variables, the solvers."""
 
 import numpy as np
+import planner_cases as C
 import pytest
 import scipy.sparse as sp
 
-import planner_cases as C
 from ego.planner import PlannerConfig
 from ego.planner.grid import nominal_speed, s_grid
 from ego.planner.orders import Frame, candidate_orders

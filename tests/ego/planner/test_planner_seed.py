@@ -1,9 +1,9 @@
 """Single-leader seed case (report §5.1): real QP solves, the plan's limits and geometry checked
 independently of the planner's own checks."""
 import numpy as np
+import planner_cases as C
 import pytest
 
-import planner_cases as C
 from ego.planner import PlannerConfig
 from ego.planner.corridor import return_gap
 
