@@ -33,9 +33,9 @@ lint: $(STAMP)
 docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site
 
-## config-tables: the configuration tables of docs/ from the dataclasses (tests/test_config_docs.py checks them)
+## config-tables: the configuration tables of docs/ from the dataclasses (tests/docs/test_config_docs.py checks them)
 config-tables: $(STAMP)
-	COSIM_WRITE_DOCS=1 $(BIN)/python -m pytest -q tests/test_config_docs.py
+	COSIM_WRITE_DOCS=1 $(BIN)/python -m pytest -q tests/docs/test_config_docs.py
 
 ## bench: every benchmark; rewrites bench/RESULTS.md
 bench: $(STAMP)
@@ -43,7 +43,7 @@ bench: $(STAMP)
 
 ## soak: the long robustness checks: 300 random scenarios, peak memory of 4 and 40 min runs, a 1 h run, 1000 runs in one process
 soak: $(STAMP)
-	COSIM_HYPOTHESIS_EXAMPLES=300 $(BIN)/python -m pytest -q tests/test_properties.py
+	COSIM_HYPOTHESIS_EXAMPLES=300 $(BIN)/python -m pytest -q tests/cosim/test_properties.py
 	$(BIN)/python bench/bench_soak.py --hours 1 --runs 1000
 
 clean:

@@ -14,12 +14,12 @@ import threading
 __all__ = ["SIMULATION_SLOT"]
 
 
-class _SimulationSlot:
+class SimulationSlot:
     def __init__(self) -> None:
         self._lock = threading.RLock()
         self._running = False       # a simulation is started (at most one per process)
 
-    def __enter__(self) -> _SimulationSlot:
+    def __enter__(self) -> SimulationSlot:
         self._lock.acquire()
         return self
 
@@ -43,4 +43,4 @@ class _SimulationSlot:
         self._lock.release()
 
 
-SIMULATION_SLOT = _SimulationSlot()
+SIMULATION_SLOT = SimulationSlot()

@@ -1,9 +1,9 @@
 """Gains and limits of the driving stack: one typed tree of groups, every setting with its unit,
 default, bounds and meaning declared once (ego/settings.py). They are listed in
-docs/architecture.md "Control configuration"; tests/test_config_docs.py keeps that table in step.
+docs/architecture.md "Control configuration"; tests/docs/test_config_docs.py keeps that table in step.
 
 Defaults tuned in closed loop with the ``volvo_s60`` preset at dt = 0.05 s over 10-30 m/s (see
-tests/test_controllers.py). Code reads ``cfg.cruise.cc_kp``; a scenario's flat ``control:``
+tests/ego/test_controllers.py). Code reads ``cfg.cruise.cc_kp``; a scenario's flat ``control:``
 block maps onto the tree by name (``ControlConfig.from_flat``).
 """
 from __future__ import annotations

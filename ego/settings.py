@@ -253,7 +253,7 @@ def _allowed(s: Setting) -> str:
 
 
 def markdown_table(tree: type) -> str:
-    """The settings of a Tree as the Markdown table of docs/ (tests/test_config_docs.py checks
+    """The settings of a Tree as the Markdown table of docs/ (tests/docs/test_config_docs.py checks
     that docs/ holds exactly this; `make config-tables` writes it)."""
     rows = ["| setting | group | default | unit | allowed | meaning |",
             "|---|---|---|---|---|---|"]

@@ -1,6 +1,6 @@
 """Planner parameters: one typed tree of groups, every setting with its unit, default, bounds and
 meaning declared once (ego/settings.py; docs/planner.md "Configuration" lists them, and
-tests/test_config_docs.py keeps that table in step with this file).
+tests/docs/test_config_docs.py keeps that table in step with this file).
 
 Physical defaults follow the internship report (§2.3: 40 s horizon, re-optimised every 2 s) and the
 lethargy QP of docs/planner.md; the limits and margins are those of a Volvo S60 on 3.5 m lanes.

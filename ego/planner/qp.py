@@ -89,7 +89,7 @@ def lateral_operators(h: np.ndarray):
     return A, J
 
 
-def _banded_hessian(w0, h, w1, w2):
+def banded_hessian(w0, h, w1, w2):
     """Upper diagonals (0, +1, +2) of the Hessian of
         sum_k w0_k x_k^2 + sum_k w1_k ((x_{k+1} - x_k)/h_k)^2 + sum_k w2_k (a_k)^2
     with a_k the second-derivative operator of lateral_operators (on x instead of Y)."""
@@ -353,11 +353,11 @@ class LethargyQP:
         pY = self._PY
         if pY is None or not (np.array_equal(pY[0], d.s) and np.array_equal(pY[1], d.wy)
                               and pY[3] == d.s_cost):
-            vals = 2 * f * _banded_hessian(wn * d.wy, h, wt.w_dy * h, wt.w_ddy * hm)
+            vals = 2 * f * banded_hessian(wn * d.wy, h, wt.w_dy * h, wt.w_ddy * hm)
             self._PY = pY = (d.s.copy(), d.wy.copy(), vals, d.s_cost)
         vb4 = zbar ** -4
         Wz = wt.w_v * vb4
-        pZ = _banded_hessian(wn * Wz, h, wt.w_dv * zm ** -4 * h, wt.w_ddv * vb4[1:-1] * hm)
+        pZ = banded_hessian(wn * Wz, h, wt.w_dv * zm ** -4 * h, wt.w_ddv * vb4[1:-1] * hm)
         Pv = self._Pv
         nY = len(pY[2])
         Pv[:nY] = pY[2]

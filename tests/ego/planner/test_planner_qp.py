@@ -8,7 +8,7 @@ import scipy.sparse as sp
 from ego.planner import PlannerConfig
 from ego.planner.grid import nominal_speed, s_grid
 from ego.planner.orders import Frame, candidate_orders
-from ego.planner.qp import A_NORM, LethargyQP, _banded_hessian, lateral_operators, objective
+from ego.planner.qp import A_NORM, LethargyQP, banded_hessian, lateral_operators, objective
 from ego.planner.situation import read_situation
 from ego.planner.solvers import OsqpBackend, QpsolversBackend, to_qpsolvers_problem
 
@@ -48,7 +48,7 @@ def test_banded_hessian_equals_the_dense_quadratic_form():
     s = np.concatenate([[0.0], np.cumsum(rng.uniform(0.3, 2.0, N - 1))])
     h = np.diff(s)
     w0, w1, w2 = rng.uniform(0.5, 2, N), rng.uniform(0.5, 2, N - 1), rng.uniform(0.5, 2, N - 2)
-    vals = _banded_hessian(w0, h, w1, w2)
+    vals = banded_hessian(w0, h, w1, w2)
     A, _ = lateral_operators(h)
     D1 = np.zeros((N - 1, N))
     D1[np.arange(N - 1), np.arange(N - 1)] = -1.0 / h

@@ -2,7 +2,7 @@
 summary with one of the documented outcomes (docs/formats.md "Summary keys"), and every
 collision is one the referee saw.
 
-A bounded run here (CI); `COSIM_HYPOTHESIS_EXAMPLES=500 pytest tests/test_properties.py`
+A bounded run here (CI); `COSIM_HYPOTHESIS_EXAMPLES=500 pytest tests/cosim/test_properties.py`
 for a soak."""
 import json
 import os

@@ -4,10 +4,10 @@ import json
 import subprocess
 import sys
 
-import batch_helpers as H
 import pandas as pd
 import pytest
 
+import tests.batch_helpers as H
 from cosim.batch.journal import read_journal
 from cosim.batch.report import report_command
 from cosim.batch.runner import run_batch

@@ -5,15 +5,15 @@ added, renamed or changed (default, unit, bounds, meaning) without its docs fail
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import pytest
 
 from ego.control_config import ControlConfig
 from ego.planner.config import PlannerConfig
 from ego.settings import markdown_table
+from tests.conftest import ROOT
 
-DOCS = Path(__file__).resolve().parent.parent / "docs"
+DOCS = ROOT / "docs"
 # (page, configuration tree): the generated table sits between these two lines
 TABLES = [("planner.md", PlannerConfig), ("architecture.md", ControlConfig)]
 BEGIN = "<!-- generated from {name} by `make config-tables`: edit the dataclass, not this table -->"

@@ -1,11 +1,11 @@
 """The one lock of "one libsumo simulation per process" (cosim/sumo_slot.py)."""
 import threading
 
-from cosim.sumo_slot import _SimulationSlot
+from cosim.sumo_slot import SimulationSlot
 
 
 def test_a_second_simulation_is_refused_in_any_thread():
-    slot = _SimulationSlot()
+    slot = SimulationSlot()
     assert slot.take()
     assert not slot.take()                       # same thread, one already runs
     other: list[bool] = []
@@ -19,7 +19,7 @@ def test_a_second_simulation_is_refused_in_any_thread():
 
 
 def test_a_run_holding_the_slot_starts_its_own_simulation_and_others_wait():
-    slot = _SimulationSlot()
+    slot = SimulationSlot()
     order: list[str] = []
     with slot:                                   # a batch task: the whole run
         assert slot.take()                       # its simulation

@@ -7,9 +7,10 @@ import pytest
 
 from cosim.cli import main
 from cosim.scenario import MAX_FILE_BYTES
+from tests.conftest import ROOT
 
-BAD = sorted((Path(__file__).parent / "data" / "bad").glob("*.yaml"))
-SCENARIOS = sorted((Path(__file__).parent.parent / "scenarios").glob("*.yaml"))
+BAD = sorted((ROOT / "tests" / "data" / "bad").glob("*.yaml"))
+SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
 
 
 def expected(path: Path) -> str:

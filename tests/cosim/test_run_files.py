@@ -8,12 +8,12 @@ import os
 
 import pandas as pd
 import yaml
-from proc_helpers import run_cosim
 
 from cosim import loop as loop_mod
 from cosim.runner import run_scenario
 from cosim.scenario import parse_scenario
 from tests.conftest import make_scenario
+from tests.proc_helpers import run_cosim
 
 
 def test_traffic_csv_is_what_pandas_writes_for_its_rows(tmp_path):

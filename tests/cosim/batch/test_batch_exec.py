@@ -6,12 +6,11 @@ import subprocess
 import sys
 import textwrap
 import time
-from pathlib import Path
 
-import batch_helpers as H
 import pandas as pd
 import pytest
 
+import tests.batch_helpers as H
 from cosim.batch.batch_file import load_batch
 from cosim.batch.command import batch_command
 from cosim.batch.journal import read_journal
@@ -20,6 +19,7 @@ from cosim.batch.runner import run_batch
 from cosim.batch.tables import read_runs
 from cosim.errors import InputError
 from cosim.scenario import load_scenario_dict
+from tests.conftest import ROOT
 
 FAMILY = {
     "scenario": "base.yaml",
@@ -201,8 +201,8 @@ def test_dask_lock_serialises_runs_in_one_process(family, tmp_path):
 def test_ctrl_c_keeps_finished_runs_and_resume_completes(family, tmp_path):
     out = tmp_path / "o"
     code = textwrap.dedent(f"""
-        import sys; sys.path.insert(0, {str(Path(__file__).parent)!r})
-        import batch_helpers as H
+        import sys; sys.path.insert(0, {str(ROOT)!r})
+        import tests.batch_helpers as H
         from cosim.batch.runner import run_batch
         res = run_batch({str(family)!r}, {str(out)!r}, workers=2, run_fn=H.slow_run)
         print("DONE", res.done, res.interrupted, flush=True)
@@ -272,7 +272,7 @@ def test_numpy_summaries_resume_to_the_same_table(family, tmp_path):
 def test_report_counts_the_journal_not_a_stale_table_after_a_hard_kill(family, tmp_path):
     import io
 
-    from proc_helpers import run_cosim
+    from tests.proc_helpers import run_cosim
     full = tmp_path / "full"
     run_batch(family, full, workers=1, run_fn=H.fake_run)
     # a batch killed hard: its tables were last rewritten after 7 runs, its journal holds 11

@@ -14,12 +14,12 @@ import threading
 
 import pandas as pd
 import pytest
-from proc_helpers import run_cosim
 from test_validation import BAD, expected
 
 from cosim.runner import run_scenario
 from cosim.scenario import parse_scenario
 from tests.conftest import SCENARIOS, make_scenario
+from tests.proc_helpers import run_cosim
 
 LIMIT_S = 5.0
 LIMIT_MB = 500.0
@@ -140,9 +140,8 @@ def test_a_car_faster_than_three_times_the_speed_limit_drives_at_its_speed(tmp_p
 
 def test_valid_batch_values_with_a_scalar_and_a_mapping_flow_speed(tmp_path):
     # a choice may mix the two forms a flow speed accepts: no false alarm from the type check
-    from batch_helpers import write_base, write_batch
-
     from cosim.batch.batch_file import load_batch
+    from tests.batch_helpers import write_base, write_batch
 
     write_base(tmp_path)
     b = load_batch(write_batch(tmp_path, {"scenario": "base.yaml", "runs": 2, "vary": {

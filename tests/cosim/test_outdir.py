@@ -10,9 +10,9 @@ import time
 
 import pandas as pd
 import yaml
-from proc_helpers import ROOT, run_cosim
 
 from tests.conftest import SCENARIOS, make_scenario
+from tests.proc_helpers import ROOT, run_cosim
 
 SHORT = make_scenario(simulation={"duration": 2, "step": 0.05, "seed": 1},
                       traffic=[{"id": "lead", "lane": "ego", "x": 300, "speed": 15.0}])

@@ -1,9 +1,10 @@
 """Batch-file validation: every bad batch file gives its own clear InputError."""
 import pytest
-from batch_helpers import BASE, write_base, write_batch
 
 from cosim.batch.batch_file import load_batch, looks_like_batch, set_path, with_values
 from cosim.errors import InputError
+from tests.batch_helpers import BASE, write_base, write_batch
+from tests.conftest import ROOT
 
 GOOD = {
     "scenario": "base.yaml",
@@ -130,8 +131,7 @@ def test_grid_runs_default_to_cells(base_dir):
 
 
 def test_bundled_batch_files_are_valid():
-    from pathlib import Path
-    root = Path(__file__).resolve().parent.parent / "scenarios"
+    root = ROOT / "scenarios"
     files = sorted(root.glob("batch_*.yaml"))
     assert len(files) >= 3
     for f in files:

@@ -16,6 +16,7 @@ from cosim.batch.tables import (
     write_runs,
 )
 from cosim.keys import SUMMARY_KEYS
+from tests.conftest import ROOT
 
 
 @pytest.mark.parametrize("k,n,lo,hi", [
@@ -137,13 +138,13 @@ def test_group_no_overtake_reason_does_not_depend_on_string_hashing():
     import os
     import subprocess
     import sys
-    code = ("import sys; sys.path.insert(0, 'tests'); from test_tables import _reasons_table; "
+    code = ("from tests.cosim.batch.test_tables import _reasons_table; "
             "from cosim.batch.tables import summarise; "
             "print(summarise(_reasons_table(['unsafe', 'occupancy', 'slow_ego', 'qp_infeasible']),"
             " ['g']).iloc[0]['no_overtake_reason'])")
     seen = set()
     for seed in ("0", "1", "2", "3"):
         out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                             env={**os.environ, "PYTHONHASHSEED": seed})
+                             env={**os.environ, "PYTHONHASHSEED": seed}, cwd=ROOT)
         seen.add(out.stdout.strip())
     assert seen == {"unsafe"}
