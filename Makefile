@@ -4,12 +4,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test docs bench soak config-tables clean
+.PHONY: setup demo test lint docs bench soak config-tables clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,docs]'
+	$(BIN)/python -m pip install --quiet -e '.[test,docs,lint]'
 	touch $(STAMP)
 
 setup: $(STAMP)
@@ -22,15 +22,20 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+## lint: ruff (style, pyflakes, bugbear, imports) and mypy over the packages (pyproject.toml)
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/mypy
+
 ## docs: the documentation site (docs/ and the API reference from the docstrings) into site/;
 ## strict: any warning, a broken link or anchor included, fails the build
 ## (NO_MKDOCS_2_WARNING: the theme's banner about MkDocs 2, see pyproject.toml)
 docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site
 
-## config-tables: the configuration tables of docs/ from the dataclasses (tests/test_config_docs.py checks them)
+## config-tables: the configuration tables of docs/ from the dataclasses (tests/docs/test_config_docs.py checks them)
 config-tables: $(STAMP)
-	COSIM_WRITE_DOCS=1 $(BIN)/python -m pytest -q tests/test_config_docs.py
+	COSIM_WRITE_DOCS=1 $(BIN)/python -m pytest -q tests/docs/test_config_docs.py
 
 ## bench: every benchmark; rewrites bench/RESULTS.md
 bench: $(STAMP)
@@ -38,7 +43,7 @@ bench: $(STAMP)
 
 ## soak: the long robustness checks: 300 random scenarios, peak memory of 4 and 40 min runs, a 1 h run, 1000 runs in one process
 soak: $(STAMP)
-	COSIM_HYPOTHESIS_EXAMPLES=300 $(BIN)/python -m pytest -q tests/test_properties.py
+	COSIM_HYPOTHESIS_EXAMPLES=300 $(BIN)/python -m pytest -q tests/cosim/test_properties.py
 	$(BIN)/python bench/bench_soak.py --hours 1 --runs 1000
 
 clean:

@@ -89,7 +89,7 @@ def lateral_operators(h: np.ndarray):
     return A, J
 
 
-def _banded_hessian(w0, h, w1, w2):
+def banded_hessian(w0, h, w1, w2):
     """Upper diagonals (0, +1, +2) of the Hessian of
         sum_k w0_k x_k^2 + sum_k w1_k ((x_{k+1} - x_k)/h_k)^2 + sum_k w2_k (a_k)^2
     with a_k the second-derivative operator of lateral_operators (on x instead of Y)."""
@@ -169,7 +169,8 @@ class LethargyQP:
         self._Pv = np.empty(len(prow))
         self._l = np.empty(self.m)
         self._u = np.empty(self.m)
-        self._PY = None          # Y block of P and what it was built from (grid, weights)
+        # Y block of P and what it was built from (grid, weights, values, s_cost)
+        self._PY: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
         self.shift = np.zeros(self.n)   # [Y_end, zbar, tbar] of the last assembled problem
 
     # ------------------------------------------------------------------ numeric assembly
@@ -302,6 +303,7 @@ class LethargyQP:
 
     def _rows_occupancy(self, d: QPData, h: np.ndarray) -> None:
         """Occ: the travel time over the left-lane window is at most T (s), scaled by T."""
+        assert d.occ is not None           # the Occ row exists only with an occupancy bound
         ka, kb, T = d.occ
         w = np.zeros(self.N)
         hk = h[ka:kb]
@@ -351,11 +353,11 @@ class LethargyQP:
         pY = self._PY
         if pY is None or not (np.array_equal(pY[0], d.s) and np.array_equal(pY[1], d.wy)
                               and pY[3] == d.s_cost):
-            vals = 2 * f * _banded_hessian(wn * d.wy, h, wt.w_dy * h, wt.w_ddy * hm)
+            vals = 2 * f * banded_hessian(wn * d.wy, h, wt.w_dy * h, wt.w_ddy * hm)
             self._PY = pY = (d.s.copy(), d.wy.copy(), vals, d.s_cost)
         vb4 = zbar ** -4
         Wz = wt.w_v * vb4
-        pZ = _banded_hessian(wn * Wz, h, wt.w_dv * zm ** -4 * h, wt.w_ddv * vb4[1:-1] * hm)
+        pZ = banded_hessian(wn * Wz, h, wt.w_dv * zm ** -4 * h, wt.w_ddv * vb4[1:-1] * hm)
         Pv = self._Pv
         nY = len(pY[2])
         Pv[:nY] = pY[2]
