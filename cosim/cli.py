@@ -122,9 +122,9 @@ def _print_summary(summary: dict, out: Path) -> None:
 def cmd_run(args) -> int:
     from . import outdir
     from .outputs import copy_file
+    from .overrides import apply_overrides, refuse_batch_file
     from .run_options import SCENARIO_COPY, run_options
     from .runner import run_scenario
-    from .overrides import apply_overrides, refuse_batch_file
     from .scenario import load_scenario_dict, parse_scenario
 
     data = load_scenario_dict(args.scenario)

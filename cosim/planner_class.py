@@ -25,7 +25,6 @@ from pydantic import BaseModel, Field, ValidationInfo, field_validator
 from ego.planner_protocol import Planner, PlannerSetup
 from ego.types import EgoState, PlanResult, TrafficSnapshot, Trajectory
 
-
 BUILTIN = "qp"      # planner.class: qp names the project's QP planner (as no class does)
 
 
@@ -78,7 +77,7 @@ class PlannerClassFields(BaseModel):
 
     # a planner of one's own instead of the QP planner: "pkg.mod:Class", built as
     # Class(setup, **options); planner.replan_period still says when it is called
-    planner_class: str | None = Field(None, alias="class")
+    planner_class: str | None = Field(default=None, validation_alias="class")
     options: dict[str, Any] = Field(default_factory=dict)
 
     @field_validator("planner_class")

@@ -75,7 +75,7 @@ class GapAcceptancePlanner:
     def _leader(self, ego: EgoState, traffic: TrafficSnapshot) -> int | None:
         half = 0.5 * self.s.vehicle.length
         best, best_gap = None, math.inf
-        for i, (x, y, vx, ln) in enumerate(zip(traffic.x, traffic.y, traffic.vx, traffic.length)):
+        for i, (x, y, vx, ln) in enumerate(zip(traffic.x, traffic.y, traffic.vx, traffic.length, strict=True)):
             if x <= ego.x or y >= 0.0 or vx < 0.0:
                 continue
             gap = (x - 0.5 * ln) - (ego.x + half)
@@ -105,7 +105,7 @@ class GapAcceptancePlanner:
         t_rel = np.array(ts) - t
         t_in = t_rel[-1]                  # begins the return
         back = int(math.ceil(lc / self.dt))
-        for j in range(1, back + 1):      # the return at the pass speed
+        for _j in range(1, back + 1):      # the return at the pass speed
             ts.append(ts[-1] + self.dt)
             xs.append(xs[-1] + v * self.dt)
             vs.append(v)
@@ -124,7 +124,7 @@ class GapAcceptancePlanner:
     def _gap_problem(self, ego: EgoState, traffic: TrafficSnapshot, traj: Trajectory, t: float,
                      t_back: float) -> str:
         x_back = float(np.interp(t_back, traj.t, traj.x))
-        for x, y, vx, ln in zip(traffic.x, traffic.y, traffic.vx, traffic.length):
+        for x, y, vx, ln in zip(traffic.x, traffic.y, traffic.vx, traffic.length, strict=True):
             if y <= 0.0:
                 continue                  # not in the left lane
             if self.s.road.layout == "two_way" and vx < 0.0 and x > ego.x:

@@ -363,7 +363,7 @@ def _pair_problems(m: _BatchModel, dists: dict[str, Distribution], src: str) -> 
         elif p in dists and dists[p].count() is None:
             problems.append(f"{where}: {p!r} is {dists[p].describe()}; a paired path needs "
                             f"listed values (choice, range or int_uniform)")
-        elif p in dists and dists[p].count() > 100:
+        elif p in dists and (dists[p].count() or 0) > 100:
             problems.append(f"{where}: {p!r} has {dists[p].count()} values; pair at most 100")
     return problems
 

@@ -11,7 +11,7 @@ metrics over the points where both have a value.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import pandas as pd
 

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Callable, TextIO
+from collections.abc import Callable
+from typing import TextIO
 
 EVERY_S = 10.0        # s of wall time between two lines at most
 EVERY_SHARE = 0.05    # or this share of the batch's runs

@@ -264,7 +264,7 @@ def pair_values(dists: dict[str, Distribution], pair_by: Sequence[str]) -> list[
         return [{}]
     values = _grid_values([dists[p] for p in pair_by])
     n = math.prod(len(v) for v in values)
-    return [dict(zip(pair_by, grid_cell(values, k))) for k in range(n)]
+    return [dict(zip(pair_by, grid_cell(values, k), strict=True)) for k in range(n)]
 
 
 def design(dists: dict[str, Distribution], method: str, points: int, batch_seed: int,

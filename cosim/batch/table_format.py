@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
@@ -34,7 +34,7 @@ DEFAULT_COLUMNS = ("runs", "success_rate", "success_ci_low", "success_ci_high", 
 def split_key(key: str) -> tuple[str, str | None, int | None, str | None]:
     """(words, unit, decimals, statistic) of a summary key: `min_ttc_s_p05` -> ("min ttc", "s",
     2, "p05"); `plan_ms_p99_max` -> ("plan", "ms", 1, "p99 max")."""
-    stats = []
+    stats: list[str] = []
     base = key
     while True:
         m = re.match(r"^(.*)_(" + "|".join(STATS) + r")$", base)

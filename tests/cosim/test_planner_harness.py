@@ -2,8 +2,6 @@
 field), the example gap-acceptance planner on its own, and in a real batch against the QP
 planner through the same tables (summary, comparison, paired)."""
 import math
-import shutil
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -16,8 +14,8 @@ from cosim.planner_class import TimedPlanner, load_class
 from ego.planner_protocol import Planner, PlannerSetup
 from ego.types import EgoState, PlanResult, RoadGeometry, TrafficSnapshot
 from ego.vehicle import vehicle_params
+from tests.conftest import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "gap_acceptance_seed.yaml"
 GAP = "examples.gap_acceptance:GapAcceptancePlanner"
 

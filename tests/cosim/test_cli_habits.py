@@ -4,18 +4,16 @@ import io
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 import yaml
 
-import batch_helpers as H
+import tests.batch_helpers as H
 from cosim.batch.progress import EVERY_S, LineProgress
-from cosim.batch.runner import run_batch
 from cosim.cli import main
 from cosim.scenario import load_scenario
+from tests.conftest import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
 SEED = SCENARIOS / "seed_oncoming_car.yaml"
 
@@ -114,7 +112,7 @@ class FakeClock:
 def test_line_progress_every_5_percent_or_10_s():
     f, clock = io.StringIO(), FakeClock()
     p = LineProgress(200, 0, "fam", file=f, clock=clock)
-    for i in range(200):
+    for _i in range(200):
         clock.t += 0.1          # 200 runs in 20 s: 5 % (10 runs) comes first
         p.update(1)
     p.close()
@@ -123,7 +121,7 @@ def test_line_progress_every_5_percent_or_10_s():
     assert len(lines) == 1 + 20 and lines[-1].startswith("fam: 200/200 runs (100 %)")
     f, clock = io.StringIO(), FakeClock()
     p = LineProgress(10_000, 0, "slow", file=f, clock=clock)
-    for i in range(30):
+    for _i in range(30):
         clock.t += 2.0          # a run every 2 s: a line every 10 s (5 runs), not every 500
         p.update(1)
     p.set_postfix(errors=2)
@@ -138,7 +136,7 @@ def test_batch_piped_prints_progress_lines(tmp_path):
     H.write_base(tmp_path)
     batch = H.write_batch(tmp_path, {"scenario": "base.yaml", "runs": 3, "seed": 1,
                                      "vary": {"traffic.lead.speed": {"uniform": [12, 16]}}})
-    code = ("import sys; sys.path.append('tests'); import batch_helpers as H; "
+    code = ("import tests.batch_helpers as H; "
             "from cosim.batch.runner import run_batch; "
             f"run_batch({str(batch)!r}, {str(tmp_path / 'out')!r}, workers=1, run_fn=H.fake_run)")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

@@ -6,7 +6,7 @@ import json
 import pandas as pd
 import pytest
 
-import batch_helpers as H
+import tests.batch_helpers as H
 from cosim.batch.batch_file import load_batch
 from cosim.batch.paired import mcnemar_p, paired_table
 from cosim.batch.plan import plan_runs

@@ -6,7 +6,7 @@ import json
 import pandas as pd
 import pytest
 
-import batch_helpers as H
+import tests.batch_helpers as H
 from cosim.batch.runner import run_batch
 from cosim.batch.table_format import decimals, header, humanised, latex, markdown
 from cosim.cli import main
