@@ -8,8 +8,10 @@
   error row, never an exception; `local_engine`: worker processes of our own;
   `dask_engine` (with `scheduler_probe`): the workers of a Dask cluster;
 - `journal`: DIR/runs.jsonl; `rows`: the rows as runs finish (journal, progress, periodic
-  table); `batch_dir`: the output directory's files, the resume check and batch.json;
-- `tables`: the runs table, the per-group summary, the driver comparison and their formats;
-  `plots`: the figures of `cosim report --plot`;
+  table); `progress`: the progress lines when stderr is not a terminal; `batch_dir`: the
+  output directory's files, the resume check and batch.json;
+- `tables`: the runs table, the per-group summary, the driver comparison and their files;
+  `paired`: the point-by-point comparison of a paired design; `table_format`: the tables for
+  people (headers with units, rounding, columns); `plots`: the figures of `cosim report --plot`;
 - `runner`: `run_batch`, the whole batch; `command`: `cosim batch`; `report`: `cosim report`.
 """
