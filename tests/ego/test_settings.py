@@ -73,7 +73,7 @@ def test_setting_names_are_unique_across_groups():
 def test_scenario_blocks_are_generated_from_the_trees():
     from cosim.scenario import Control, Planner
 
-    assert set(Planner.model_fields) == set(settings_of(PlannerConfig)) | {"enabled"}
+    assert set(Planner.model_fields) == set(settings_of(PlannerConfig)) | {"enabled", "planner_class", "options"}
     assert set(Control.model_fields) == set(settings_of(ControlConfig))
     ax_min = Planner.model_fields["ax_min"]
     assert ax_min.default == -4.0 and any(getattr(m, "lt", None) == 0 for m in ax_min.metadata)
