@@ -1,6 +1,6 @@
 """The tests mirror the packages: a test file sits in the folder of the package it tests
 (tests/ego/, tests/cosim/, tests/sumo_net/; tests/docs/ for the documentation), so a change to
-a module finds its tests where the module is (docs/index.md "Layout")."""
+a module finds its tests where the module is (README.md "Layout")."""
 from tests.conftest import ROOT
 
 TESTS = ROOT / "tests"
