@@ -28,9 +28,9 @@ sys.path.insert(0, str(ROOT / "tests" / "ego" / "planner"))
 
 import osqp  # noqa: E402
 import planner_cases as C  # noqa: E402
+from last_qp import LastQP  # noqa: E402
 
 from ego.planner import PlannerConfig  # noqa: E402
-from ego.planner import solve as solve_stage  # noqa: E402
 
 SEED_CASES = {
     "seed (1 leader)": ("two_way", [C.leader()]),
@@ -40,22 +40,7 @@ SEED_CASES = {
 }
 
 
-class _Recorder:
-    """Keeps the QP of the last solver call (to re-solve it bare)."""
-
-    def __init__(self):
-        self.last = None
-        orig = solve_stage.SolveStrategy._call
-        rec = self
-
-        def call(strategy, qp, d, zbar, x0, budget, backend=None, precise=False):
-            rec.last = (qp.key, d, zbar.copy())
-            return orig(strategy, qp, d, zbar, x0, budget, backend, precise)
-
-        solve_stage.SolveStrategy._call = call
-
-
-def _bare(rec: _Recorder, cfg: PlannerConfig, cache: dict) -> float:
+def _bare(rec: LastQP, cfg: PlannerConfig, cache: dict) -> float:
     """The last QP in a separate osqp object: update + solve(), warm-started from that object's
     previous solution (OSQP's own warm start), in ms."""
     from ego.planner.qp import LethargyQP
@@ -82,7 +67,7 @@ def _bare(rec: _Recorder, cfg: PlannerConfig, cache: dict) -> float:
 
 
 def seed_cases(runs: int) -> None:
-    rec = _Recorder()
+    rec = LastQP()
     print("A. Seed cases: replans every 2 s for 16 s, the ego on the previous plan; ms per call,")
     print("   median / p95 over the warm calls (the first, cold call apart); bare = the accepted QP")
     print("   re-solved by a separate warm-started osqp object (update + solve)")

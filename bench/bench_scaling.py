@@ -24,9 +24,9 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests", "ego", "planner"))
 
 import planner_cases as C  # noqa: E402
+from last_qp import LastQP  # noqa: E402
 
 from ego.planner import OvertakePlanner, PlannerConfig  # noqa: E402
-from ego.planner import solve as solve_stage  # noqa: E402
 from ego.planner.qp import LethargyQP, objective  # noqa: E402
 from ego.planner.solvers import OsqpBackend  # noqa: E402
 
@@ -44,22 +44,7 @@ QP_CASES = {
 }
 
 
-class _LastQP:
-    """Records the QP of the planner's last solver call: (key, data, linearisation point)."""
-
-    def __init__(self) -> None:
-        self.last = None
-        orig = solve_stage.SolveStrategy._call
-        rec = self
-
-        def call(strategy, qp, d, zbar, x0, budget, backend=None, precise=False):
-            rec.last = (qp.key, d, zbar.copy())
-            return orig(strategy, qp, d, zbar, x0, budget, backend, precise)
-
-        solve_stage.SolveStrategy._call = call
-
-
-REC = _LastQP()
+REC = LastQP()
 
 
 def replan_times(intervals: int, runs: int, n_replans: int):
