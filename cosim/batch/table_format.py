@@ -18,12 +18,12 @@ import pandas as pd
 from ..errors import InputError
 
 # unit suffix of a key -> (unit shown, decimals)
-UNITS = (("_mps2", "m/s²", 2), ("_mps", "m/s", 2), ("_rad", "rad", 4), ("_ms", "ms", 1),
+UNITS = (("_mps2", "m/s²", 2), ("_mps", "m/s", 2), ("_rad", "rad", 4), ("_ms", "ms", 2),
          ("_s", "s", 2), ("_m", "m", 2))
 STATS = ("p05", "p50", "p95", "p99", "min", "max", "median")
 RATES = {"success_rate", "success_ci_low", "success_ci_high", "collision_rate",
          "collision_rate_ci_high"}
-WORDS = {"ttc": "TTC", "ci": "CI", "abs": "|·|", "lat": "lateral", "accel": "accel.",
+WORDS = {"ttc": "TTC", "ci": "CI", "abs": "abs.", "lat": "lateral", "accel": "accel.",
          "plan": "plan time"}
 # the columns of a human table unless --columns says otherwise: the contract's summary columns
 DEFAULT_COLUMNS = ("runs", "success_rate", "success_ci_low", "success_ci_high", "collision_rate",
@@ -59,11 +59,8 @@ def header(key: str) -> str:
     if "." in key:
         return key
     words, unit, _, stat = split_key(key)
-    parts = [WORDS.get(w, w) for w in words.split("_")]
-    if "|·|" in parts:              # max_abs_lat_accel -> max |lateral accel.|
-        i = parts.index("|·|")
-        parts = parts[:i] + ["|" + " ".join(parts[i + 1:]) + "|"]
-    text = " ".join(parts)
+    # no "|" in a header: it would split a Markdown cell (max_abs_lat_accel -> max abs. lateral accel.)
+    text = " ".join(WORDS.get(w, w) for w in words.split("_"))
     if stat:
         text += f" {stat}"
     return text + (f" ({unit})" if unit else "")

@@ -27,7 +27,7 @@ def batch_dir(tmp_path_factory):
 @pytest.mark.parametrize("key, text", [
     ("min_ttc_s_p05", "min TTC p05 (s)"), ("mean_time_in_left_lane_s", "mean time in left lane (s)"),
     ("plan_ms_median", "plan time median (ms)"), ("success_ci_low", "success CI low"),
-    ("max_abs_lat_accel_mps2_p95", "max |lateral accel.| p95 (m/s²)"),
+    ("max_abs_lat_accel_mps2_p95", "max abs. lateral accel. p95 (m/s²)"),
     ("max_speed_mps_max", "max speed max (m/s)"), ("success_rate[sumo]", "success rate [sumo]"),
     ("traffic.lead.speed", "traffic.lead.speed"), ("runs", "runs")])
 def test_headers_with_units(key, text):
@@ -39,7 +39,7 @@ def test_rounding_per_column():
                        "max_abs_steer_rad_p95": [0.0123456], "plan_ms_median": [3.14159],
                        "traffic.lead.speed": [13.456789]})
     row = humanised(df).iloc[0].tolist()
-    assert row == ["7", "0.667", "1.23", "0.0123", "3.1", "13.46"]
+    assert row == ["7", "0.667", "1.23", "0.0123", "3.14", "13.46"]
     assert decimals("success_rate[planner]") == 3 and decimals("runs") is None
 
 
