@@ -13,10 +13,11 @@ SAFETY_KEYS = (
     "min_lateral_clearance_m", "max_time_in_left_lane_s", "max_speed_mps", "plan_ms_p99",
     "no_overtake_reason",
 )
-# the pass, the tracking peak and the event replans, then who drove and how the run ended
+# the pass, the tracking peak and the event replans, the traffic's reactions to the ego, then
+# who drove and how the run ended
 RUN_KEYS = (
     "overtake_duration_s", "first_overtake_t_s", "unfinished_overtake", "max_tracking_error_m",
-    "event_replans", "driver", "end_reason", "vehicles_not_inserted", "error",
+    "event_replans", "ego_reactions", "driver", "end_reason", "vehicles_not_inserted", "error",
 )
 # the keys of a run that failed before its loop produced anything: every metric null
 FAILED_RUN_KEYS = SUMMARY_KEYS + SAFETY_KEYS + ("driver", "end_reason", "error")

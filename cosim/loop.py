@@ -8,13 +8,15 @@
 4. stop: a decided run, the road's end or the duration;
 5. move: the bicycle model integrates the inputs and the new pose is pushed into SUMO (or, for
    the baseline, SUMO moves the ego in its step);
-6. script the scenario's speed changes, then SUMO steps.
+6. script the scenario's speed changes and the traffic's reactions to the ego
+   (cosim/reaction.py), then SUMO steps.
 """
 from __future__ import annotations
 
 from typing import Callable
 
 from .ego_agent import EgoAgent
+from .reaction import EgoReactions
 from .recorder import RunEnd, RunRecorder
 from .sumo_sim import SumoSim
 from .traffic import SpeedScript
@@ -26,7 +28,8 @@ Scripts = dict[str, tuple[SpeedScript, Callable[[str, float], bool]]]
 class ClosedLoop:
     def __init__(self, sim: SumoSim, agent: EgoAgent, recorder: RunRecorder, scripts: Scripts,
                  road_length: float, ego_length: float, dt: float, steps: int,
-                 stop_after_collision: float, on_step: Callable[[int], None] | None = None):
+                 stop_after_collision: float, on_step: Callable[[int], None] | None = None,
+                 reactions: EgoReactions | None = None):
         self.sim = sim
         self.agent = agent
         self.recorder = recorder
@@ -37,6 +40,7 @@ class ClosedLoop:
         self.steps = steps
         self.stop_after = stop_after_collision
         self.on_step = on_step        # called with the step index after each step (benchmarks)
+        self.reactions = reactions    # SUMO drivers that react to the ego (None: none do)
 
     def run(self) -> RunEnd:
         k = 0
@@ -54,7 +58,9 @@ class ClosedLoop:
             if moved.error:
                 return RunEnd("error", moved.error)
             self.recorder.moved(moved)
-            self._script_speeds(t + self.dt)                  # 6. script, step SUMO
+            self._script_speeds(t + self.dt)                  # 6. script, react, step SUMO
+            if self.reactions is not None:
+                self.reactions.update(t, seen.traffic, ego.state)
             self.sim.step()
             if self.on_step is not None:
                 self.on_step(k)

@@ -27,13 +27,13 @@ from .errors import InputError
 
 LOCK = ".cosim.lock"
 MANIFEST = ".cosim-files"
-RUN_FILES = ("summary.json", "trace.csv", "plans.csv", "traffic.csv")       # cosim run
+RUN_FILES = ("summary.json", "trace.csv", "plans.csv", "traffic.csv", "sumo.log")  # cosim run
 PLOT_FILES = ("trajectory.png", "inputs.png", "speeds.png", "timeline.png")  # cosim run --plot
 # the files of a directory written before manifests existed, marked by one of MARKERS
 MARKERS = ("batch.json", "summary.json")
 KNOWN = re.compile(
     r"(runs\.jsonl|runs\.parquet|runs\.csv|summary\.csv|summary\.md|batch\.json|comparison\.csv"
-    r"|comparison\.md|summary\.json|trace\.csv|plans\.csv|traffic\.csv"
+    r"|comparison\.md|summary\.json|trace\.csv|plans\.csv|traffic\.csv|sumo\.log"
     r"|(trajectory|inputs|speeds|timeline)\.png|scenarios/run_\d{5}\.yaml"
     r"|plots/(distributions|success_vs_.+|success_map_.+|compare_drivers_vs_.+)\.png)")
 SHOWN = 5                     # paths named in a refusal

@@ -84,7 +84,7 @@ class RunRecorder:
             self.lat_accel_peak = abs(ay)
 
     def summary(self, scenario: str, seed: int, driver: str, end: RunEnd, not_inserted: int,
-                wall: float) -> dict:
+                wall: float, ego_reactions: int = 0) -> dict:
         """The summary of the run (docs/formats.md "Summary keys"), keys in their order."""
         ref, plans = self.referee, self.plans
         ms = plans.solve_ms
@@ -125,6 +125,8 @@ class RunRecorder:
             "unfinished_overtake": ref.unfinished_overtake,
             "max_tracking_error_m": rounded(self.tracking_max) if tracked else None,
             "event_replans": plans.event_replans,
+            # braking reactions of SUMO drivers to the ego (cosim/reaction.py)
+            "ego_reactions": ego_reactions,
             "driver": driver,
             "end_reason": end.reason,
             # t = 0 vehicles SUMO could not insert where asked (too close to the one ahead)

@@ -15,16 +15,17 @@ from sumo_net import build_network
 
 from . import outputs
 from .ego_agent import EgoAgent
-from .loop import ClosedLoop, Scripts
+from .loop import ClosedLoop
 from .plan_record import PlanRecord
 from .planner_agent import PlannerAgent
-from .recorder import RunRecorder, failed_summary
+from .recorder import RunEnd, RunRecorder, failed_summary
 from .referee import Referee
 from .scenario import Scenario
+from .startup import EGO_TYPE, add_traffic, insertion_refusals, make_reactions, plan_traffic
 from .sumo_agent import SumoAgent
+from .sumo_log import SumoLog
 from .sumo_sim import SumoSim
 from .trace_log import TraceLog
-from .traffic import SpeedScript, initial_spawns
 from .traffic_log import TrafficLog
 
 if TYPE_CHECKING:
@@ -44,34 +45,20 @@ def make_agent(s: Scenario, kind: str, params: VehicleParams, plans: PlanRecord,
     """The ego agent of driver `kind` (`ego.driver`): "planner", our driving stack on our
     bicycle model, recording its planner calls in `plans`; else SUMO's own models."""
     dt = s.simulation.step
-    start = EgoState(x=s.ego.x, y=-0.5 * s.road.lane_width, psi=0.0, vx=s.ego.speed, vy=0.0,
-                     yaw_rate=0.0)
+    road = s.road.geometry()
+    y0 = road.ego_lane_y if s.ego.lane == "ego" else road.left_lane_y
+    start = EgoState(x=s.ego.x, y=y0, psi=0.0, vx=s.ego.speed, vy=0.0, yaw_rate=0.0)
     if kind != "planner":
-        return SumoAgent(params, start, s.ego.set_speed, dt, s.ego.sensor_range)
+        return SumoAgent(params, start, s.ego.set_speed, dt, s.ego.sensor_range, vtype=EGO_TYPE)
     control = s.control.config()
     planner, replan = None, None
     if s.planner.enabled:
         planner, cfg = make_planner(s, params)
         replan = cfg.scope.replan_period
-    driver = EgoDriver(params, s.road.geometry(), control, s.ego.set_speed, dt, planner=planner,
+    driver = EgoDriver(params, road, control, s.ego.set_speed, dt, planner=planner,
                        replan_period=replan, keep_plan_trajectories=keep_plan_trajectories,
-                       plan_sink=plans)
+                       plan_sink=plans, lane=s.ego.lane)
     return PlannerAgent(driver, params, start, dt, s.ego.sensor_range)
-
-
-def add_traffic(sim: SumoSim, s: Scenario, ego_length: float) -> tuple[Scripts, set[str]]:
-    """Insert every surrounding vehicle into SUMO (those that depart later too); returns their
-    speed scripts and the ids of the vehicles of t = 0."""
-    spawns = initial_spawns(s, ego_length)
-    for sp in spawns:
-        sim.add_vehicle(sp.id, sp.lane, sp.x, sp.speed, sp.length, sp.width, sp.driver,
-                        sp.depart, sp.lane_changes)
-    scripts: Scripts = {}
-    for v in s.traffic:
-        if v.speed_changes:
-            setter = sim.set_speed if v.driver == "constant" else sim.set_desired_speed
-            scripts[v.id] = (SpeedScript(v.speed, v.speed_changes), setter)
-    return scripts, {sp.id for sp in spawns if sp.depart == 0.0}
 
 
 class Run:
@@ -81,13 +68,14 @@ class Run:
     def __init__(self, s: Scenario, driver: str | None = None, traffic: TrafficLog | None = None,
                  on_step: Callable[[int], None] | None = None,
                  keep_plan_trajectories: bool = True, trace: TraceLog | None = None,
-                 plans: PlanRecord | None = None):
+                 plans: PlanRecord | None = None, sumo_log: SumoLog | None = None):
         self.s = s
         self.keep_plan_trajectories = keep_plan_trajectories
         self.traffic = traffic          # traffic.csv, written as the run goes (None: not kept)
         self.trace = trace              # trace.csv, likewise
         self.plans = plans if plans is not None else PlanRecord(keep=True)   # plans.csv too
         self.on_step = on_step
+        self.sumo_log = sumo_log        # sumo.log (None: SUMO's messages are not kept)
         self.driver_kind = driver or s.ego.driver
         self.params = vehicle_params(s.ego.vehicle, **s.ego.overrides())
 
@@ -98,20 +86,29 @@ class Run:
         agent = make_agent(s, self.driver_kind, p, self.plans, self.keep_plan_trajectories)
         referee = Referee(s.road.lane_width, p.length, p.width, s.simulation.step)
         recorder = RunRecorder(referee, self.plans, self.trace, self.traffic)
+        baseline = self.driver_kind != "planner"
+        traffic = plan_traffic(s, p, baseline)
+        log = self.sumo_log
         sim = SumoSim(str(net), s.road.layout, s.road.length, s.simulation.step, s.simulation.seed,
-                      s.road.speed_limit, list(agent.sumo_args))
+                      s.road.speed_limit, list(agent.sumo_args), vtypes_xml=traffic.types.xml(),
+                      error_log=str(log.tmp) if log is not None else None)
+        reactions = None
         with sim:
-            scripts, at_start = add_traffic(sim, s, p.length)
+            scripts, at_start = add_traffic(sim, s, traffic)
             agent.insert(sim)
             sim.step()   # insertion step: SUMO places every t = 0 vehicle; our t = 0 starts here
-            dropped = sim.drop_not_inserted(at_start)
-            loop = ClosedLoop(sim, agent, recorder, scripts, s.road.length, p.length,
-                              s.simulation.step, s.steps, s.simulation.stop_after_collision_s,
-                              on_step=self.on_step)
-            end = loop.run()
+            dropped, refused = insertion_refusals(sim, s, traffic, p, at_start, log)
+            if refused:
+                end = RunEnd("error", refused)
+            else:
+                reactions = make_reactions(sim, s, traffic, p, baseline)
+                loop = ClosedLoop(sim, agent, recorder, scripts, s.road.length, p.length,
+                                  s.simulation.step, s.steps, s.simulation.stop_after_collision_s,
+                                  on_step=self.on_step, reactions=reactions)
+                end = loop.run()
         wall = time.perf_counter() - wall0
-        summary = recorder.summary(s.name, s.simulation.seed, self.driver_kind, end, len(dropped),
-                                   wall)
+        summary = recorder.summary(s.name, s.simulation.seed, self.driver_kind, end, dropped,
+                                   wall, reactions.reactions if reactions is not None else 0)
         return summary, recorder, self.plans.kept
 
 
@@ -126,18 +123,21 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = F
     traffic = TrafficLog(out / "traffic.csv") if out is not None else None
     trace = TraceLog(out / "trace.csv") if out is not None else None
     plans = PlanRecord(out / "plans.csv" if out is not None else None, keep=plot)
+    log = SumoLog(out / "sumo.log") if out is not None else None
     run = Run(scenario, driver, traffic, keep_plan_trajectories=plot,   # only plots draw plans
-              trace=trace, plans=plans)
+              trace=trace, plans=plans, sumo_log=log)
     try:
         summary, recorder, kept = run.execute()
     except Exception as e:   # noqa: BLE001 - a run that fails is a result, not a crash
         summary = failed_summary(scenario.name, scenario.simulation.seed, run.driver_kind,
                                  f"{type(e).__name__}: {e}")
         if out is not None:
+            log.commit()
             outputs.write_json(out / "summary.json", summary)
         return summary
     if out is not None:
         recorder.commit()
+        log.commit()
         outputs.write_json(out / "summary.json", summary)   # last: its presence marks a complete run
         if plot:
             from .plots import plot_run

@@ -12,7 +12,8 @@ from typing import Annotated, Any, ClassVar, Literal
 
 import reprlib
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator
+from pydantic import (BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator,
+                      model_validator)
 
 from ego.control_config import ControlConfig
 from ego.planner.config import PlannerConfig
@@ -20,10 +21,10 @@ from ego.settings import Setting, Tree, settings_of
 from ego.types import RoadGeometry
 
 from .errors import InputError
+from . import vtypes
+from .vtypes import CLASSES, MAX_SPEED, VTYPES, sumo_params_problem  # noqa: F401 - MAX_SPEED re-exported
 from .yaml_input import MAX_FILE_BYTES, read_yaml  # noqa: F401 - MAX_FILE_BYTES re-exported
 
-MAX_SPEED = 70.0    # m/s, the fastest any vehicle may drive (cosim/sumo_sim.py caps SUMO's vehicle
-                    # types there, and no speed of a file may exceed it)
 
 
 class _Strict(BaseModel):
@@ -58,6 +59,8 @@ class Ego(_Strict):
     set_speed: Pos                                                  # m/s, at most road.speed_limit
     vehicle: str = "volvo_s60"
     driver: Literal["planner", "sumo"] = "planner"
+    lane: Literal["ego", "left"] = "ego"     # left: starts in the left lane (planner.enabled: false)
+    sumo_params: dict[str, Any] = {}         # SUMO vType attributes of the baseline ego (cosim/vtypes.py)
     sensor_range: Annotated[float, Field(gt=0, le=5000)] = 1000.0   # m, radius of the context subscription
     # preset overrides
     length: Pos | None = None
@@ -72,6 +75,51 @@ class Ego(_Strict):
     def overrides(self) -> dict[str, float]:
         keys = ("length", "width", "mass", "yaw_inertia", "lf", "lr", "cf", "cr")
         return {k: getattr(self, k) for k in keys if getattr(self, k) is not None}
+
+    _params = field_validator("sumo_params")(lambda v: _checked_params(v))
+
+
+def _checked_params(v: dict[str, Any]) -> dict[str, Any]:
+    """A `sumo_params` mapping: known SUMO vType attributes with numbers in their bounds."""
+    problem = sumo_params_problem(v)
+    if problem is not None:
+        raise ValueError(problem)
+    return v
+
+
+class _Typed(_Strict):
+    """What a surrounding vehicle (`traffic[]`) and a flow share: its SUMO vehicle type, size,
+    driver and whether it reacts to the ego (docs/cosim.md "Vehicle types", "Reactions to the
+    ego"); a size left out is its class's."""
+
+    vtype: Literal[VTYPES] = "passenger"    # type: ignore[valid-type]
+    sumo_params: dict[str, Any] = {}
+    length: Annotated[float, Field(gt=0, le=30)] | None = None   # m; default: the class's
+    width: Annotated[float, Field(gt=0, le=3.5)] | None = None   # m; default: the class's
+    driver: Literal["constant", "sumo"] = "sumo"
+    lane_changes: bool = True       # sumo driver: false keeps it in its lane (car following only)
+    reacts_to_ego: bool | None = None   # sumo driver: brakes for the ego in its lane (default true)
+
+    _params = field_validator("sumo_params")(lambda v: _checked_params(v))
+
+    @model_validator(mode="after")
+    def _class_size(self):
+        cls = CLASSES[self.vtype]
+        if self.length is None:
+            self.length = cls.length
+        if self.width is None:
+            self.width = cls.width
+        return self
+
+    @property
+    def reacts(self) -> bool:
+        """Whether SUMO's driver of this vehicle reacts to the ego (true by default for a sumo
+        driver; a constant driver never does)."""
+        return self.driver == "sumo" and self.reacts_to_ego is not False
+
+    @property
+    def max_speed(self) -> float:
+        return vtypes.max_speed(self.vtype, self.sumo_params)
 
 
 def _setting_type(st: Setting) -> Any:
@@ -147,15 +195,12 @@ class SpeedChange(_Strict):
     accel: Pos = 3.0    # m/s^2, magnitude limit of the change
 
 
-class Vehicle(_Strict):
+class Vehicle(_Typed):
     id: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.\-]+$")]
     lane: Literal["ego", "left"]
     x: float                              # m, footprint centre
     speed: Annotated[float, Field(ge=0, le=MAX_SPEED)]    # m/s
-    length: Annotated[float, Field(gt=0, le=30)] = 4.6   # m
-    width: Annotated[float, Field(gt=0, le=3.5)] = 1.8   # m
     driver: Literal["constant", "sumo"] = "constant"
-    lane_changes: bool = True       # sumo driver: false keeps it in its lane (car following only)
     speed_changes: list[SpeedChange] = []
 
     @field_validator("id")
@@ -171,17 +216,13 @@ class SpeedDist(_Strict):
     std: NonNeg = 0.0
 
 
-class Flow(_Strict):
+class Flow(_Typed):
     id: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.\-]+$")]
     lane: Literal["ego", "left"]
     rate: Annotated[float, Field(ge=0, le=3600)]   # vehicles per hour
     speed: SpeedDist | Annotated[float, Field(ge=0, le=MAX_SPEED)]   # m/s
     begin: NonNeg = 0.0
     end: NonNeg | None = None       # s; default: the run's duration
-    driver: Literal["constant", "sumo"] = "sumo"
-    lane_changes: bool = True       # sumo driver: false keeps the stream in its lane
-    length: Annotated[float, Field(gt=0, le=30)] = 4.6
-    width: Annotated[float, Field(gt=0, le=3.5)] = 1.8
     prefill: bool = True            # at t = 0 the stream already fills the road at its density
 
     @property
@@ -191,6 +232,15 @@ class Flow(_Strict):
     @property
     def speed_std(self) -> float:
         return self.speed.std if isinstance(self.speed, SpeedDist) else 0.0
+
+
+class Reaction(_Strict):
+    """How SUMO's drivers that react to the ego do it (cosim/reaction.py; docs/cosim.md
+    "Reactions to the ego")."""
+
+    time_s: NonNeg = 1.0            # s, from perceiving the ego in its lane to braking
+    perception_ttc_s: Pos = 5.0     # s, an oncoming driver perceives the ego at this time to contact
+    min_decel_mps2: NonNeg = 1.0    # m/s^2, the least deceleration of a reaction to an oncoming ego
 
 
 class Scenario(_Strict):
@@ -203,6 +253,7 @@ class Scenario(_Strict):
     control: Control = Control()  # type: ignore[valid-type]
     traffic: list[Vehicle] = []
     flows: list[Flow] = []
+    reaction: Reaction = Reaction()
 
     @property
     def steps(self) -> int:
@@ -301,142 +352,9 @@ def parse_scenario(data: dict, source: str) -> Scenario:
         scn = Scenario.model_validate(data)
     except ValidationError as e:
         raise InputError(_pydantic_problems(source, e)) from None
+    from .scenario_checks import semantic_problems
+
     problems = [f"{source}: {field}: {msg}" for field, msg in semantic_problems(scn)]
     if problems:
         raise InputError(problems)
     return scn
-
-
-# --------------------------------------------------------------------------------------------
-# Checks across fields
-
-def _whole_ms(seconds: float) -> int | None:
-    """`seconds` as a whole number of milliseconds, None if it is not one."""
-    ms = seconds * 1000.0
-    return int(round(ms)) if abs(ms - round(ms)) <= 1e-9 * max(1.0, ms) else None
-
-
-def time_problems(sim: Simulation) -> list[tuple[str, str]]:
-    """SUMO keeps simulated time in whole milliseconds: it rounds --step-length to the nearest
-    millisecond (0.0125 s steps 0.013 s, 0.0005 s steps 0.001 s) and refuses steps below 1 ms.
-    Our clock counts k * step, so the step must be exactly what SUMO steps."""
-    if sim.step < 0.001:
-        return [("simulation.step", f"must be at least 0.001 s: SUMO's smallest step is one "
-                 f"millisecond (got {sim.step:g})")]
-    step_ms = _whole_ms(sim.step)
-    if step_ms is None:
-        return [("simulation.step", f"must be a whole number of milliseconds: SUMO keeps time in "
-                 f"milliseconds and would step {int(sim.step * 1000 + 0.5) / 1000:g} s instead of "
-                 f"{sim.step:g} s (got {sim.step:g})")]
-    dur_ms = _whole_ms(sim.duration)
-    if dur_ms is None or dur_ms % step_ms:
-        return [("simulation.duration", f"must be a multiple of simulation.step "
-                 f"({sim.step:g} s); got {sim.duration:g} s")]
-    return []
-
-
-def semantic_problems(s: Scenario) -> list[tuple[str, str]]:
-    """Every check across fields, as (field, message), in the order of the file."""
-    params, ego = _ego_problems(s)
-    # footprints at t = 0 along x, per lane: (field, id, lane, x_lo, x_hi)
-    spans: list[tuple[str, str, str, float, float]] = []
-    if params is not None:
-        spans.append(("ego.x", "ego", "ego", s.ego.x - params.length / 2,
-                      s.ego.x + params.length / 2))
-    out = time_problems(s.simulation) + ego + _settings_problems(s)
-    out += _vehicle_problems(s, spans)               # adds the traffic's footprints to spans
-    return out + _footprint_problems(spans, s.road.length)
-
-
-def _ego_problems(s: Scenario) -> tuple[Any, list[tuple[str, str]]]:
-    """(the ego's vehicle parameters, None for an unknown preset; the ego's problems)."""
-    from ego.vehicle import PRESETS, vehicle_params
-
-    road, out = s.road, []
-    if s.ego.set_speed > road.speed_limit:
-        out.append(("ego.set_speed", f"must be <= road.speed_limit ({road.speed_limit:g} m/s); "
-                    f"got {s.ego.set_speed:g}"))
-    if s.ego.vehicle not in PRESETS:
-        out.append(("ego.vehicle", f"unknown vehicle preset {s.ego.vehicle!r}; known: "
-                    f"{', '.join(sorted(PRESETS))}"))
-        return None, out
-    params = vehicle_params(s.ego.vehicle, **s.ego.overrides())
-    if params.width > road.lane_width:
-        out.append(("ego.width", f"the ego ({params.width:g} m) is wider than a lane "
-                    f"({road.lane_width:g} m)"))
-    return params, out
-
-
-def _settings_problems(s: Scenario) -> list[tuple[str, str]]:
-    """What the configuration dataclasses refuse across fields (each field is checked by the
-    generated schema already)."""
-    out = []
-    if s.planner.settings():
-        try:
-            s.planner.config()
-        except ValueError as e:
-            out.append(("planner", f"inconsistent settings: {e}"))
-    if s.control.settings():
-        try:
-            s.control.config()
-        except ValueError as e:
-            out.append(("control", str(e)))
-    return out
-
-
-def _vehicle_problems(s: Scenario, spans: list) -> list[tuple[str, str]]:
-    """Ids, widths, speed changes and flows; the footprints of the traffic go to `spans`."""
-    sim, road = s.simulation, s.road
-    out: list[tuple[str, str]] = []
-    ids: dict[str, str] = {}
-    for i, v in enumerate(s.traffic):
-        if v.id in ids:
-            out.append((f"traffic[{i}].id", f"duplicate id {v.id!r} (also {ids[v.id]})"))
-        ids.setdefault(v.id, f"traffic[{i}]")
-        if v.width > road.lane_width:
-            out.append((f"traffic[{i}].width", f"wider than a lane ({v.width:g} m > {road.lane_width:g} m)"))
-        spans.append((f"traffic[{i}].x", v.id, v.lane, v.x - v.length / 2, v.x + v.length / 2))
-        last = -1.0
-        for j, ch in enumerate(v.speed_changes):
-            if ch.at < last:
-                out.append((f"traffic[{i}].speed_changes[{j}].at", "must not be earlier than the change before it"))
-            last = ch.at
-    for i, f in enumerate(s.flows):
-        if f.id in ids:
-            out.append((f"flows[{i}].id", f"duplicate id {f.id!r} (also {ids[f.id]})"))
-        ids.setdefault(f.id, f"flows[{i}]")
-        end = sim.duration if f.end is None else f.end
-        if end < f.begin:
-            out.append((f"flows[{i}].end", f"must be >= begin ({f.begin:g}); got {end:g}"))
-        if f.width > road.lane_width:
-            out.append((f"flows[{i}].width", f"wider than a lane ({f.width:g} m > {road.lane_width:g} m)"))
-        fastest = f.speed_mean + 3.0 * f.speed_std      # draws are cut at mean + 3 std
-        if fastest > MAX_SPEED:
-            out.append((f"flows[{i}].speed", f"its fastest draw, mean + 3 std = {fastest:g} m/s, is "
-                        f"above {MAX_SPEED:g} m/s, the fastest a vehicle may drive"))
-    # a flow names its vehicles FLOW.0, FLOW.1, ... (cosim.traffic): no scripted vehicle may
-    # take one of those ids
-    for i, v in enumerate(s.traffic):
-        for j, f in enumerate(s.flows):
-            head, _, n = v.id.rpartition(".")
-            if head == f.id and n.isdigit():
-                out.append((f"traffic[{i}].id", f"{v.id!r} is the id of a vehicle of flows[{j}] "
-                            f"(flow {f.id!r} names its vehicles {f.id}.0, {f.id}.1, ...)"))
-    return out
-
-
-def _footprint_problems(spans: list, road_length: float) -> list[tuple[str, str]]:
-    """Footprints off the road or overlapping another one in the same lane at t = 0."""
-    out = []
-    for field, vid, _lane, lo, hi in spans:
-        if lo < 0 or hi > road_length:
-            out.append((field, f"{vid} is off the road: its footprint [{lo:g}, {hi:g}] m is not "
-                        f"within [0, {road_length:g}] m"))
-    for a in range(len(spans)):
-        for b in range(a + 1, len(spans)):
-            _, ia, la, loa, hia = spans[a]
-            fb, ib, lb, lob, hib = spans[b]
-            if la == lb and loa < hib and lob < hia:
-                out.append((fb, f"{ib} overlaps {ia} at t = 0 (footprints [{lob:g}, {hib:g}] and "
-                            f"[{loa:g}, {hia:g}] m in lane {la})"))
-    return out

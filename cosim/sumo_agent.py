@@ -22,19 +22,20 @@ class SumoAgent:
     sim: SumoSim                        # set by insert
 
     def __init__(self, params: VehicleParams, start: EgoState, set_speed: float, dt: float,
-                 sensor_range: float):
+                 sensor_range: float, vtype: str | None = None):
         self.p = params
         self.start = start
         self.set_speed = set_speed
         self.dt = dt
         self.sensor_range = sensor_range
+        self.vtype = vtype                    # its vType among the run's (None: the default car)
         self.last: EgoState | None = None     # the state read at the previous step
 
     def insert(self, sim: SumoSim) -> None:
         p = self.p
         self.sim = sim
         sim.add_ego_sumo_driven(self.start.x, self.start.vx, self.set_speed, p.length, p.width,
-                                self.sensor_range)
+                                self.sensor_range, vtype=self.vtype)
 
     def drive(self, t: float, seen: SumoReading) -> EgoStep:
         """SUMO's ego as it is now, and what SUMO 'commanded': its acceleration, no steering and

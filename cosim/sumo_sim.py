@@ -9,7 +9,10 @@ subscription around the ego.
 from __future__ import annotations
 
 import math
+import shutil
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 
 import libsumo
 import traci.constants as tc
@@ -63,7 +66,8 @@ class SumoSim:
     """A running libsumo simulation of one scenario's road."""
 
     def __init__(self, net_path: str, layout: str, road_length: float, step: float, seed: int,
-                 speed_limit: float, extra_args: list[str] | None = None):
+                 speed_limit: float, extra_args: list[str] | None = None, *,
+                 vtypes_xml: str | None = None, error_log: str | None = None):
         self.layout = layout
         self.road_length = road_length
         self.speed_limit = speed_limit
@@ -81,6 +85,11 @@ class SumoSim:
             "--time-to-teleport", "-1",
             "--eager-insert", "true",       # one refused insertion must not block the others
         ] + list(extra_args or [])
+        if error_log is not None:
+            # SUMO's warnings and errors go to this file only (with --no-warnings, none to the
+            # console; docs/cosim.md "SUMO's messages")
+            self.args += ["--error-log", str(error_log)]
+        self.vtypes_xml = vtypes_xml            # the run's vTypes (cosim/vtypes.py), loaded at start
         self._types: dict[tuple[float, float], str] = {}
         self.ego_length = 0.0                   # m, set when the ego is inserted
         self._started = False
@@ -90,11 +99,20 @@ class SumoSim:
     def start(self) -> None:
         if not SIMULATION_SLOT.take():
             raise RuntimeError("a libsumo simulation is already running in this process")
+        tmp = tempfile.mkdtemp(prefix="cosim-vtypes-") if self.vtypes_xml else None
         try:
-            libsumo.start(self.args)
+            args = list(self.args)
+            if tmp is not None:     # SUMO reads the additional file at start, then it can go
+                path = Path(tmp) / "vtypes.add.xml"
+                path.write_text(self.vtypes_xml, encoding="utf-8")
+                args += ["--additional-files", str(path)]
+            libsumo.start(args)
         except Exception:
             SIMULATION_SLOT.give_back()
             raise
+        finally:
+            if tmp is not None:
+                shutil.rmtree(tmp, ignore_errors=True)
         self._started = True
         libsumo.route.add("r_ego_lane", [EGO_EDGE[self.layout]])
         libsumo.route.add("r_left_lane", [LEFT_EDGE[self.layout]])
@@ -116,6 +134,8 @@ class SumoSim:
 
     # ---- vehicles ---------------------------------------------------------------------------
     def _vtype(self, length: float, width: float) -> str:
+        """The default passenger type of a vehicle of this size, for a vehicle added without a
+        type of the run (benchmarks and tests; a run's types come from cosim/vtypes.py)."""
         key = (round(length, 4), round(width, 4))
         tid = self._types.get(key)
         if tid is None:
@@ -143,14 +163,16 @@ class SumoSim:
 
     def add_vehicle(self, vid: str, lane: str, x_centre: float, speed: float, length: float,
                     width: float, driver: str, depart: float = 0.0,
-                    lane_changes: bool = True) -> None:
+                    lane_changes: bool = True, vtype: str | None = None) -> None:
         """Insert a surrounding vehicle; `x_centre` is its footprint centre (docs/formats.md
-        "Frame and units")."""
+        "Frame and units"); `vtype` one of the run's vTypes (None: the default passenger type
+        of its size)."""
         direction = -1.0 if (lane == "left" and self.layout == "two_way") else 1.0
         x_front = x_centre + direction * 0.5 * length
         lane_index = LEFT_LANE_INDEX[self.layout] if lane == "left" else 0
         route = "r_left_lane" if lane == "left" else "r_ego_lane"
-        libsumo.vehicle.add(vid, route, self._vtype(length, width), depart=repr(depart),
+        tid = vtype if vtype is not None else self._vtype(length, width)
+        libsumo.vehicle.add(vid, route, tid, depart=repr(depart),
                             departLane=str(lane_index),
                             departPos=repr(self.lane_pos(lane, x_front)),
                             departSpeed=repr(speed))
@@ -180,6 +202,26 @@ class SumoSim:
             return False
         return True
 
+    # ---- reactions to the ego (cosim/reaction.py, docs/cosim.md "Reactions to the ego") ------
+    def command_speed(self, vid: str, speed: float) -> bool:
+        """Drive a SUMO driver at `speed` for the next step: SUMO's safe speed and acceleration
+        limit kept, its deceleration limit lifted (speed mode 27); False if it is gone."""
+        try:
+            libsumo.vehicle.setSpeedMode(vid, 27)
+            libsumo.vehicle.setSpeed(vid, speed)
+        except libsumo.TraCIException:
+            return False
+        return True
+
+    def release_speed(self, vid: str) -> bool:
+        """Give a vehicle back to its SUMO driver (setSpeed -1, speed mode 31, SUMO's default)."""
+        try:
+            libsumo.vehicle.setSpeed(vid, -1)
+            libsumo.vehicle.setSpeedMode(vid, 31)
+        except libsumo.TraCIException:
+            return False
+        return True
+
     def add_ego(self, x: float, y: float, psi: float, speed: float, length: float, width: float,
                 sensor_range: float) -> None:
         libsumo.vehicletype.copy("DEFAULT_VEHTYPE", "ego_type")
@@ -200,11 +242,15 @@ class SumoSim:
         libsumo.vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, sensor_range, VARS)
 
     def add_ego_sumo_driven(self, x: float, speed: float, set_speed: float, length: float,
-                            width: float, sensor_range: float) -> None:
+                            width: float, sensor_range: float, vtype: str | None = None) -> None:
         """The baseline: the ego is an ordinary SUMO car (car following, lane changes and
-        opposite-direction overtaking by SUMO's own models) with the ego's size and set speed."""
-        libsumo.vehicletype.copy(self._vtype(length, width), "ego_type")
-        libsumo.vehicle.add(EGO_ID, "r_ego_lane", "ego_type", depart="0", departLane="0",
+        opposite-direction overtaking by SUMO's own models) with the ego's size and set speed;
+        `vtype` its type among the run's (ego.sumo_params), None: the default of its size."""
+        tid = vtype
+        if tid is None:
+            tid = "ego_type"
+            libsumo.vehicletype.copy(self._vtype(length, width), tid)
+        libsumo.vehicle.add(EGO_ID, "r_ego_lane", tid, depart="0", departLane="0",
                             departPos=repr(x + 0.5 * length), departSpeed=repr(speed))
         if speed > set_speed:
             # SUMO refuses a departSpeed above speedFactor * limit: insert it at its speed, then
@@ -271,6 +317,10 @@ class SumoSim:
             elif c.victim == EGO_ID:
                 out.append((c.collider, c.type))
         return out
+
+    def pending(self, vid: str) -> bool:
+        """SUMO has the vehicle but has not inserted it (yet)."""
+        return vid in libsumo.simulation.getPendingVehicles()
 
     def drop_not_inserted(self, ids: set[str]) -> list[str]:
         """Remove the vehicles of `ids` SUMO has not managed to insert (they would appear later

@@ -8,10 +8,11 @@ lane begins (x = 0 for +x lanes, x = road.length for the oncoming lane).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import vtypes
 from .scenario import Flow, Scenario, SpeedChange
 
 # A flow never places a vehicle closer than MIN_GAP + MIN_TIME_GAP * v (bumper to bumper) behind
@@ -19,7 +20,7 @@ from .scenario import Flow, Scenario, SpeedChange
 # minGap = 2.5 m) for a SUMO driver inserted at speed v behind a car at the same speed.
 MIN_TIME_GAP = 1.5    # s
 MIN_GAP = 3.0         # m
-BRAKE = 4.5           # m/s^2, SUMO's default decel: a faster follower needs (v^2 - vL^2) / 2b more
+# a faster follower also needs (v^2 - vL^2) / 2b more, b its type's decel (4.5 m/s^2 for a car)
 
 
 @dataclass
@@ -33,6 +34,9 @@ class Spawn:
     driver: str        # "constant" | "sumo"
     depart: float      # s
     lane_changes: bool = True
+    vtype: str = "passenger"            # cosim/vtypes.py
+    sumo_params: dict = field(default_factory=dict)
+    reacts: bool = False                # SUMO's driver reacts to the ego (cosim/reaction.py)
 
 
 def _flow_rng(seed: int, index: int) -> np.random.Generator:
@@ -60,6 +64,7 @@ def flow_spawns(s: Scenario, index: int, occupied: list[tuple[str, float, float]
     toward_minus_x = f.lane == "left" and s.road.layout == "two_way"
     entry = s.road.length - f.length / 2 if toward_minus_x else f.length / 2
     sign = -1.0 if toward_minus_x else 1.0                      # direction of travel along x
+    brake = vtypes.decel(f.vtype, f.sumo_params)
     out: list[Spawn] = []
     if lam <= 0:
         return out
@@ -74,7 +79,7 @@ def flow_spawns(s: Scenario, index: int, occupied: list[tuple[str, float, float]
         while True:
             v = _draw_speed(rng, f)
             gap = v / lam * rng.exponential()
-            safe = MIN_GAP + MIN_TIME_GAP * v_behind + max(0.0, v_behind ** 2 - v ** 2) / (2 * BRAKE)
+            safe = MIN_GAP + MIN_TIME_GAP * v_behind + max(0.0, v_behind ** 2 - v ** 2) / (2 * brake)
             pos = pos + sign * max(gap, f.length + safe)
             v_behind = v
             x = pos
@@ -84,8 +89,7 @@ def flow_spawns(s: Scenario, index: int, occupied: list[tuple[str, float, float]
             clear = MIN_GAP + 2.0 * v                           # m, keep 2 s from what is there
             if all(not (lane == f.lane and lo - clear < ohi and olo < hi + clear)
                    for lane, olo, ohi in occupied):
-                prefill.append(Spawn("", f.lane, x, v, f.length, f.width, f.driver, 0.0,
-                                     f.lane_changes))
+                prefill.append(_spawn(f, "", x, v, 0.0))
         for sp in reversed(prefill):
             sp.id = f"{f.id}.{n}"
             out.append(sp)
@@ -103,18 +107,22 @@ def flow_spawns(s: Scenario, index: int, occupied: list[tuple[str, float, float]
             t = last_depart + min_headway
             if t >= end:
                 break
-        out.append(Spawn(f"{f.id}.{n}", f.lane, entry, v, f.length, f.width, f.driver, t,
-                         f.lane_changes))
+        out.append(_spawn(f, f"{f.id}.{n}", entry, v, t))
         n += 1
         last_depart = t
     return out
 
 
+def _spawn(v, vid: str, x: float, speed: float, depart: float) -> Spawn:
+    """A Spawn of a `traffic[]` vehicle or of a flow's vehicle `v`."""
+    return Spawn(vid, v.lane, x, speed, v.length, v.width, v.driver, depart, v.lane_changes,
+                 v.vtype, dict(v.sumo_params), v.reacts)
+
+
 def initial_spawns(s: Scenario, ego_length: float) -> list[Spawn]:
     """Every surrounding vehicle of the run, scripted traffic first, in insertion order."""
-    spawns = [Spawn(v.id, v.lane, v.x, v.speed, v.length, v.width, v.driver, 0.0, v.lane_changes)
-              for v in s.traffic]
-    occupied = [("ego", s.ego.x - ego_length / 2, s.ego.x + ego_length / 2)]
+    spawns = [_spawn(v, v.id, v.x, v.speed, 0.0) for v in s.traffic]
+    occupied = [(s.ego.lane, s.ego.x - ego_length / 2, s.ego.x + ego_length / 2)]
     occupied += [(v.lane, v.x - v.length / 2, v.x + v.length / 2) for v in s.traffic]
     for i in range(len(s.flows)):
         new = flow_spawns(s, i, occupied)

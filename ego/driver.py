@@ -53,10 +53,11 @@ class Leader:
 
 
 def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
-                p: VehicleParams, detect_range: float) -> Leader | None:
-    """The nearest vehicle ahead in the ego lane, or None.
+                p: VehicleParams, detect_range: float, lane: str = "ego") -> Leader | None:
+    """The nearest vehicle ahead in the ego's lane (`lane`: "ego", or "left" for an ego that
+    keeps the left lane), or None.
 
-    A vehicle qualifies if its footprint overlaps the ego lane, y in (-w, 0), laterally
+    A vehicle qualifies if its footprint overlaps that lane, y in (-w, 0) or (0, w), laterally
     (ego.lanes); it heads along +x and does not move backwards (stopped cars count: they are
     obstacles to stop behind); its centre is ahead of the ego CoG; and the bumper-to-bumper gap
     is <= detect_range."""
@@ -71,7 +72,7 @@ def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
         if x <= state.x or vx < 0.0 or not same_direction(psi):
             continue
         hx, hy = half_extents(psi, ln, wd)
-        if not uses_ego_lane(y, hy, w):
+        if not (uses_ego_lane(y, hy, w) if lane == "ego" else uses_left_lane(y, hy)):
             continue
         gap = x - hx - ego_front
         if gap < best_gap:
@@ -151,7 +152,7 @@ class EgoDriver:
                  set_speed: float, dt: float, planner: Planner | None = None,
                  replan_period: float | None = 2.0, *, catch_planner_errors: bool = True,
                  keep_plan_trajectories: bool = True,
-                 plan_sink: Callable[[PlanResult], None] | None = None) -> None:
+                 plan_sink: Callable[[PlanResult], None] | None = None, lane: str = "ego") -> None:
         if dt <= 0.0:
             raise ValueError("dt must be > 0")
         if replan_period is not None and replan_period <= 0.0:
@@ -172,6 +173,10 @@ class EgoDriver:
         # given: every PlanResult goes there instead of into plans[] (a run of any length keeps
         # no per-call record in memory)
         self.plan_sink = plan_sink
+        # the lane it keeps without a reference: its own, or the left lane (an ego that starts
+        # there with no planner, a wrong-way driver on a two-way road; docs/formats.md "ego")
+        self.lane = lane
+        self.lane_y = road.ego_lane_y if lane == "ego" else road.left_lane_y
 
         self.cruise = CruiseControl(self.cfg.cruise)
         self.spacing = SpacingControl(self.cfg.acc)
@@ -267,7 +272,7 @@ class EgoDriver:
                 vxf, vyf = vx_r, vy_r
             gamma_ff = math.atan2(vyf, vxf) if (vxf != 0.0 or vyf != 0.0) else 0.0  # eq. 17
         else:
-            y_ref = self.road.ego_lane_y
+            y_ref = self.lane_y
             gamma_ff = 0.0
         gamma_ref = course_reference(gamma_ff, y_ref, state.y, state.vx, lat)
         steer = self.lateral.update(gamma_ref, state.psi, dt, state.vx)
@@ -286,7 +291,8 @@ class EgoDriver:
                 v_des = 0.0
             accel = self.cruise.update(v_des, state.vx, dt, ax_r)
         else:
-            leader = find_leader(state, traffic, self.road, self.params, cfg.acc.detect_range)
+            leader = find_leader(state, traffic, self.road, self.params, cfg.acc.detect_range,
+                                 self.lane)
             self.leader = leader
             if leader is not None:
                 mode = "follow"

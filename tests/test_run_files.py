@@ -71,7 +71,8 @@ def test_a_run_that_fails_leaves_no_partial_files(monkeypatch, tmp_path):
     monkeypatch.setattr(loop_mod.ClosedLoop, "run", boom)
     s = run_scenario(parse_scenario(make_scenario(), "test.yaml"), tmp_path)
     assert s["outcome"] == "error"
-    assert os.listdir(tmp_path) == ["summary.json"]
+    # SUMO's messages are kept (they may say why), the streamed files are not
+    assert sorted(os.listdir(tmp_path)) == ["summary.json", "sumo.log"]
 
 
 def long_scenario(minutes: float) -> dict:
