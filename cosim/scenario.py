@@ -56,7 +56,7 @@ class Simulation(_Strict):
 class Ego(_Strict):
     x: float                                                        # m, CoG
     speed: Annotated[float, Field(ge=0, le=MAX_SPEED)]              # m/s
-    set_speed: Pos                                                  # m/s, at most road.speed_limit
+    set_speed: NonNeg          # m/s, at most road.speed_limit; 0 (a standing ego) without planner
     vehicle: str = "volvo_s60"
     driver: Literal["planner", "sumo"] = "planner"
     lane: Literal["ego", "left"] = "ego"     # left: starts in the left lane (planner.enabled: false)

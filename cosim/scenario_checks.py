@@ -72,6 +72,9 @@ def _ego_lane_problems(s: Scenario) -> list[tuple[str, str]]:
     cannot insert its own driver in the oncoming lane, and the planner starts in the ego lane);
     the baseline's sumo_params must allow its speeds."""
     out = []
+    if s.ego.set_speed == 0.0 and (s.ego.driver != "planner" or s.planner.enabled):
+        out.append(("ego.set_speed", "0 (an ego that stands) needs ego.driver: planner and "
+                    "planner.enabled: false (the planner and SUMO's driver need a speed > 0)"))
     if s.ego.lane == "left" and (s.ego.driver != "planner" or s.planner.enabled):
         out.append(("ego.lane", "left needs ego.driver: planner and planner.enabled: false (a "
                     "driver that keeps the left lane, a wrong-way driver on a two_way road)"))

@@ -50,11 +50,11 @@ def test_corpus_is_large_and_each_message_distinct():
 def test_every_problem_of_a_file_is_reported(tmp_path, capsys):
     f = tmp_path / "many.yaml"
     f.write_text("name: x\nsimulation: {duration: 20}\n"
-                 "ego: {x: 100, speed: -1, set_speed: 0, colour: red}\n")
+                 "ego: {x: 100, speed: -1, set_speed: -1, colour: red}\n")
     assert main(["validate", str(f)]) == 2
     err = capsys.readouterr().err
     assert f"{f}: ego.speed: must be >= 0" in err
-    assert f"{f}: ego.set_speed: must be > 0" in err
+    assert f"{f}: ego.set_speed: must be >= 0" in err
     assert f"{f}: ego.colour: unknown key" in err
 
 
