@@ -4,7 +4,7 @@ description: >
   wrong-way driver). An oncoming SUMO car at 20 m/s, kept in its lane, meets it head on. With
   reacts_to_ego (the default) it perceives the ego 5 s before contact and, 1 s later, brakes:
   it is nearly stopped when the ego, which never brakes, reaches it. With reacts_to_ego false
-  SUMO takes the ego for a car driving its own way and brakes only in the last 2 s
+  SUMO takes the ego for a car driving its own way and brakes only in the last 1.2 s
   (docs/cosim.md "Reactions to the ego").
 road: {layout: two_way, length: 3000, lane_width: 3.5, speed_limit: 25.0}
 simulation: {duration: 30, step: 0.05, seed: 1}

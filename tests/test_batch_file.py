@@ -137,3 +137,33 @@ def test_bundled_batch_files_are_valid():
     for f in files:
         b = load_batch(f)
         assert b.runs > 0 and b.vary
+
+
+PAIRED = {"scenario": "base.yaml", "runs": 12, "seed": 5, "sampling": "grid",
+          "vary": {"ego.driver": {"choice": ["planner", "sumo"]},
+                   "flows.oncoming.rate": {"choice": [100, 300, 500]}},
+          "paired": ["ego.driver"]}
+
+
+def test_paired_runs_share_their_seed_and_nothing_else_does(base_dir):
+    from cosim.batch.plan import plan_runs
+    plans = plan_runs(load_batch(write_batch(base_dir, PAIRED)), write=False)
+    by = {}
+    for p in plans:
+        # (repetition, rate) -> {driver: seed}
+        key = (p.run // 6, p.values["flows.oncoming.rate"])
+        by.setdefault(key, {})[p.values["ego.driver"]] = p.seed
+        assert p.data["simulation"]["seed"] == p.seed
+    assert len(by) == 6 and all(len(d) == 2 for d in by.values())
+    assert all(d["planner"] == d["sumo"] for d in by.values())      # the drivers are paired
+    assert len({d["planner"] for d in by.values()}) == 6            # the cells are not
+    unpaired = plan_runs(load_batch(write_batch(base_dir, {**PAIRED, "paired": []})), write=False)
+    assert len({p.seed for p in unpaired}) == 12
+
+
+@pytest.mark.parametrize("change, problem", [
+    ({"paired": ["ego.x"]}, "paired[0]: 'ego.x' is not a varied path"),
+    ({"sampling": "random", "paired": ["ego.driver"]}, "paired: needs sampling: grid"),
+])
+def test_bad_paired(base_dir, change, problem):
+    assert any(problem in p for p in problems_of(base_dir, {**PAIRED, **change}))

@@ -68,7 +68,7 @@ def test_a_reacting_car_stops_short_of_a_wrong_way_ego_standing_in_its_lane(tmp_
 def test_a_reacting_car_slows_down_well_before_a_moving_wrong_way_ego(tmp_path):
     # a wrong-way ego at 15 m/s keeps coming: no brake of the oncoming car avoids contact, but
     # a reacting one is nearly stopped by then; SUMO's own driver takes the ego for a car of
-    # its lane driving away from it (docs/cosim.md) and brakes only in the last 2 s
+    # its lane driving away from it (docs/cosim.md) and brakes only in the last 1.2 s
     s, tr, car, gap = wrong_way(tmp_path, "react", 15.0, 500, True)
     s0, _, car0, gap0 = wrong_way(tmp_path, "no_react", 15.0, 500, False)
     assert s["ego_reactions"] == 1 and s0["ego_reactions"] == 0
@@ -81,7 +81,7 @@ def test_a_reacting_car_slows_down_well_before_a_moving_wrong_way_ego(tmp_path):
     assert speed_at_gap(car, gap, 105.0) < 18.0 and speed_at_gap(car0, gap0, 105.0) == 20.0
     # 1 s before contact (35 m): the reacting car is below half its speed
     assert speed_at_gap(car, gap, 35.0) < 10.0
-    assert speed_at_gap(car0, gap0, 35.0) > 12.0
+    assert speed_at_gap(car0, gap0, 35.0) > 17.0
     assert braking_onset(car) < braking_onset(car0) - 2.0
 
 

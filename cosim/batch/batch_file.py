@@ -117,6 +117,7 @@ class _BatchModel(BaseModel):
     sampling: Literal["random", "lhs", "grid"] = "random"
     vary: dict[StrictStr, Any] = Field(default_factory=dict)
     group_by: list[StrictStr] = Field(default_factory=list)
+    paired: list[StrictStr] = Field(default_factory=list)
     name: StrictStr | None = None
     description: StrictStr | None = None
 
@@ -135,12 +136,15 @@ class Batch:
     vary: dict[str, Distribution]   # in file order
     group_by: list[str] = field(default_factory=list)
     name: str = ""
+    paired: list[str] = field(default_factory=list)   # runs differing only in these share a seed
 
     def fingerprint(self) -> str:
         """A hash of everything that determines the runs (batch settings and base scenario)."""
-        blob = json.dumps({"runs": self.runs, "seed": self.seed, "sampling": self.sampling,
-                           "vary": self.raw.get("vary", {}), "base": self.base},
-                          sort_keys=True, default=str)
+        settings = {"runs": self.runs, "seed": self.seed, "sampling": self.sampling,
+                    "vary": self.raw.get("vary", {}), "base": self.base}
+        if self.paired:         # (batches without it keep the fingerprint they had)
+            settings["paired"] = self.paired
+        blob = json.dumps(settings, sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -313,11 +317,25 @@ def load_batch(path: str | Path,
         if g not in m.vary:
             problems.append(f"{src}: group_by[{i}]: {g!r} is not a varied path"
                             + (f" (varied: {', '.join(m.vary)})" if m.vary else " (nothing is varied)"))
+    problems += _paired_problems(m, src)
     if problems:
         raise InputError(problems)
     name = m.name or path.stem
     return Batch(path=path, raw=raw, scenario_path=scenario_path, base=base, runs=runs,
-                 seed=m.seed, sampling=m.sampling, vary=dists, group_by=list(m.group_by), name=name)
+                 seed=m.seed, sampling=m.sampling, vary=dists, group_by=list(m.group_by), name=name,
+                 paired=list(m.paired))
+
+
+def _paired_problems(m: _BatchModel, src: str) -> list[str]:
+    """`paired` names varied paths of a grid (docs/formats.md "Batch file")."""
+    out = []
+    if m.paired and m.sampling != "grid":
+        out.append(f"{src}: paired: needs sampling: grid (the runs that differ only in the paired "
+                   f"paths are the cells of a grid; got sampling: {m.sampling})")
+    for i, g in enumerate(m.paired):
+        if g not in m.vary:
+            out.append(f"{src}: paired[{i}]: {g!r} is not a varied path")
+    return out
 
 
 def _distributions(vary: dict[str, Any], base: dict, scenario_path: Path,

@@ -13,7 +13,7 @@ import yaml
 from ..errors import InputError
 from ..outputs import atomic_write_text
 from .batch_file import Batch, with_values
-from .sampling import run_seed, sample
+from .sampling import grid_size, run_seed, sample
 
 SCENARIO_DIR = "scenarios"
 # libyaml's safe dumper and loader when installed: the same documents, several times faster
@@ -40,6 +40,21 @@ def scenario_files(runs: int) -> list[str]:
     return [f"{SCENARIO_DIR}/run_{i:05d}.yaml" for i in range(runs)]
 
 
+def run_seeds(batch: Batch, values: list[dict]) -> list[int]:
+    """Each run's simulation seed: `run_seed(seed, i)`; with `paired`, the runs of a grid that
+    differ only in the paired paths (in the same repetition of the grid) all get the seed of the
+    first of them, so that they meet the same random draws (docs/formats.md "Batch file")."""
+    if not batch.paired:
+        return [run_seed(batch.seed, i) for i in range(len(values))]
+    cells = grid_size(list(batch.vary.values()))
+    first: dict[tuple, int] = {}
+    out = []
+    for i, vals in enumerate(values):
+        key = (i // cells, tuple((p, repr(v)) for p, v in vals.items() if p not in batch.paired))
+        out.append(run_seed(batch.seed, first.setdefault(key, i)))
+    return out
+
+
 def plan_runs(batch: Batch, out_dir: Path | None = None,
               parse: Callable[[dict, str], Any] | None = None, write: bool = True) -> list[RunPlan]:
     """Every run of the batch: its seed, sampled values and resolved scenario, validated with
@@ -52,8 +67,9 @@ def plan_runs(batch: Batch, out_dir: Path | None = None,
     if out_dir is not None and write:
         (Path(out_dir) / SCENARIO_DIR).mkdir(parents=True, exist_ok=True)
     plans = []
+    seeds = run_seeds(batch, values)
     for i, vals in enumerate(values):
-        seed = run_seed(batch.seed, i)
+        seed = seeds[i]
         data = with_values(batch.base, vals)
         data.setdefault("simulation", {})
         if isinstance(data["simulation"], dict):
