@@ -7,24 +7,22 @@ speed limit, ids that clash with a flow's vehicles, unknown vehicle presets and 
 """
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Annotated, Any, ClassVar, Literal
-
 import reprlib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal
 
-from pydantic import (BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator,
-                      model_validator)
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
 
 from ego.control_config import ControlConfig
 from ego.planner.config import PlannerConfig
 from ego.settings import Setting, Tree, settings_of
 from ego.types import RoadGeometry
 
-from .errors import InputError
 from . import vtypes
+from .errors import InputError
 from .vtypes import CLASSES, MAX_SPEED, VTYPES, sumo_params_problem  # noqa: F401 - MAX_SPEED re-exported
 from .yaml_input import MAX_FILE_BYTES, read_yaml  # noqa: F401 - MAX_FILE_BYTES re-exported
-
 
 
 class _Strict(BaseModel):
@@ -94,8 +92,9 @@ class _Typed(_Strict):
 
     vtype: Literal[VTYPES] = "passenger"    # type: ignore[valid-type]
     sumo_params: dict[str, Any] = {}
-    length: Annotated[float, Field(gt=0, le=30)] | None = None   # m; default: the class's
-    width: Annotated[float, Field(gt=0, le=3.5)] | None = None   # m; default: the class's
+    # m; left out (None): the class's, filled in by _class_size, so a parsed scenario's are floats
+    length: Annotated[float, Field(gt=0, le=30)] = None    # type: ignore[assignment]
+    width: Annotated[float, Field(gt=0, le=3.5)] = None    # type: ignore[assignment]
     driver: Literal["constant", "sumo"] = "sumo"
     lane_changes: bool = True       # sumo driver: false keeps it in its lane (car following only)
     reacts_to_ego: bool | None = None   # sumo driver: brakes for the ego in its lane (default true)
@@ -185,8 +184,12 @@ class _ControlBase(_Block):
     tree = ControlConfig
 
 
-Planner = _block_model("Planner", PlannerConfig, _PlannerBase)
-Control = _block_model("Control", ControlConfig, _ControlBase)
+if TYPE_CHECKING:     # what a type checker needs of the generated models: their bases' methods
+    Planner = _PlannerBase
+    Control = _ControlBase
+else:
+    Planner = _block_model("Planner", PlannerConfig, _PlannerBase)
+    Control = _block_model("Control", ControlConfig, _ControlBase)
 
 
 class SpeedChange(_Strict):
@@ -249,8 +252,8 @@ class Scenario(_Strict):
     road: Road = Road()
     simulation: Simulation
     ego: Ego
-    planner: Planner = Planner()  # type: ignore[valid-type]
-    control: Control = Control()  # type: ignore[valid-type]
+    planner: Planner = Planner()
+    control: Control = Control()
     traffic: list[Vehicle] = []
     flows: list[Flow] = []
     reaction: Reaction = Reaction()
@@ -280,7 +283,7 @@ _SHORT.maxstring = _SHORT.maxother = 60
 _SHORT.maxlong = 40
 
 
-def _describe(err: dict) -> str:
+def _describe(err: Mapping[str, Any]) -> str:
     kind, ctx, got = err["type"], err.get("ctx") or {}, err.get("input")
     shown = _SHORT.repr(got)        # cut to a readable length: never repeat a huge value
     if kind == "missing":

@@ -10,6 +10,7 @@ from typing import Any
 from . import vtypes
 from .scenario import MAX_SPEED, Scenario, Simulation
 
+
 def _whole_ms(seconds: float) -> int | None:
     """`seconds` as a whole number of milliseconds, None if it is not one."""
     ms = seconds * 1000.0

@@ -43,7 +43,7 @@ def plan_traffic(s: Scenario, ego: VehicleParams, baseline: bool) -> RunTraffic:
 def add_traffic(sim: SumoSim, s: Scenario, traffic: RunTraffic) -> tuple[Scripts, set[str]]:
     """Insert every surrounding vehicle into SUMO; returns their speed scripts and the ids of
     the vehicles of t = 0."""
-    for sp, tid in zip(traffic.spawns, traffic.type_ids):
+    for sp, tid in zip(traffic.spawns, traffic.type_ids, strict=True):
         sim.add_vehicle(sp.id, sp.lane, sp.x, sp.speed, sp.length, sp.width, sp.driver,
                         sp.depart, sp.lane_changes, vtype=tid)
     scripts: Scripts = {}

@@ -21,7 +21,7 @@ from ego.types import TrafficSnapshot
 from sumo_net import EGO_EDGE, LEFT_EDGE, LEFT_LANE_INDEX
 
 from . import frames
-from .scenario import MAX_SPEED     # m/s, every vehicle type's maximum speed
+from .scenario import MAX_SPEED  # m/s, every vehicle type's maximum speed
 from .sumo_slot import SIMULATION_SLOT
 
 VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LENGTH, tc.VAR_WIDTH,
@@ -99,12 +99,13 @@ class SumoSim:
     def start(self) -> None:
         if not SIMULATION_SLOT.take():
             raise RuntimeError("a libsumo simulation is already running in this process")
-        tmp = tempfile.mkdtemp(prefix="cosim-vtypes-") if self.vtypes_xml else None
+        xml = self.vtypes_xml
+        tmp = tempfile.mkdtemp(prefix="cosim-vtypes-") if xml else None
         try:
             args = list(self.args)
-            if tmp is not None:     # SUMO reads the additional file at start, then it can go
+            if tmp is not None and xml is not None:   # SUMO reads it at start, then it can go
                 path = Path(tmp) / "vtypes.add.xml"
-                path.write_text(self.vtypes_xml, encoding="utf-8")
+                path.write_text(xml, encoding="utf-8")
                 args += ["--additional-files", str(path)]
             libsumo.start(args)
         except Exception:
@@ -125,7 +126,7 @@ class SumoSim:
             finally:
                 SIMULATION_SLOT.give_back()
 
-    def __enter__(self) -> "SumoSim":
+    def __enter__(self) -> SumoSim:
         self.start()
         return self
 
@@ -261,6 +262,23 @@ class SumoSim:
             libsumo.vehicle.setSpeedFactor(EGO_ID, set_speed / self.speed_limit)
         self.ego_length = length
         libsumo.vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, sensor_range, VARS)
+
+    def vehicle_types(self) -> dict[str, dict[str, object]]:
+        """The vehicle types this run made (the run's vTypes, `passenger0`, `truck1`, ...,
+        those made here, and `ego_type`; docs/cosim.md "Vehicle types") as SUMO holds them, by
+        id: the attributes of a SUMO `<vType>` element (the replay files of `cosim run
+        --sumo-outputs`, cosim/sumo_outputs.py). SUMO's own DEFAULT_* types are left out."""
+        vt = libsumo.vehicletype
+        out: dict[str, dict[str, object]] = {}
+        for tid in vt.getIDList():
+            if not tid.startswith("DEFAULT_"):
+                out[tid] = {"vClass": vt.getVehicleClass(tid), "length": vt.getLength(tid),
+                            "width": vt.getWidth(tid), "minGap": vt.getMinGap(tid),
+                            "maxSpeed": vt.getMaxSpeed(tid), "speedFactor": vt.getSpeedFactor(tid),
+                            "speedDev": vt.getSpeedDeviation(tid), "sigma": vt.getImperfection(tid),
+                            "accel": vt.getAccel(tid), "decel": vt.getDecel(tid),
+                            "emergencyDecel": vt.getEmergencyDecel(tid), "tau": vt.getTau(tid)}
+        return out
 
     def ego_acceleration(self) -> float:
         return libsumo.vehicle.getAcceleration(EGO_ID)

@@ -8,6 +8,7 @@ lane begins (x = 0 for +x lanes, x = road.length for the oncoming lane).
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -51,7 +52,7 @@ def _draw_speed(rng: np.random.Generator, f: Flow) -> float:
     return float(np.clip(rng.normal(mean, std), lo, hi))
 
 
-def flow_spawns(s: Scenario, index: int, occupied: list[tuple[str, float, float]]) -> list[Spawn]:
+def flow_spawns(s: Scenario, index: int, occupied: Sequence[tuple[str, float, float]]) -> list[Spawn]:
     """Vehicles of flow number `index`: the prefill at t = 0 and the later arrivals.
 
     `occupied` holds (lane, x_lo, x_hi) footprints already placed at t = 0; a prefill vehicle
@@ -122,7 +123,8 @@ def _spawn(v, vid: str, x: float, speed: float, depart: float) -> Spawn:
 def initial_spawns(s: Scenario, ego_length: float) -> list[Spawn]:
     """Every surrounding vehicle of the run, scripted traffic first, in insertion order."""
     spawns = [_spawn(v, v.id, v.x, v.speed, 0.0) for v in s.traffic]
-    occupied = [(s.ego.lane, s.ego.x - ego_length / 2, s.ego.x + ego_length / 2)]
+    occupied: list[tuple[str, float, float]] = [(s.ego.lane, s.ego.x - ego_length / 2,
+                                                 s.ego.x + ego_length / 2)]
     occupied += [(v.lane, v.x - v.length / 2, v.x + v.length / 2) for v in s.traffic]
     for i in range(len(s.flows)):
         new = flow_spawns(s, i, occupied)

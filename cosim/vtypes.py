@@ -12,8 +12,9 @@ lets any vehicle depart at its scenario speed, and the scenario's `sumo_params` 
 """
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from typing import Any, Iterable, Mapping
+from typing import Any
 from xml.sax.saxutils import quoteattr
 
 MAX_SPEED = 70.0    # m/s, the fastest any vehicle may drive: the maximum speed of the vehicle types

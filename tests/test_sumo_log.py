@@ -1,6 +1,5 @@
 """sumo.log of a run directory names why SUMO refused an insertion (cosim/insertion.py,
 cosim/sumo_log.py), in real SUMO."""
-import json
 
 from cosim.runner import run_scenario
 from cosim.scenario import parse_scenario

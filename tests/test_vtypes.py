@@ -6,12 +6,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ego.types import RoadGeometry
-from sumo_net import build_network
 from cosim.runner import run_scenario
 from cosim.scenario import parse_scenario
 from cosim.sumo_sim import SumoSim
 from cosim.vtypes import CLASSES, TypeTable
+from ego.types import RoadGeometry
+from sumo_net import build_network
 from tests.conftest import make_scenario
 
 
