@@ -1,0 +1,7 @@
+# expect: traffic[0].speed: a speed, 40 m/s, is above the maximum speed of its vehicle type 'bus'
+name: bad
+road: {layout: two_way, length: 2000, lane_width: 3.5, speed_limit: 25.0}
+simulation: {duration: 20, step: 0.05, seed: 1}
+ego: {x: 100, speed: 20.0, set_speed: 22.0}
+traffic:
+  - {id: a, lane: ego, x: 300, speed: 40, vtype: bus}

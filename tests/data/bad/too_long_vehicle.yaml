@@ -1,0 +1,7 @@
+# expect: traffic[0].length: must be <= 30 (got 31)
+name: bad
+road: {layout: two_way, length: 2000, lane_width: 3.5, speed_limit: 25.0}
+simulation: {duration: 20, step: 0.05, seed: 1}
+ego: {x: 100, speed: 20.0, set_speed: 22.0}
+traffic:
+  - {id: a, lane: ego, x: 300, speed: 10, length: 31}
