@@ -22,10 +22,11 @@ def test_the_report_case_lands_in_the_reports_ranges(tmp_path, replan_period):
     assert tr.vx.min() >= 19.44 and tr.vx.max() <= 19.49                 # Fig. 20
     assert tr.accel_cmd.abs().max() <= 0.03                              # Figs. 18, 23
     assert tr.steer_cmd.abs().max() <= 0.01                              # Figs. 19, 24
-    # the manoeuvre: from the plan at t = 0 until back in cruise in the own lane, about 600 m
-    # (the report's figures span x 0-600 m and t 0-30 s)
+    # the manoeuvre: from the plan at t = 0 until the footprint is back in the own lane (the
+    # mode goes back to cruise), about 600 m (the report's figures span x 0-600 m, t 0-30 s)
     ov = tr[tr["mode"] == "overtake"]
-    assert ov.t.iloc[0] == 0.0
+    assert ov.t.iloc[0] == 0.0 and (tr.loc[ov.index[-1] + 1:, "mode"] == "cruise").all()
+    assert tr.y[ov.index[-1] + 1] + 1.87 / 2 <= 0.05        # its footprint is back in its lane
     assert 500.0 <= ov.x.iloc[-1] - ov.x.iloc[0] <= 700.0
     assert 26.0 <= ov.t.iloc[-1] <= 34.0
     # it did go to the other lane (Figs. 17, 22: the centre of the left lane) and came back
