@@ -6,7 +6,7 @@ Each class is SUMO's own vehicle class: SUMO fills in its defaults (length, widt
 acceleration, deceleration, emergency deceleration, maximum speed, Krauss car following) from
 the `vClass` attribute; CLASSES holds the same numbers for what must be known before SUMO
 starts (footprints at t = 0, speed bounds, the flows' insertion gaps), and
-tests/test_vtypes.py checks them against SUMO. Every type then gets the project's settings on
+tests/cosim/test_vtypes.py checks them against SUMO. Every type then gets the project's settings on
 top: `speedDev` 0 and `sigma` 0 (deterministic desired speeds, no dawdling), a speed factor that
 lets any vehicle depart at its scenario speed, and the scenario's `sumo_params` last.
 """
