@@ -1,7 +1,8 @@
 """Batches: many runs of a scenario family, their journal and their tables (docs/formats.md
 "Batch file", "Batch results", "The cosim command"). One job per module:
 
-- `batch_file`: the batch file, its checks and the dotted paths into a scenario;
+- `batch_file`: the batch file, its checks and the dotted paths into a scenario (`pair_checks`:
+  those of `pair_by` and `paired`);
   `sampling`: the distributions, the sampling plans and each run's seed;
   `plan`: every run's values and resolved scenario, written to DIR/scenarios/;
 - `engine`: what an engine is (`Engine`); `run_guard`: one run, whatever happens inside it an

@@ -24,6 +24,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, Validat
 
 from ..errors import InputError
 from ..scenario import Scenario, _describe, _pydantic_problems, parse_scenario, read_yaml
+from .pair_checks import pair_problems, paired_problems
 from .sampling import (
     Discrete,
     Distribution,
@@ -127,6 +128,7 @@ class _BatchModel(BaseModel):
     vary: dict[StrictStr, Any] = Field(default_factory=dict)
     group_by: list[StrictStr] = Field(default_factory=list)
     pair_by: list[StrictStr] = Field(default_factory=list)
+    paired: list[StrictStr] = Field(default_factory=list)
     name: StrictStr | None = None
     description: StrictStr | None = None
 
@@ -147,6 +149,7 @@ class Batch:
     name: str = ""
     pair_by: list[str] = field(default_factory=list)
     pair_size: int = 1              # runs per sampled point: the combinations of paired values
+    paired: list[str] = field(default_factory=list)   # grid runs differing only in these share a seed
 
     @property
     def points(self) -> int:
@@ -163,6 +166,8 @@ class Batch:
                 "base": self.base, "pair_by": self.pair_by}
         if self.sampling == "lhs":
             what["runs"] = self.runs
+        if self.paired:
+            what["paired"] = self.paired
         blob = json.dumps(what, sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
@@ -330,7 +335,7 @@ def load_batch(path: str | Path,
         raise InputError([f"{src}: scenario: the base scenario {scenario_path} is invalid"] + e.problems) from None
 
     dists, problems = _distributions(m.vary, base, scenario_path, parse, src)
-    problems += _pair_problems(m, dists, src)
+    problems += pair_problems(m.pair_by, m.vary, dists, src)
     runs, more = _run_count(m, {p: d for p, d in dists.items() if p not in m.pair_by}, src)
     problems += more
     pair_size = math.prod(dists[p].count() or 1 for p in m.pair_by if p in dists)
@@ -341,31 +346,14 @@ def load_batch(path: str | Path,
         if g not in m.vary:
             problems.append(f"{src}: group_by[{i}]: {g!r} is not a varied path"
                             + (f" (varied: {', '.join(m.vary)})" if m.vary else " (nothing is varied)"))
+    problems += paired_problems(m.paired, m.pair_by, m.sampling, m.vary, src)
     if problems:
         raise InputError(problems)
     name = m.name or path.stem
     return Batch(path=path, raw=raw, scenario_path=scenario_path, base=base,
                  runs=runs * pair_size, seed=m.seed, sampling=m.sampling, vary=dists,
                  group_by=list(m.group_by), name=name, pair_by=list(m.pair_by),
-                 pair_size=pair_size)
-
-
-def _pair_problems(m: _BatchModel, dists: dict[str, Distribution], src: str) -> list[str]:
-    """The problems of `pair_by`: each entry a varied path, once, with listed values."""
-    problems = []
-    for i, p in enumerate(m.pair_by):
-        where = f"{src}: pair_by[{i}]"
-        if p not in m.vary:
-            problems.append(f"{where}: {p!r} is not a varied path"
-                            + (f" (varied: {', '.join(m.vary)})" if m.vary else " (nothing is varied)"))
-        elif m.pair_by.index(p) != i:
-            problems.append(f"{where}: {p!r} is listed twice")
-        elif p in dists and dists[p].count() is None:
-            problems.append(f"{where}: {p!r} is {dists[p].describe()}; a paired path needs "
-                            f"listed values (choice, range or int_uniform)")
-        elif p in dists and (dists[p].count() or 0) > 100:
-            problems.append(f"{where}: {p!r} has {dists[p].count()} values; pair at most 100")
-    return problems
+                 pair_size=pair_size, paired=list(m.paired))
 
 
 def _distributions(vary: dict[str, Any], base: dict, scenario_path: Path,

@@ -55,7 +55,7 @@ def test_the_run_directory_holds_what_sumo_needs_and_the_manifest_lists_it(seed_
     types = {t.get("id"): t for t in ET.parse(seed_run / "routes.rou.xml").getroot().iter("vType")}
     p = vehicle_params("volvo_s60")
     assert float(types["ego_type"].get("length")) == pytest.approx(p.length)
-    assert float(types["car0"].get("sigma")) == 0.0 and types["ego_type"].get("color") == "red"
+    assert float(types["passenger0"].get("sigma")) == 0.0 and types["ego_type"].get("color") == "red"
     fcd = fcd_rows(seed_run / "fcd.xml")
     assert {"ego", "lead", "oncoming_car"} <= set(fcd.id) and fcd.id.str.startswith("onc.").any()
     trips = ET.parse(seed_run / "tripinfo.xml").getroot()
@@ -108,7 +108,9 @@ def test_a_failed_run_leaves_no_sumo_file(monkeypatch, tmp_path):
     opts = RunOptions(sumo_outputs=True, sumo_args=parse_sumo_args(["summary-output=s.xml"]))
     s = run_scenario(parse_scenario(make_scenario(), "test.yaml"), tmp_path, options=opts)
     assert s["outcome"] == "error"
-    assert os.listdir(tmp_path) == ["summary.json"]
+    # none of the replay or pass-through files; sumo.log (SUMO's messages) stays, as for every
+    # failed run (docs/formats.md "sumo.log")
+    assert sorted(os.listdir(tmp_path)) == ["summary.json", "sumo.log"]
 
 
 @pytest.mark.parametrize("arg, says", [

@@ -82,6 +82,12 @@ def test_pair_by_checks(tmp_path):
         with pytest.raises(InputError) as e:
             load_batch(f)
         assert any(msg in p for p in e.value.problems), e.value.problems
+    f = H.write_batch(tmp_path, {"scenario": "base.yaml", "sampling": "grid", "pair_by": ["ego.driver"],
+                                 "paired": ["ego.driver"],
+                                 "vary": {"ego.driver": {"choice": ["planner", "sumo"]}}})
+    with pytest.raises(InputError) as e:
+        load_batch(f)
+    assert any("paired and pair_by: choose one" in p for p in e.value.problems)
 
 
 def test_raising_runs_with_resume_extends_the_batch(tmp_path):
