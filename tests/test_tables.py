@@ -138,3 +138,26 @@ def test_group_no_overtake_reason_does_not_depend_on_string_hashing():
                              env={**os.environ, "PYTHONHASHSEED": seed})
         seen.add(out.stdout.strip())
     assert seen == {"unsafe"}
+
+
+@pytest.mark.parametrize("k,n,hi", [
+    (0, 90, 0.0327),       # 1 - 0.05 ** (1 / 90): what "0 collisions in 90 runs" can claim
+    (0, 300, 0.00994),     # 1 - 0.05 ** (1 / 300)
+    (0, 1, 0.95),
+    (4, 40, 0.2144),       # one-sided exact (Clopper-Pearson) 95 % bound
+    (40, 40, 1.0),
+])
+def test_collision_upper_bound_known_values(k, n, hi):
+    from cosim.batch.tables import upper_bound
+    assert upper_bound(k, n) == pytest.approx(hi, abs=6e-5)
+    if k == 0:
+        assert upper_bound(k, n) == pytest.approx(1 - 0.05 ** (1 / n), rel=1e-9)
+
+
+def test_summary_has_collision_upper_bound():
+    s = summarise(runs_table(_rows(), ["ego.set_speed"]), ["ego.set_speed"])
+    # group 20: runs 0-2, no collision in 3 runs; group 22: one collision (run 3) in 3 runs
+    g20, g22 = s.iloc[0], s.iloc[1]
+    assert g20["collision_rate"] == 0 and g20["collision_rate_ci_high"] == pytest.approx(1 - 0.05 ** (1 / 3))
+    assert g22["collision_rate_ci_high"] > g22["collision_rate"] > 0
+    assert list(s.columns).index("collision_rate_ci_high") == list(s.columns).index("collision_rate") + 1

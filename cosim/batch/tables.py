@@ -15,7 +15,8 @@ OUTCOMES = ("overtake", "no_overtake", "aborted", "collision", "off_road", "erro
 # columns that measure the machine, not the simulation: they differ between identical runs
 TIMING_COLUMNS = ("wall_time_s", "plan_ms_median", "plan_ms_max", "plan_ms_p99", "plan_ms_p99_max")
 SUMMARY_COLUMNS = ("runs", "success_rate", "success_ci_low", "success_ci_high", "collision_rate",
-                   "mean_time_in_left_lane_s", "min_ttc_s_p05", "plan_ms_median")
+                   "collision_rate_ci_high", "mean_time_in_left_lane_s", "min_ttc_s_p05",
+                   "plan_ms_median")
 Z95 = 1.959963984540054
 
 
@@ -37,6 +38,18 @@ def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, floa
     if successes == n:
         hi = 1.0
     return (max(0.0, lo), min(1.0, hi))
+
+
+def upper_bound(events: int, n: int, confidence: float = 0.95) -> float:
+    """Exact one-sided upper confidence bound of a binomial proportion (Clopper-Pearson, with
+    scipy.stats.binomtest): what `events` in `n` runs can claim about the rate, e.g. 0 of 90
+    -> 0.0327 (docs/formats.md "summary.csv, summary.md"); nan if n = 0."""
+    if n <= 0:
+        return math.nan
+    if not 0 <= events <= n:
+        raise ValueError(f"events must be in [0, n] (got {events} of {n})")
+    from scipy.stats import binomtest
+    return float(binomtest(int(events), int(n), alternative="less").proportion_ci(confidence, "exact").high)
 
 
 # ---------------------------------------------------------------------------------- runs table
@@ -138,6 +151,7 @@ def _summary_of(g: pd.DataFrame) -> dict:
         "success_ci_low": lo,
         "success_ci_high": hi,
         "collision_rate": float(collided.sum()) / n if n else math.nan,
+        "collision_rate_ci_high": upper_bound(int(collided.sum()), n),
         "mean_time_in_left_lane_s": num("time_in_left_lane_s").mean(),
         "min_ttc_s_p05": float(ttc.quantile(0.05)) if len(ttc) else math.nan,
         "plan_ms_median": num("plan_ms_median").median(),
@@ -270,6 +284,7 @@ FORMATS = {"markdown": to_markdown, "csv": to_csv, "latex": to_latex}
 
 COMPARE_COLUMN = "ego.driver"     # planner against SUMO's own driver (the baseline)
 COMPARE_METRICS = ("runs", "success_rate", "success_ci_low", "success_ci_high", "collision_rate",
+                   "collision_rate_ci_high",
                    "mean_time_in_left_lane_s", "min_ttc_s_p05", "min_ttc_s_p50",
                    "min_return_margin_s_p05", "min_cut_in_time_gap_s_p05",
                    "mean_overtake_duration_s", "max_abs_accel_mps2_p95",
