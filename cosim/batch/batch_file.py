@@ -277,10 +277,13 @@ def looks_like_batch(data: Any) -> bool:
 
 def load_batch(path: str | Path,
                load_scenario: Callable[[Path], dict] | None = None,
-               parse: Callable[[dict, str], Any] | None = None) -> Batch:
+               parse: Callable[[dict, str], Any] | None = None,
+               data: dict | None = None) -> Batch:
     """Read and check a batch file; InputError listing every problem.
 
     `load_scenario` and `parse` default to cosim.scenario.load_scenario_dict / parse_scenario.
+    `data`: the batch settings already read from `path` (a search file less its own keys,
+    cosim/search/search_file.py), instead of reading the file.
     """
     if load_scenario is None:
         from ..scenario import load_scenario_dict
@@ -289,7 +292,7 @@ def load_batch(path: str | Path,
         parse = parse_scenario
     path = Path(path)
     src = str(path)
-    raw = read_yaml(path)
+    raw = read_yaml(path) if data is None else data
     if not isinstance(raw, dict):
         raise InputError(f"{src}: (file): must be a mapping of batch settings (got {type(raw).__name__})")
     try:

@@ -12,9 +12,10 @@ from typing import Any
 JOURNAL = "runs.jsonl"
 
 
-def read_journal(out_dir: Path, runs: int | None = None) -> dict[int, dict]:
-    """{run: row} of every complete line of DIR/runs.jsonl (the last one wins for a run)."""
-    path = Path(out_dir) / JOURNAL
+def read_journal(out_dir: Path, runs: int | None = None, name: str = JOURNAL) -> dict[int, dict]:
+    """{run: row} of every complete line of DIR/runs.jsonl (or DIR/`name`; the last one wins
+    for a run)."""
+    path = Path(out_dir) / name
     rows: dict[int, dict] = {}
     if not path.is_file():
         return rows
@@ -60,10 +61,11 @@ def _trim(path: Path) -> None:
 
 
 class Journal:
-    """DIR/runs.jsonl open for appending: a fresh one, or (`resume`) the one already there."""
+    """DIR/runs.jsonl (or DIR/`name`) open for appending: a fresh one, or (`resume`) the one
+    already there."""
 
-    def __init__(self, out_dir: Path, resume: bool):
-        path = Path(out_dir) / JOURNAL
+    def __init__(self, out_dir: Path, resume: bool, name: str = JOURNAL):
+        path = Path(out_dir) / name
         if not resume:
             path.unlink(missing_ok=True)
         _trim(path)

@@ -51,24 +51,30 @@ def plan_runs(batch: Batch, out_dir: Path | None = None,
     values = sample(batch.vary, batch.sampling, batch.runs, batch.seed)
     if out_dir is not None and write:
         (Path(out_dir) / SCENARIO_DIR).mkdir(parents=True, exist_ok=True)
-    plans = []
-    for i, vals in enumerate(values):
-        seed = run_seed(batch.seed, i)
-        data = with_values(batch.base, vals)
-        data.setdefault("simulation", {})
-        if isinstance(data["simulation"], dict):
-            data["simulation"]["seed"] = seed
-        source = str(scenario_file(out_dir, i)) if out_dir is not None else f"{batch.path}#run{i}"
-        header = (f"# run {i} of batch {batch.path} (seed {batch.seed}, {batch.sampling}); "
-                  f"sampled: {json.dumps(vals, default=str)}\n")
-        text = yaml.dump(data, Dumper=_DUMPER, sort_keys=False, allow_unicode=True)
-        data = yaml.load(text, Loader=_LOADER)     # exactly what `cosim run` of that file reads
-        if out_dir is not None and write:
-            atomic_write_text(Path(source), header + text)
-        err = ""
-        try:
-            parse(data, source)
-        except InputError as e:
-            err = "invalid scenario: " + "; ".join(e.problems)
-        plans.append(RunPlan(i, seed, vals, data, err, source))
-    return plans
+    return [plan_run(batch, i, vals, out_dir, parse, write,
+                     f"run {i} of batch {batch.path} (seed {batch.seed}, {batch.sampling})")
+            for i, vals in enumerate(values)]
+
+
+def plan_run(batch: Batch, i: int, vals: dict, out_dir: Path | None,
+             parse: Callable[[dict, str], Any], write: bool, what: str) -> RunPlan:
+    """Run `i` of `batch` with the values `vals`: its seed `run_seed(batch.seed, i)`, its
+    resolved scenario (as `cosim run` of its file reads it back) written to
+    DIR/scenarios/run_XXXXX.yaml under a comment `what` and the values, and validated."""
+    seed = run_seed(batch.seed, i)
+    data = with_values(batch.base, vals)
+    data.setdefault("simulation", {})
+    if isinstance(data["simulation"], dict):
+        data["simulation"]["seed"] = seed
+    source = str(scenario_file(out_dir, i)) if out_dir is not None else f"{batch.path}#run{i}"
+    header = f"# {what}; sampled: {json.dumps(vals, default=str)}\n"
+    text = yaml.dump(data, Dumper=_DUMPER, sort_keys=False, allow_unicode=True)
+    data = yaml.load(text, Loader=_LOADER)     # exactly what `cosim run` of that file reads
+    if out_dir is not None and write:
+        atomic_write_text(Path(source), header + text)
+    err = ""
+    try:
+        parse(data, source)
+    except InputError as e:
+        err = "invalid scenario: " + "; ".join(e.problems)
+    return RunPlan(i, seed, vals, data, err, source)

@@ -112,11 +112,11 @@ def _tidy_object_column(s: pd.Series) -> pd.Series:
     return s.map(lambda v: None if v is None else str(v))
 
 
-def write_runs(df: pd.DataFrame, out_dir: Path) -> None:
-    """runs.parquet and runs.csv, each written atomically."""
+def write_runs(df: pd.DataFrame, out_dir: Path, stem: str = "runs") -> None:
+    """runs.parquet and runs.csv (or `stem`.parquet and .csv), each written atomically."""
     out_dir = Path(out_dir)
-    atomic_write(out_dir / "runs.parquet", lambda p: df.to_parquet(p, index=False))
-    atomic_write(out_dir / "runs.csv", lambda p: df.to_csv(p, index=False))
+    atomic_write(out_dir / f"{stem}.parquet", lambda p: df.to_parquet(p, index=False))
+    atomic_write(out_dir / f"{stem}.csv", lambda p: df.to_csv(p, index=False))
 
 
 def read_runs(out_dir: Path) -> pd.DataFrame:
