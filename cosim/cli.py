@@ -49,6 +49,28 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--format", choices=["markdown", "csv", "latex"], default="markdown")
     rep.add_argument("--plot", action="store_true", help="write PNG plots into DIR/plots")
 
+    se = sub.add_parser("search", help="an optimiser's search for the worst runs of a scenario family")
+    se.add_argument("search", type=Path)
+    se.add_argument("--out", type=Path, default=None, help="output directory (default runs/<search name>)")
+    se.add_argument("--workers", type=int, default=None,
+                    help="local worker processes, and trials asked together (default: cores)")
+    se.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
+    se.add_argument("--resume", action="store_true", help="continue the search in the output directory")
+    se.add_argument("--force", action="store_true", help="start over in a non-empty output directory")
+    se.add_argument("--run-timeout", type=float, default=600.0, help="seconds before a run is killed")
+
+    es = sub.add_parser("estimate", help="failure probability of a search's family, by importance sampling")
+    es.add_argument("dir", type=Path, help="a search directory")
+    es.add_argument("--runs", type=int, required=True, help="runs drawn around the failures found")
+    es.add_argument("--below", type=float, default=None,
+                    help="also count a run whose objective is below this value as failed")
+    es.add_argument("--out", type=Path, default=None, help="output directory (default DIR/estimate)")
+    es.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
+    es.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
+    es.add_argument("--resume", action="store_true", help="continue the estimate in the output directory")
+    es.add_argument("--force", action="store_true", help="start over in a non-empty output directory")
+    es.add_argument("--run-timeout", type=float, default=600.0, help="seconds before a run is killed")
+
     v = sub.add_parser("validate", help="check scenario and batch files, print every problem")
     v.add_argument("files", type=Path, nargs="+")
     return p
@@ -107,7 +129,20 @@ def cmd_report(args) -> int:
     return report_command(args)
 
 
-COMMANDS = {"run": cmd_run, "validate": cmd_validate, "batch": cmd_batch, "report": cmd_report}
+def cmd_search(args) -> int:
+    from .search.command import search_command
+
+    return search_command(args)
+
+
+def cmd_estimate(args) -> int:
+    from .search.command import estimate_command
+
+    return estimate_command(args)
+
+
+COMMANDS = {"run": cmd_run, "validate": cmd_validate, "batch": cmd_batch, "report": cmd_report,
+            "search": cmd_search, "estimate": cmd_estimate}
 
 
 def main(argv: list[str] | None = None) -> int:

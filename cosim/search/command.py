@@ -1,0 +1,90 @@
+"""`cosim search SEARCH [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume] [--force]
+[--run-timeout S]` and `cosim estimate DIR --runs N [...]` (docs/formats.md "The cosim
+command"): their checks, what they print and their exit status."""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from ..batch.engine import DEFAULT_RUN_TIMEOUT
+from ..batch.tables import to_markdown
+from ..errors import InputError
+
+
+def engine_options(args: argparse.Namespace) -> dict:
+    """The engine options shared with `cosim batch`, checked: workers, scheduler, run_timeout,
+    resume, force."""
+    workers = getattr(args, "workers", None)
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers: must be >= 1 (got {workers})")
+    timeout = getattr(args, "run_timeout", None)
+    timeout = DEFAULT_RUN_TIMEOUT if timeout is None else timeout
+    if timeout <= 0:
+        raise InputError(f"--run-timeout: must be > 0 (got {timeout})")
+    resume, force = bool(getattr(args, "resume", False)), bool(getattr(args, "force", False))
+    if resume and force:
+        raise InputError("--resume and --force: choose one")
+    return {"workers": workers, "scheduler": getattr(args, "scheduler", None),
+            "run_timeout": timeout, "resume": resume, "force": force}
+
+
+def search_command(args: argparse.Namespace) -> int:
+    """Run the search of `args`; 0 done, 1 the results could not be written, 130 interrupted.
+    InputError propagates (the CLI exits 2)."""
+    from .runner import run_search
+    from .search_dir import TRIALS
+    from .search_file import load_search
+
+    path = Path(args.search)
+    search = load_search(path)
+    out = Path(args.out) if getattr(args, "out", None) else Path("runs") / path.stem
+    opts = engine_options(args)
+    t0 = time.monotonic()
+    try:
+        res = run_search(search, out, **opts)
+    except OSError as e:
+        print(f"{out}: cannot write the search results ({e.strerror or e}); the finished runs are "
+              f"kept in {out / TRIALS}: continue with `cosim search {path} --out {out} --resume`",
+              file=sys.stderr)
+        return 1
+    dt = time.monotonic() - t0
+    errors = res.meta.get("errors", 0)
+    print(f"{res.done} of {res.total} runs ({res.ran} run now, {errors} errors) in {dt:.1f} s -> {out}")
+    if res.worst is not None and len(res.worst):
+        print(f"worst runs ({search.sampler}, minimising {search.objective}; files in {out}/worst):")
+        print(to_markdown(res.worst), end="")
+    if res.interrupted:
+        print(f"interrupted: {res.done} of {res.total} runs kept; continue with "
+              f"`cosim search {path} --out {out} --resume`", file=sys.stderr)
+        return 130
+    return 0
+
+
+def estimate_command(args: argparse.Namespace) -> int:
+    """Estimate the failure probability of the family of a search directory; 0 done, 130
+    interrupted. InputError propagates (the CLI exits 2)."""
+    from .estimate import run_estimate
+
+    opts = engine_options(args)
+    d = Path(args.dir)
+    out = Path(args.out) if getattr(args, "out", None) else d / "estimate"
+    below = getattr(args, "below", None)
+    if below is not None and below != below:
+        raise InputError(f"--below: must be a number (got {below})")
+    meta = run_estimate(d, int(args.runs), out, below=below, **opts)
+    e = meta.get("estimate")
+    print(f"{meta['runs_done']} of {meta['runs']} runs ({meta['errors']} errors) around the "
+          f"{meta['centred_on']} -> {out}")
+    if e:
+        saved = "" if e["runs_saved"] is None else (
+            f"; plain sampling would need {e['plain_runs']:.0f} runs for the same precision "
+            f"({e['runs_saved']:.0f} saved, the search's {e['search_runs']} runs counted)")
+        print(f"P({meta['failure']}) = {e['p']:.4g}, 95 % interval [{e['ci_low']:.4g}, "
+              f"{e['ci_high']:.4g}] ({e['interval']}), {e['failures']} failures in {e['runs']} runs{saved}")
+    if meta.get("status") == "interrupted":
+        print(f"interrupted: continue with `cosim estimate {d} --runs {args.runs} --out {out} --resume`",
+              file=sys.stderr)
+        return 130
+    return 0

@@ -1,0 +1,97 @@
+"""The rows of a search (or of a failure estimate) as its runs finish: each journalled at once
+(cosim/batch/journal.py, under its own name), shown on the progress bar, the table rewritten
+every TABLE_EVERY_S seconds (docs/formats.md "Search results"). Unlike a batch's, the runs are
+not all known at the start: `add` hands over each generation's."""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+from ..batch.engine import Task
+from ..batch.journal import Journal, journal_line, read_journal
+from ..batch.plan import RunPlan
+from ..batch.tables import error_row, result_row, runs_table, write_runs
+
+TABLE_EVERY_S = 10.0
+
+
+class RowBook:
+    """{run: row} of the journal `name` in `out` (resumed: the rows already there)."""
+
+    def __init__(self, out: Path, name: str, stem: str, total: int, varied: list[str],
+                 scenario_name: str, resume: bool, label: str = "",
+                 columns: Callable[[Any], Any] | None = None):
+        self.out, self.stem, self.total, self.varied = Path(out), stem, total, varied
+        self.scenario_name = scenario_name
+        self.columns = columns            # adds the table's own columns (a DataFrame -> DataFrame)
+        self.rows: dict[int, dict] = read_journal(out, total, name) if resume else {}
+        self.journal = Journal(out, resume, name)
+        self.plans: dict[int, RunPlan] = {}
+        self.ran = 0
+        self.errors = sum(1 for r in self.rows.values() if r.get("outcome") == "error")
+        self.label = label
+        self.bar: Any = None
+        self._last_table = time.monotonic()
+
+    def show_progress(self, progress: bool | None) -> None:
+        from tqdm import tqdm
+        self.bar = tqdm(total=self.total, initial=len(self.rows), unit="run", desc=self.label,
+                        file=sys.stderr, disable=(None if progress is None else not progress),
+                        dynamic_ncols=True, smoothing=0.1)
+
+    def add(self, plans: list[RunPlan]) -> list[Task]:
+        """Take these runs; the tasks of those not yet done (an invalid scenario is an error
+        row at once)."""
+        todo = []
+        for p in plans:
+            self.plans[p.run] = p
+            if p.run in self.rows:
+                continue
+            if p.error:
+                self.record(error_row(p.run, p.seed, p.values, p.error, self.scenario_name))
+            else:
+                todo.append((p.run, p.data, p.source))
+        return todo
+
+    def record(self, row: dict) -> None:
+        line = journal_line(row)
+        self.rows[row["run"]] = json.loads(line)    # as a resumed search reads it back
+        self.journal.append(line)
+        self.ran += 1
+        self.errors += row.get("outcome") == "error"
+        if self.bar is not None:
+            self.bar.update(1)
+            if self.errors:
+                self.bar.set_postfix(errors=self.errors, refresh=False)
+
+    def on_result(self, index: int, status: str, payload: Any) -> None:
+        """An engine's report of one run (cosim/batch/engine.py OnResult)."""
+        p = self.plans[index]
+        if status == "ok":
+            self.record(result_row(index, p.seed, p.values, payload))
+        else:
+            self.record(error_row(index, p.seed, p.values, str(payload), self.scenario_name))
+
+    def table(self) -> Any:
+        """The table of every row so far, with the book's own columns before `error`."""
+        df = runs_table(self.rows.values(), self.varied)
+        if self.columns is not None:
+            extra = self.columns(df)
+            for c in extra.columns:
+                df.insert(len(df.columns) - 1, c, extra[c].to_numpy())
+        return df
+
+    def write_table(self, every: bool = False) -> None:
+        """Rewrite STEM.parquet and STEM.csv (with `every`: only TABLE_EVERY_S after the last)."""
+        if every and time.monotonic() - self._last_table < TABLE_EVERY_S:
+            return
+        write_runs(self.table(), self.out, self.stem)
+        self._last_table = time.monotonic()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+        self.journal.close()
