@@ -38,6 +38,7 @@ def synthetic_run(data: dict, source: str) -> dict:
 
 def write_search(dir: Path, runs: int = 24, seed: int = 3, **extra) -> Path:
     """A search file over the synthetic family (and its base scenario) in `dir`."""
+    dir.mkdir(parents=True, exist_ok=True)
     write_base(dir)
     spec = {"scenario": "base.yaml", "runs": runs, "seed": seed, "vary": dict(VARY),
             "objective": {"minimise": "min_ttc_s"}, **extra}

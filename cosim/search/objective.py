@@ -6,7 +6,8 @@
   splits them at a quantile, CMA-ES weighs them by rank), so the offset only orders them.
 - A run without a value is told `objective.missing`, or, without one, told as failed: the
   sampler learns nothing from it. A run with outcome `error` is told as failed and never ranks.
-- Ranking (worst first): collisions, then by value, then runs without a value; ties by run.
+- Ranking (worst first): collisions (by value, 0 for one without), then the other runs by
+  value, then those without a value; ties by run.
 """
 from __future__ import annotations
 
@@ -44,9 +45,12 @@ def told_value(row: dict, key: str, missing: float | None) -> float | None:
 
 
 def rank_key(row: dict, key: str) -> tuple[int, float, int]:
-    """Sort key, worst first: collisions, then the value, then no value; ties by run."""
+    """Sort key, worst first: collisions (a missing value as 0, as told), then the value, then
+    no value; ties by run."""
     v = value_of(row, key)
-    return (0 if is_failure(row) else 1, math.inf if v is None else v, int(row["run"]))
+    if is_failure(row):
+        return (0, 0.0 if v is None else v, int(row["run"]))
+    return (1, math.inf if v is None else v, int(row["run"]))
 
 
 def ranked(rows: list[dict], key: str) -> list[dict]:

@@ -47,7 +47,8 @@ def make_sampler(search: Search, trial: int) -> Any:
         return o.samplers.RandomSampler(seed=seed)
     if search.sampler == "cmaes":
         return o.samplers.CmaEsSampler(seed=seed, n_startup_trials=search.startup_trials,
-                                       independent_sampler=o.samplers.RandomSampler(seed=seed))
+                                       independent_sampler=o.samplers.RandomSampler(seed=seed),
+                                       warn_independent_sampling=False)   # trials before any history
     return o.samplers.TPESampler(seed=seed, n_startup_trials=search.startup_trials,
                                  multivariate=True, constant_liar=True)
 
