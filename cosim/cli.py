@@ -71,7 +71,7 @@ def _parser() -> argparse.ArgumentParser:
     es.add_argument("--force", action="store_true", help="start over in a non-empty output directory")
     es.add_argument("--run-timeout", type=float, default=600.0, help="seconds before a run is killed")
 
-    v = sub.add_parser("validate", help="check scenario and batch files, print every problem")
+    v = sub.add_parser("validate", help="check scenario, batch and search files, print every problem")
     v.add_argument("files", type=Path, nargs="+")
     return p
 
