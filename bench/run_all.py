@@ -26,6 +26,8 @@ BENCHES = [
     ("bench_scaling", "Planner against horizon sampling N, and every installed QP solver", [], ["--quick"]),
     ("bench_batch", "Batch throughput", [], ["--runs", "40"]),
     ("bench_soak", "Long runs: memory and per-step cost", [], ["--hours", "0.25", "--runs", "200", "--day-hours", "4"]),
+    ("search_vs_random", "Search against random sampling on the same budget", [],
+     ["--seeds", "1", "2", "3", "--runs", "30"]),
 ]
 
 
