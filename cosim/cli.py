@@ -62,8 +62,11 @@ def _parser() -> argparse.ArgumentParser:
     es = sub.add_parser("estimate", help="failure probability of a search's family, by importance sampling")
     es.add_argument("dir", type=Path, help="a search directory")
     es.add_argument("--runs", type=int, required=True, help="runs drawn around the failures found")
-    es.add_argument("--below", type=float, default=None,
-                    help="also count a run whose objective is below this value as failed")
+    th = es.add_mutually_exclusive_group()
+    th.add_argument("--below", type=float, default=None,
+                    help="also count a run whose objective is below this value as failed (a minimising search)")
+    th.add_argument("--above", type=float, default=None,
+                    help="also count a run whose objective is above this value as failed (a maximising search)")
     es.add_argument("--out", type=Path, default=None, help="output directory (default DIR/estimate)")
     es.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     es.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")

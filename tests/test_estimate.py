@@ -93,3 +93,8 @@ def test_estimate_with_a_threshold_and_its_checks(searched, tmp_path, capsys):
         run_estimate(searched, 1, tmp_path / "c", run_fn=S.synthetic_run)
     assert main(["estimate", str(tmp_path), "--runs", "10", "--out", str(tmp_path / "d")]) == 2
     assert "not a search directory" in capsys.readouterr().err
+    # the search minimises min_ttc_s: a failure is a value below a threshold, not above
+    assert main(["estimate", str(searched), "--runs", "10", "--above", "1.5", "--out", str(tmp_path / "e")]) == 2
+    err = capsys.readouterr().err
+    assert "--above: the search minimises min_ttc_s" in err and "give --below" in err and "Traceback" not in err
+    assert not (tmp_path / "e").exists()

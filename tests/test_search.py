@@ -33,7 +33,11 @@ def _search(tmp_path, name="o", **kw):
     ({"objective": None}, "search.yaml: objective: required: {minimise: KEY}"),
     ({"objective": {"minimise": "outcome"}}, "objective.minimise: 'outcome' is not a number"),
     ({"objective": {"minimise": "min_tc_s"}}, "objective.minimise: 'min_tc_s' is not a summary key"),
-    ({"objective": {"minimise": "min_ttc_s", "maximise": 1}}, "objective.maximise: unknown key"),
+    ({"objective": {"minimise": "min_ttc_s", "maximise": "max_speed_mps"}},
+     "objective: give exactly one of minimise or maximise (got minimise and maximise)"),
+    ({"objective": {"missing": 1.0}}, "objective: give exactly one of minimise or maximise (got neither)"),
+    ({"objective": {"maximise": "outcome"}}, "objective.maximise: 'outcome' is not a number"),
+    ({"objective": {"maximise": "min_ttc_s", "most": 1}}, "objective.most: unknown key"),
     ({"sampler": "bayes"}, "search.yaml: sampler:"),
     ({"sampling": "lhs"}, "search.yaml: sampling: a search chooses its runs with `sampler`"),
     ({"runs": None}, "search.yaml: runs: required: the search's budget"),
@@ -82,6 +86,11 @@ def test_collisions_rank_worst_and_are_told_below_everything():
     assert told[1] < told[5] and told[2] < told[5] and told[1] > told[2]
     assert told[3] is None and told[4] is None              # told as failed: nothing to learn
     assert objective.told_value(rows[3], "min_ttc_s", 99.0) == 99.0
+    # maximising: the highest values are the worst, collisions still below everything
+    assert [r["run"] for r in objective.ranked(rows, "min_ttc_s", -1.0)] == [1, 2, 0, 5, 3]
+    told = [objective.told_value(r, "min_ttc_s", None, -1.0) for r in rows]
+    assert told[1] < told[2] < told[0] < told[5] and told[0] == -0.5
+    assert objective.told_value(rows[3], "min_ttc_s", 99.0, -1.0) == -99.0
 
 
 # ------------------------------------------------------------------------------- the results
@@ -118,6 +127,30 @@ def test_search_files_and_tables(tmp_path):
     from cosim.search.study import open_study
     trials = open_study(out, resume=True).get_trials()
     assert [tr.value for tr in trials] == list(t["min_ttc_s"])
+
+
+def test_a_maximising_search_ranks_and_tells_the_highest_values_worst(tmp_path):
+    res = _search(tmp_path, runs=16, objective={"maximise": "min_ttc_s"})
+    out, t = tmp_path / "o", res.table
+    worst = pd.read_csv(out / "worst.csv")
+    assert list(worst["min_ttc_s"]) == sorted(t["min_ttc_s"], reverse=True)[:5]
+    assert t.loc[t["rank"] == 1, "min_ttc_s"].item() == t["min_ttc_s"].max()
+    meta = json.loads((out / "search.json").read_text())
+    assert meta["sense"] == "maximise" and meta["worst"]["min_ttc_s"] == t["min_ttc_s"].max()
+    from cosim.search.study import open_study
+    assert [tr.value for tr in open_study(out, resume=True).get_trials()] == list(-t["min_ttc_s"])
+    # its failure estimate: a value above a threshold
+    from cosim.search.estimate import run_estimate
+    e = run_estimate(out, 40, tmp_path / "e", above=8.0, workers=2, run_fn=S.synthetic_run, progress=False)
+    runs = pd.read_parquet(tmp_path / "e" / "runs.parquet")
+    assert e["failure"] == "collision or min_ttc_s > 8" and e["centred_on"].endswith("failures of the search")
+    assert (runs["failed"] == ((runs["min_ttc_s"] > 8.0) | (runs["outcome"] == "collision"))).all()
+    with pytest.raises(InputError, match="--below: the search maximises min_ttc_s"):
+        run_estimate(out, 40, tmp_path / "f", below=8.0, run_fn=S.synthetic_run)
+    # another sense is another search: --resume refuses it
+    f = S.write_search(tmp_path, runs=16)
+    with pytest.raises(InputError, match="different"):
+        run_search(f, out, workers=2, run_fn=S.synthetic_run, progress=False, resume=True)
 
 
 def test_same_seed_and_workers_same_trials_other_seed_others(tmp_path):

@@ -4,6 +4,7 @@ command"): their checks, what they print and their exit status."""
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -53,7 +54,7 @@ def search_command(args: argparse.Namespace) -> int:
     errors = res.meta.get("errors", 0)
     print(f"{res.done} of {res.total} runs ({res.ran} run now, {errors} errors) in {dt:.1f} s -> {out}")
     if res.worst is not None and len(res.worst):
-        print(f"worst runs ({search.sampler}, minimising {search.objective}; files in {out}/worst):")
+        print(f"worst runs ({search.sampler}, {search.sense[:-1]}ing {search.objective}; files in {out}/worst):")
         print(to_markdown(res.worst), end="")
     if res.interrupted:
         print(f"interrupted: {res.done} of {res.total} runs kept; continue with "
@@ -70,10 +71,11 @@ def estimate_command(args: argparse.Namespace) -> int:
     opts = engine_options(args)
     d = Path(args.dir)
     out = Path(args.out) if getattr(args, "out", None) else d / "estimate"
-    below = getattr(args, "below", None)
-    if below is not None and below != below:
-        raise InputError(f"--below: must be a number (got {below})")
-    meta = run_estimate(d, int(args.runs), out, below=below, **opts)
+    below, above = getattr(args, "below", None), getattr(args, "above", None)
+    for flag, x in (("--below", below), ("--above", above)):
+        if x is not None and not math.isfinite(x):
+            raise InputError(f"{flag}: must be a finite number (got {x})")
+    meta = run_estimate(d, int(args.runs), out, below=below, above=above, **opts)
     e = meta.get("estimate")
     print(f"{meta['runs_done']} of {meta['runs']} runs ({meta['errors']} errors) around the "
           f"{meta['centred_on']} -> {out}")

@@ -34,12 +34,24 @@ FILES = (META, "estimate.md", JOURNAL, "runs.parquet", "runs.csv")
 _KEY_DRAWS = 4              # spawn key of the proposal's draws (study.py uses 3)
 
 
-def is_failed(row: dict, key: str, below: float | None) -> bool:
-    """A collision, or (with `below`) an objective value below it."""
+def is_failed(row: dict, key: str, below: float | None, sign: float = 1.0) -> bool:
+    """A collision, or (with `below`) an objective value worse than it: below it when
+    minimising (sign +1), above it when maximising (sign -1)."""
     if objective.is_failure(row):
         return True
     v = objective.value_of(row, key)
-    return below is not None and v is not None and v < below
+    return below is not None and v is not None and sign * v < sign * below
+
+
+def threshold(search: Search, below: float | None, above: float | None) -> float | None:
+    """The value a failure is worse than: `--below` of a minimising search, `--above` of a
+    maximising one; InputError for the other."""
+    wrong, right = ("above", "below") if search.sense == "minimise" else ("below", "above")
+    given = {"below": below, "above": above}
+    if given[wrong] is not None:
+        raise InputError(f"--{wrong}: the search {search.sense}s {search.objective}, so a failure is "
+                         f"a value {right} a threshold: give --{right}")
+    return given[right]
 
 
 def search_of(d: Path) -> tuple[Search, list[dict]]:
@@ -58,8 +70,8 @@ def search_of(d: Path) -> tuple[Search, list[dict]]:
 
 def centres(search: Search, rows: list[dict], below: float | None) -> tuple[np.ndarray, str]:
     """Unit points of the search's failures, worst first; of its worst runs if none failed."""
-    ranked = objective.ranked(rows, search.objective)
-    failed = [r for r in ranked if is_failed(r, search.objective, below)]
+    ranked = objective.ranked(rows, search.objective, search.sign)
+    failed = [r for r in ranked if is_failed(r, search.objective, below, search.sign)]
     chosen, what = (failed, "failures") if failed else (ranked[:search.worst], "worst runs")
     pts = np.array([units_of(search.batch.vary, r) for r in chosen[:MAX_CENTRES]])
     return pts, f"{min(len(chosen), MAX_CENTRES)} {what} of the search"
@@ -89,22 +101,27 @@ def _start(out: Path, search: Search, rows: list[dict], runs: int, below: float 
         return meta
     pts, what = centres(search, rows, below)
     return {"search_file": str(search.path), "fingerprint": fp, "runs": runs,
-            "failure": "collision" + (f" or {search.objective} < {below:g}" if below is not None else ""),
+            "failure": "collision" + (f" or {search.objective} {'<' if search.sign > 0 else '>'} {below:g}"
+                                      if below is not None else ""),
             "below": below, "objective": search.objective, "centred_on": what,
             "proposal": fit_proposal(pts).to_dict(), "search_runs": len(rows)}
 
 
 def run_estimate(d: str | Path, runs: int, out: str | Path | None = None, *, below: float | None = None,
+                 above: float | None = None,
                  workers: int | None = None, scheduler: Any = None, resume: bool = False,
                  force: bool = False, run_timeout: float | None = DEFAULT_RUN_TIMEOUT,
                  run_fn: RunFn | None = None, parse: Callable[[dict, str], Any] | None = None,
                  progress: bool | None = None) -> dict:
     """Estimate the failure probability of the family of search directory `d` with `runs`
-    runs; writes OUT (default d/estimate) and returns estimate.json."""
+    runs; writes OUT (default d/estimate) and returns estimate.json. A failure is a collision,
+    or a value of the search's objective below `below` (minimising) or above `above`
+    (maximising); estimate.json keeps that threshold as `below` whichever it is."""
     d = Path(d)
     if runs < 2:
         raise InputError(f"--runs: must be >= 2 (got {runs})")
     search, rows = search_of(d)
+    below = threshold(search, below, above)
     out = Path(out) if out is not None else d / "estimate"
     engine: Engine = (DaskEngine(scheduler, run_fn, run_timeout) if scheduler is not None
                       else LocalEngine(workers, run_fn, run_timeout))
@@ -134,7 +151,7 @@ def _run(out: Path, search: Search, meta: dict, engine: Engine, parse: Any,
              for i in range(runs)]
     failed = lambda df: pd.DataFrame({   # noqa: E731
         "weight": w[df["run"].to_numpy()],
-        "failed": [is_failed(r, search.objective, meta["below"]) for r in df.to_dict("records")]})
+        "failed": [is_failed(r, search.objective, meta["below"], search.sign) for r in df.to_dict("records")]})
     book = RowBook(out, JOURNAL, "runs", runs, list(search.batch.vary),
                    str(search.batch.base.get("name", "")), resume, label="estimate", columns=failed)
     book.show_progress(progress)

@@ -1,6 +1,8 @@
 """What the optimiser minimises and how runs rank (docs/formats.md "Search file").
 
-- A run's value is its summary key `objective.minimise` (e.g. min_ttc_s).
+- A run's value is its summary key `objective.minimise` (e.g. min_ttc_s) or
+  `objective.maximise` (e.g. max_abs_lat_accel_mps2). `sign` is +1 for the one, -1 for the
+  other: the optimiser always minimises sign * value, and "worse" means a lower sign * value.
 - A collision ranks worst: the optimiser is told its value less COLLISION_OFFSET (0 less it
   when the run has no value), below any run without a collision; samplers rank values (TPE
   splits them at a quantile, CMA-ES weighs them by rank), so the offset only orders them.
@@ -34,29 +36,32 @@ def is_failure(row: dict) -> bool:
     return row.get("outcome") == FAILURE
 
 
-def told_value(row: dict, key: str, missing: float | None) -> float | None:
-    """What the optimiser is told for the run of `row` (None: told as failed)."""
+def told_value(row: dict, key: str, missing: float | None, sign: float = 1.0) -> float | None:
+    """What the optimiser (minimising) is told for the run of `row` (None: told as failed);
+    `missing` is a value of the key, as the search file gives it."""
     if row.get("outcome") in (None, "error"):
         return None
     v = value_of(row, key)
     if is_failure(row):
-        return (v if v is not None else 0.0) - COLLISION_OFFSET
-    return v if v is not None else missing
+        return (sign * v if v is not None else 0.0) - COLLISION_OFFSET
+    if v is None:
+        return None if missing is None else sign * missing
+    return sign * v
 
 
-def rank_key(row: dict, key: str) -> tuple[int, float, int]:
-    """Sort key, worst first: collisions (a missing value as 0, as told), then the value, then
-    no value; ties by run."""
+def rank_key(row: dict, key: str, sign: float = 1.0) -> tuple[int, float, int]:
+    """Sort key, worst first: collisions (a missing value as 0, as told), then sign * value,
+    then no value; ties by run."""
     v = value_of(row, key)
     if is_failure(row):
-        return (0, 0.0 if v is None else v, int(row["run"]))
-    return (1, math.inf if v is None else v, int(row["run"]))
+        return (0, 0.0 if v is None else sign * v, int(row["run"]))
+    return (1, math.inf if v is None else sign * v, int(row["run"]))
 
 
-def ranked(rows: list[dict], key: str) -> list[dict]:
+def ranked(rows: list[dict], key: str, sign: float = 1.0) -> list[dict]:
     """The rows that rank (every outcome but `error`), worst first."""
     return sorted((r for r in rows if r.get("outcome") not in (None, "error")),
-                  key=lambda r: rank_key(r, key))
+                  key=lambda r: rank_key(r, key, sign))
 
 
 def describe(row: dict[str, Any], key: str) -> str:

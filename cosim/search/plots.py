@@ -32,20 +32,20 @@ def objective_plot(df: pd.DataFrame, search: Search, path: Path) -> Path:
     ax = fig.add_subplot()
     ax.plot(runs[~fail], v[~fail], "o", ms=4, color="tab:blue", alpha=0.7, label="run")
     if fail.any():
-        low = np.nanmin(v) if np.isfinite(v).any() else 0.0
+        low = (np.nanmin(v) if search.sign > 0 else np.nanmax(v)) if np.isfinite(v).any() else 0.0
         ax.plot(runs[fail], np.where(np.isfinite(v[fail]), v[fail], low), "x", ms=8, mew=2,
                 color="tab:red", label="collision")
     worst, best = [], (1, math.inf)
     for f, x in zip(fail, v):                      # the rank key of the worst run so far
-        k = (0 if f else 1, x if np.isfinite(x) else math.inf)
+        k = (0 if f else 1, search.sign * x if np.isfinite(x) else math.inf)
         best = min(best, k)
-        worst.append(best[1])
+        worst.append(search.sign * best[1] if math.isfinite(best[1]) else math.nan)
     ax.step(runs, worst, where="post", color="black", lw=1.2, label="worst so far")
     if search.startup_trials:
         ax.axvline(search.startup_trials - 0.5, color="gray", ls=":", lw=1, label="end of random start")
     ax.set_xlabel("run (trial)")
     ax.set_ylabel(key)
-    ax.set_title(f"{search.batch.name}: {search.sampler} search, minimising {key}")
+    ax.set_title(f"{search.batch.name}: {search.sampler} search, {search.sense[:-1]}ing {key}")
     ax.legend(fontsize=8, loc="best")
     ax.grid(alpha=0.3)
     return _save(fig, path)
@@ -64,11 +64,11 @@ def region_plot(df: pd.DataFrame, search: Search, importance: dict[str, float], 
     y = (pd.to_numeric(ok[paths[1]], errors="coerce").to_numpy() if len(paths) > 1 else v)
     fig = Figure(figsize=(6.8, 5.2))
     ax = fig.add_subplot()
-    sc = ax.scatter(x[~fail], y[~fail], c=v[~fail], cmap="viridis_r", s=28, edgecolors="none")
+    sc = ax.scatter(x[~fail], y[~fail], c=v[~fail], cmap="viridis_r" if search.sign > 0 else "viridis", s=28, edgecolors="none")
     fig.colorbar(sc, ax=ax, label=key)
     if fail.any():
         ax.scatter(x[fail], y[fail], marker="x", color="tab:red", s=60, linewidths=2, label="collision")
-    ranked = objective.ranked(ok.to_dict("records"), key)
+    ranked = objective.ranked(ok.to_dict("records"), key, search.sign)
     if ranked:
         w = ranked[0]
         wy = w[paths[1]] if len(paths) > 1 else objective.value_of(w, key)

@@ -15,9 +15,9 @@ from .search_dir import worst_file
 from .search_file import Search
 
 
-def ranks(df: pd.DataFrame, key: str) -> pd.Series:
+def ranks(df: pd.DataFrame, key: str, sign: float = 1.0) -> pd.Series:
     """Each run's rank, 1 the worst (error runs: none)."""
-    order = objective.ranked(df.to_dict("records"), key)
+    order = objective.ranked(df.to_dict("records"), key, sign)
     rank = {int(r["run"]): k for k, r in enumerate(order, start=1)}
     return pd.Series([rank.get(int(r), pd.NA) for r in df["run"]], dtype="Int64")
 
@@ -25,7 +25,7 @@ def ranks(df: pd.DataFrame, key: str) -> pd.Series:
 def worst_table(df: pd.DataFrame, search: Search) -> pd.DataFrame:
     """The `search.worst` worst runs, worst first: rank, run, outcome, the objective, the
     varied values and the scenario file."""
-    rows = objective.ranked(df.to_dict("records"), search.objective)[:search.worst]
+    rows = objective.ranked(df.to_dict("records"), search.objective, search.sign)[:search.worst]
     out = [{"rank": k, "run": int(r["run"]), "outcome": r["outcome"],
             search.objective: objective.value_of(r, search.objective),
             **{p: r.get(p) for p in search.batch.vary}, "file": worst_file(k)}

@@ -127,7 +127,7 @@ class _Session:
 
     def _columns(self, df: pd.DataFrame) -> pd.DataFrame:
         return pd.DataFrame({"generation": df["run"] // self.size,
-                             "rank": ranks(df, self.search.objective)})
+                             "rank": ranks(df, self.search.objective, self.search.sign)})
 
     def plan(self, number: int) -> RunPlan:
         u = st.trial_units(self.search, self.study, number)
@@ -151,7 +151,8 @@ class _Session:
             return len(todo)            # stopped short: told once the rest has run
         with _uninterrupted():
             for n in numbers:
-                value = objective.told_value(self.book.rows[n], self.search.objective, self.search.missing)
+                value = objective.told_value(self.book.rows[n], self.search.objective, self.search.missing,
+                                             self.search.sign)
                 st.tell(self.study, n, value)
         return len(todo)
 

@@ -55,7 +55,7 @@ def start(search: Search, engine: dict, run_timeout: float | None, generation: i
     for k in ("batch_file", "batch", "sampling"):
         meta.pop(k, None)
     return {"search_file": str(search.path), "search": search.raw, **meta,
-            "fingerprint": search.fingerprint(), "objective": search.objective,
+            "fingerprint": search.fingerprint(), "objective": search.objective, "sense": search.sense,
             "missing": search.missing, "sampler": search.sampler,
             "startup_trials": search.startup_trials, "generation_size": generation,
             "optuna_version": _optuna_version()}

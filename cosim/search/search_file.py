@@ -1,5 +1,5 @@
 """The search file (docs/formats.md "Search file"): a batch file whose runs an optimiser
-chooses, plus what to minimise. `load_search` checks everything before any run starts and
+chooses, plus what to minimise or maximise. `load_search` checks everything before any run starts and
 raises one `InputError` listing every problem, each ``FILE: FIELD: what is wrong``.
 
 The batch part (scenario, runs as the budget, seed, vary, group_by, name, description) is
@@ -23,6 +23,7 @@ from ..scenario import _pydantic_problems, read_yaml
 
 SEARCH_KEYS = ("objective", "sampler", "startup_trials", "worst")
 SAMPLERS = ("tpe", "cmaes", "random")
+SENSES = ("minimise", "maximise")      # objective.minimise or objective.maximise
 # summary keys that are not numbers: nothing to minimise
 NOT_NUMERIC = frozenset({"scenario", "outcome", "driver", "end_reason", "error",
                          "no_overtake_reason", "unfinished_overtake", "seed"})
@@ -36,7 +37,8 @@ MAX_WORST = 100
 class _ObjectiveModel(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
-    minimise: StrictStr
+    minimise: StrictStr | None = None
+    maximise: StrictStr | None = None
     missing: StrictFloat | StrictInt | None = None
 
 
@@ -56,11 +58,17 @@ class Search:
     path: Path
     raw: dict                   # the whole file, as written
     batch: Batch                # the batch part (runs = the budget)
-    objective: str              # the summary key to minimise
+    objective: str              # the summary key to minimise or maximise
+    sense: str                  # "minimise" or "maximise"
     missing: float | None       # told to the optimiser when a run has no value for it
     sampler: str
     startup_trials: int
     worst: int                  # how many worst/rank_NN.yaml files
+
+    @property
+    def sign(self) -> float:
+        """+1 when minimising, -1 when maximising: the optimiser minimises sign * value."""
+        return 1.0 if self.sense == "minimise" else -1.0
 
     @property
     def runs(self) -> int:
@@ -74,6 +82,7 @@ class Search:
         """A hash of everything that decides the trials (the batch's, the objective, the
         sampler and its start); `--resume` refuses a directory made with another."""
         blob = json.dumps({"batch": self.batch.fingerprint(), "objective": self.objective,
+                           **({"sense": self.sense} if self.sense != "minimise" else {}),
                            "missing": self.missing, "sampler": self.sampler,
                            "startup": self.startup_trials}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
@@ -88,7 +97,8 @@ def _search_problems(raw: dict, src: str) -> tuple[_SearchModel | None, list[str
     """(the search settings, the problems of the search keys and of keys a search forbids)."""
     problems: list[str] = []
     if "objective" not in raw:
-        problems.append(f"{src}: objective: required: {{minimise: KEY}}, a summary key such as min_ttc_s")
+        problems.append(f"{src}: objective: required: {{minimise: KEY}} (or {{maximise: KEY}}), a summary "
+                        f"key such as min_ttc_s")
     if "sampling" in raw:
         problems.append(f"{src}: sampling: a search chooses its runs with `sampler` "
                         f"({', '.join(SAMPLERS)}); remove sampling")
@@ -100,10 +110,15 @@ def _search_problems(raw: dict, src: str) -> tuple[_SearchModel | None, list[str
         m = _SearchModel.model_validate({k: raw[k] for k in SEARCH_KEYS if k in raw})
     except ValidationError as e:
         return None, _pydantic_problems(src, e)
-    key = m.objective.minimise
-    if key not in OBJECTIVE_KEYS:
-        hint = "not a number" if key in NOT_NUMERIC else "not a summary key"
-        problems.append(f"{src}: objective.minimise: {key!r} is {hint} (one of {', '.join(OBJECTIVE_KEYS)})")
+    given = [s for s in SENSES if getattr(m.objective, s) is not None]
+    if len(given) != 1:
+        problems.append(f"{src}: objective: give exactly one of minimise or maximise (got "
+                        f"{' and '.join(given) or 'neither'}), a summary key such as min_ttc_s")
+    for sense in given:
+        key = getattr(m.objective, sense)
+        if key not in OBJECTIVE_KEYS:
+            hint = "not a number" if key in NOT_NUMERIC else "not a summary key"
+            problems.append(f"{src}: objective.{sense}: {key!r} is {hint} (one of {', '.join(OBJECTIVE_KEYS)})")
     if m.objective.missing is not None and not math.isfinite(m.objective.missing):
         problems.append(f"{src}: objective.missing: must be a finite number (got {m.objective.missing!r})")
     return m, problems
@@ -128,6 +143,7 @@ def load_search(path: str | Path) -> Search:
     if problems or m is None or batch is None:
         raise InputError(problems)
     startup = m.startup_trials if m.startup_trials is not None else DEFAULT_STARTUP[m.sampler]
-    return Search(path=path, raw=raw, batch=batch, objective=m.objective.minimise,
+    sense = next(s for s in SENSES if getattr(m.objective, s) is not None)
+    return Search(path=path, raw=raw, batch=batch, objective=getattr(m.objective, sense), sense=sense,
                   missing=None if m.objective.missing is None else float(m.objective.missing),
                   sampler=m.sampler, startup_trials=min(startup, batch.runs), worst=m.worst)

@@ -102,8 +102,8 @@ def tell(study: Any, number: int, value: float | None) -> None:
 
 
 def importances(study: Any, params: list[str]) -> dict[str, float]:
-    """{path: importance} for reaching the lowest values (Optuna's PED-ANOVA), most important
-    first; {} when there are too few complete trials to say."""
+    """{path: importance} for reaching the lowest values told, i.e. the worst runs (Optuna's
+    PED-ANOVA), most important first; {} when there are too few complete trials to say."""
     o = optuna()
     try:
         imp = o.importance.get_param_importances(
