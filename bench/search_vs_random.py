@@ -57,8 +57,9 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "search_vs_random")
     ap.add_argument("--reuse", action="store_true", help="read the directories of an earlier call")
     a = ap.parse_args()
-    from cosim.batch.runner import run_batch
     import pandas as pd
+
+    from cosim.batch.runner import run_batch
     from cosim.search.runner import run_search
 
     a.out.mkdir(parents=True, exist_ok=True)

@@ -20,15 +20,16 @@ import errno
 import fcntl
 import os
 import re
+from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Iterable, Iterator
 
 from .errors import InputError
 
 LOCK = ".cosim.lock"
 MANIFEST = ".cosim-files"
 RUN_FILES = ("summary.json", "trace.csv", "plans.csv", "traffic.csv")       # cosim run
-PLOT_FILES = ("trajectory.png", "inputs.png", "speeds.png", "timeline.png")  # cosim run --plot
+PLOT_FILES = ("trajectory.png", "inputs.png", "speeds.png", "timeline.png",  # cosim run --plot
+              "spacetime.png")
 # the files of a directory written before manifests existed, marked by one of MARKERS
 MARKERS = ("batch.json", "summary.json")
 KNOWN = re.compile(

@@ -18,7 +18,7 @@ from ego.types import TrafficSnapshot
 from sumo_net import EGO_EDGE, LEFT_EDGE, LEFT_LANE_INDEX
 
 from . import frames
-from .scenario import MAX_SPEED     # m/s, every vehicle type's maximum speed
+from .scenario import MAX_SPEED  # m/s, every vehicle type's maximum speed
 from .sumo_slot import SIMULATION_SLOT
 
 VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LENGTH, tc.VAR_WIDTH,
@@ -107,7 +107,7 @@ class SumoSim:
             finally:
                 SIMULATION_SLOT.give_back()
 
-    def __enter__(self) -> "SumoSim":
+    def __enter__(self) -> SumoSim:
         self.start()
         return self
 
@@ -215,6 +215,23 @@ class SumoSim:
             libsumo.vehicle.setSpeedFactor(EGO_ID, set_speed / self.speed_limit)
         self.ego_length = length
         libsumo.vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, sensor_range, VARS)
+
+    def vehicle_types(self) -> dict[str, dict[str, object]]:
+        """The vehicle types this run made (`car*`, `ego_type`; docs/cosim.md "Vehicle types")
+        as SUMO holds them, by id: the attributes of a SUMO `<vType>` element (the replay
+        files of `cosim run --sumo-outputs`, cosim/sumo_outputs.py)."""
+        vt = libsumo.vehicletype
+        have = set(vt.getIDList())
+        out: dict[str, dict[str, object]] = {}
+        for tid in [*self._types.values(), "ego_type"]:
+            if tid in have:
+                out[tid] = {"vClass": vt.getVehicleClass(tid), "length": vt.getLength(tid),
+                            "width": vt.getWidth(tid), "minGap": vt.getMinGap(tid),
+                            "maxSpeed": vt.getMaxSpeed(tid), "speedFactor": vt.getSpeedFactor(tid),
+                            "speedDev": vt.getSpeedDeviation(tid), "sigma": vt.getImperfection(tid),
+                            "accel": vt.getAccel(tid), "decel": vt.getDecel(tid),
+                            "emergencyDecel": vt.getEmergencyDecel(tid), "tau": vt.getTau(tid)}
+        return out
 
     def ego_acceleration(self) -> float:
         return libsumo.vehicle.getAcceleration(EGO_ID)

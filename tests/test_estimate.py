@@ -5,12 +5,11 @@ sampling."""
 from __future__ import annotations
 
 import json
-import math
 
 import numpy as np
 import pytest
-
 import search_helpers as S
+
 from cosim.batch.tables import upper_bound
 from cosim.cli import main
 from cosim.errors import InputError

@@ -8,9 +8,9 @@ import math
 
 import pandas as pd
 import pytest
+import search_helpers as S
 import yaml
 
-import search_helpers as S
 from cosim.cli import main
 from cosim.errors import InputError
 from cosim.search import objective
@@ -201,8 +201,9 @@ def test_a_run_that_fails_is_an_error_row_not_a_lost_search(tmp_path):
 
 
 def test_search_beats_random_sampling_on_the_synthetic_family(tmp_path):
-    from cosim.batch.runner import run_batch
     import batch_helpers as H
+
+    from cosim.batch.runner import run_batch
     res = _search(tmp_path, runs=60, plots=False)
     batch = H.write_batch(tmp_path, {"scenario": "base.yaml", "runs": 60, "seed": 3, "vary": S.VARY,
                                      "sampling": "random"}, name="random.yaml")

@@ -7,8 +7,8 @@ import json
 
 import pandas as pd
 import yaml
-
 from conftest import SCENARIOS
+
 from cosim.cli import main
 
 

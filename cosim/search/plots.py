@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -36,7 +37,7 @@ def objective_plot(df: pd.DataFrame, search: Search, path: Path) -> Path:
         ax.plot(runs[fail], np.where(np.isfinite(v[fail]), v[fail], low), "x", ms=8, mew=2,
                 color="tab:red", label="collision")
     worst, best = [], (1, math.inf)
-    for f, x in zip(fail, v):                      # the rank key of the worst run so far
+    for f, x in zip(fail, v, strict=True):                      # the rank key of the worst run so far
         k = (0 if f else 1, search.sign * x if np.isfinite(x) else math.inf)
         best = min(best, k)
         worst.append(search.sign * best[1] if math.isfinite(best[1]) else math.nan)
@@ -64,14 +65,16 @@ def region_plot(df: pd.DataFrame, search: Search, importance: dict[str, float], 
     y = (pd.to_numeric(ok[paths[1]], errors="coerce").to_numpy() if len(paths) > 1 else v)
     fig = Figure(figsize=(6.8, 5.2))
     ax = fig.add_subplot()
-    sc = ax.scatter(x[~fail], y[~fail], c=v[~fail], cmap="viridis_r" if search.sign > 0 else "viridis", s=28, edgecolors="none")
+    cmap = "viridis_r" if search.sign > 0 else "viridis"            # the worst values yellow
+    sc = ax.scatter(x[~fail], y[~fail], c=v[~fail], cmap=cmap, s=28, edgecolors="none")
     fig.colorbar(sc, ax=ax, label=key)
     if fail.any():
         ax.scatter(x[fail], y[fail], marker="x", color="tab:red", s=60, linewidths=2, label="collision")
     ranked = objective.ranked(ok.to_dict("records"), key, search.sign)
     if ranked:
         w = ranked[0]
-        wy = w[paths[1]] if len(paths) > 1 else objective.value_of(w, key)
+        wv = objective.value_of(w, key)
+        wy: Any = w[paths[1]] if len(paths) > 1 else (math.nan if wv is None else wv)   # as x, y above
         ax.scatter([w[paths[0]]], [wy], marker="*", s=260, facecolors="none", edgecolors="black",
                    linewidths=1.5, label=f"worst (run {int(w['run'])})")
     imp = ", ".join(f"{p} {importance[p]:.2f}" for p in paths if p in importance)

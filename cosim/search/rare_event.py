@@ -69,7 +69,7 @@ class Proposal:
                 "defensive": self.defensive}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Proposal":
+    def from_dict(cls, d: dict) -> Proposal:
         return cls(np.array(d["centres"], dtype=float), np.array(d["sigma"], dtype=float),
                    float(d["defensive"]))
 

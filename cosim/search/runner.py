@@ -15,9 +15,10 @@ from __future__ import annotations
 import contextlib
 import signal
 import threading
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any
 
 import pandas as pd
 
@@ -26,7 +27,8 @@ from ..batch.dask_engine import DaskEngine
 from ..batch.engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn
 from ..batch.local_engine import LocalEngine
 from ..batch.plan import SCENARIO_DIR, RunPlan, plan_run
-from . import objective, search_dir, study as st
+from . import objective, search_dir
+from . import study as st
 from .results import ranks, write_tables
 from .rows import RowBook
 from .search_file import Search, load_search

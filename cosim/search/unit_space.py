@@ -9,8 +9,9 @@ of its cell), to place the runs a search found in the cube.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from statistics import NormalDist
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +34,7 @@ def to_unit(d: Distribution, v: Any) -> float:
 
 def values_of(dists: dict[str, Distribution], u: Sequence[float]) -> dict[str, Any]:
     """{path: value} of a point of the unit cube (one coordinate per path, in `dists` order)."""
-    return {p: d.from_unit(float(x)) for (p, d), x in zip(dists.items(), u)}
+    return {p: d.from_unit(float(x)) for (p, d), x in zip(dists.items(), u, strict=True)}
 
 
 def units_of(dists: dict[str, Distribution], values: dict[str, Any]) -> np.ndarray:

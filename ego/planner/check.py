@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .extract import Nodes
-from .qp import QPData
+from .qp import INF, QPData
 
 
 @dataclass(frozen=True, slots=True)
@@ -25,7 +25,7 @@ class CheckResult:
                            # "occupancy"
     ratios: dict | None = None   # value / limit of ax (per interval), ay (per interval of the
                                  # node speeds) and jy (per inner node), for the repair passes
-    stay_excess: float = 0.0     # s, the true stay in the left lane beyond the Occ row's bound
+    stay_excess: float = 0.0     # s, the true stay in the left lane beyond its limit
 
 
 def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max: float) -> CheckResult:
@@ -66,7 +66,7 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
     tp = cfg.verify.tol_pos
     over(ymin - Y, 0.0, tp, "below ymin by", "m", "corridor")
     over(Y - ymax, 0.0, tp, "above ymax by", "m", "corridor")
-    for c, dr in zip(d.ramp_c, d.ramp_d):
+    for c, dr in zip(d.ramp_c, d.ramp_d, strict=True):
         fin = np.isfinite(dr)
         if fin.any():
             over((Y + c * n.t - dr)[fin] / np.sqrt(1.0 + c * c), 0.0, tp, "ramp violated by", "m", "ramp")
@@ -79,9 +79,11 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
         # the true stay: the footprint crosses the lane line between nodes (linear in time,
         # as the trajectory is)
         stay = left_stay(n.t, Y, d.y_left)
-        if stay > T + 0.01:
-            stay_excess = stay - T
-            bad.append((stay_excess / T, f"{stay:.2f} s in the left lane > {T:.2f}", "occupancy"))
+        limit = T if d.stay_limit == INF else d.stay_limit
+        if stay > limit + 0.01:
+            stay_excess = stay - limit
+            bad.append((stay_excess / limit, f"{stay:.2f} s in the left lane > {limit:.2f}",
+                        "occupancy"))
     if not bad:
         return CheckResult(True)
     _, what, kind = max(bad)
@@ -101,7 +103,7 @@ def left_stay(t: np.ndarray, Y: np.ndarray, y_left: float) -> float:
         return 0.0
     edges = np.flatnonzero(np.diff(np.concatenate([[0], above.astype(np.int8), [0]])))
     best = 0.0
-    for i, j in zip(edges[0::2], edges[1::2] - 1):      # runs of nodes i..j above
+    for i, j in zip(edges[0::2], edges[1::2] - 1, strict=True):      # runs of nodes i..j above
         start = t[i] if i == 0 else np.interp(y_left, [Y[i - 1], Y[i]], [t[i - 1], t[i]])
         end = t[j] if j == len(t) - 1 else np.interp(y_left, [Y[j + 1], Y[j]], [t[j + 1], t[j]])
         best = max(best, float(end - start))
