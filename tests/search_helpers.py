@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from batch_helpers import BASE, fake_summary, write_base, write_batch
+from tests.batch_helpers import BASE, fake_summary, write_base, write_batch
 
 P_FAIL = 1e-3
 RADIUS = math.sqrt(P_FAIL / math.pi)

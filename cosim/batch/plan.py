@@ -14,7 +14,7 @@ import yaml
 from ..errors import InputError
 from ..outputs import atomic_write_text
 from .batch_file import Batch, with_values
-from .sampling import run_seed, sample
+from .sampling import grid_size, run_seed, sample
 
 SCENARIO_DIR = "scenarios"
 # libyaml's safe dumper and loader when installed: the same documents, several times faster
@@ -41,6 +41,21 @@ def scenario_files(runs: int) -> list[str]:
     return [f"{SCENARIO_DIR}/run_{i:05d}.yaml" for i in range(runs)]
 
 
+def run_seeds(batch: Batch, values: list[dict]) -> list[int]:
+    """Each run's simulation seed: `run_seed(seed, i)`; with `paired`, the runs of a grid that
+    differ only in the paired paths (in the same repetition of the grid) all get the seed of the
+    first of them, so that they meet the same random draws (docs/formats.md "Batch file")."""
+    if not batch.paired:
+        return [run_seed(batch.seed, i) for i in range(len(values))]
+    cells = grid_size(list(batch.vary.values()))
+    first: dict[tuple, int] = {}
+    out = []
+    for i, vals in enumerate(values):
+        key = (i // cells, tuple((p, repr(v)) for p, v in vals.items() if p not in batch.paired))
+        out.append(run_seed(batch.seed, first.setdefault(key, i)))
+    return out
+
+
 def plan_runs(batch: Batch, out_dir: Path | None = None,
               parse: Callable[[dict, str], Any] | None = None, write: bool = True) -> list[RunPlan]:
     """Every run of the batch: its seed, sampled values and resolved scenario, validated with
@@ -52,17 +67,18 @@ def plan_runs(batch: Batch, out_dir: Path | None = None,
     values = sample(batch.vary, batch.sampling, batch.runs, batch.seed)
     if out_dir is not None and write:
         (Path(out_dir) / SCENARIO_DIR).mkdir(parents=True, exist_ok=True)
+    seeds = run_seeds(batch, values)
     return [plan_run(batch, i, vals, out_dir, parse, write,
-                     f"run {i} of batch {batch.path} (seed {batch.seed}, {batch.sampling})")
+                     f"run {i} of batch {batch.path} (seed {batch.seed}, {batch.sampling})", seeds[i])
             for i, vals in enumerate(values)]
 
 
 def plan_run(batch: Batch, i: int, vals: dict, out_dir: Path | None,
-             parse: Callable[[dict, str], Any], write: bool, what: str) -> RunPlan:
-    """Run `i` of `batch` with the values `vals`: its seed `run_seed(batch.seed, i)`, its
-    resolved scenario (as `cosim run` of its file reads it back) written to
-    DIR/scenarios/run_XXXXX.yaml under a comment `what` and the values, and validated."""
-    seed = run_seed(batch.seed, i)
+             parse: Callable[[dict, str], Any], write: bool, what: str, seed: int | None = None) -> RunPlan:
+    """Run `i` of `batch` with the values `vals`: its seed (`seed`, default
+    `run_seed(batch.seed, i)`), its resolved scenario (as `cosim run` of its file reads it back)
+    written to DIR/scenarios/run_XXXXX.yaml under a comment `what` and the values, and validated."""
+    seed = run_seed(batch.seed, i) if seed is None else seed
     data = with_values(batch.base, vals)
     data.setdefault("simulation", {})
     if isinstance(data["simulation"], dict):

@@ -102,6 +102,9 @@ def _search_problems(raw: dict, src: str) -> tuple[_SearchModel | None, list[str
     if "sampling" in raw:
         problems.append(f"{src}: sampling: a search chooses its runs with `sampler` "
                         f"({', '.join(SAMPLERS)}); remove sampling")
+    if "paired" in raw:
+        problems.append(f"{src}: paired: a search's runs are not a grid, every run has its own seed; "
+                        f"remove paired")
     if "runs" not in raw:
         problems.append(f"{src}: runs: required: the search's budget, how many runs it may make")
     if problems:

@@ -7,9 +7,9 @@ import json
 
 import pandas as pd
 import yaml
-from conftest import SCENARIOS
 
 from cosim.cli import main
+from tests.conftest import SCENARIOS
 
 
 def test_search_and_its_worst_run_reproduced(tmp_path, capsys):

@@ -1,6 +1,6 @@
 """cosim search: the search file's checks, determinism, --resume, the worst runs and their files,
 on the synthetic family of tests/search_helpers.py (a cheap run function, no SUMO); the real
-closed loop in tests/test_search_real.py."""
+closed loop in tests/cosim/search/test_search_real.py."""
 from __future__ import annotations
 
 import json
@@ -8,9 +8,9 @@ import math
 
 import pandas as pd
 import pytest
-import search_helpers as S
 import yaml
 
+import tests.search_helpers as S
 from cosim.cli import main
 from cosim.errors import InputError
 from cosim.search import objective
@@ -36,6 +36,7 @@ def _search(tmp_path, name="o", **kw):
     ({"objective": {"minimise": "min_ttc_s", "maximise": "max_speed_mps"}},
      "objective: give exactly one of minimise or maximise (got minimise and maximise)"),
     ({"objective": {"missing": 1.0}}, "objective: give exactly one of minimise or maximise (got neither)"),
+    ({"paired": ["traffic.lead.speed"]}, "paired: a search's runs are not a grid"),
     ({"objective": {"maximise": "outcome"}}, "objective.maximise: 'outcome' is not a number"),
     ({"objective": {"maximise": "min_ttc_s", "most": 1}}, "objective.most: unknown key"),
     ({"sampler": "bayes"}, "search.yaml: sampler:"),
@@ -187,7 +188,7 @@ def test_resume_refuses_another_search_and_force_starts_again(tmp_path):
 
 
 def test_a_run_that_fails_is_an_error_row_not_a_lost_search(tmp_path):
-    import batch_helpers as H
+    import tests.batch_helpers as H
     f = S.write_search(tmp_path, runs=6, sampler="random")
     res = run_search(f, tmp_path / "o", workers=2, run_fn=H.misbehaving_run, progress=False, plots=False)
     # misbehaving_run raises for a lead speed of 13.0 exactly: never drawn; every run is a row
@@ -201,8 +202,7 @@ def test_a_run_that_fails_is_an_error_row_not_a_lost_search(tmp_path):
 
 
 def test_search_beats_random_sampling_on_the_synthetic_family(tmp_path):
-    import batch_helpers as H
-
+    import tests.batch_helpers as H
     from cosim.batch.runner import run_batch
     res = _search(tmp_path, runs=60, plots=False)
     batch = H.write_batch(tmp_path, {"scenario": "base.yaml", "runs": 60, "seed": 3, "vary": S.VARY,

@@ -8,12 +8,12 @@ import os
 
 import pandas as pd
 import yaml
-from proc_helpers import run_cosim
 
 from cosim import loop as loop_mod
 from cosim.runner import run_scenario
 from cosim.scenario import parse_scenario
 from tests.conftest import make_scenario
+from tests.proc_helpers import run_cosim
 
 
 def test_traffic_csv_is_what_pandas_writes_for_its_rows(tmp_path):
@@ -71,7 +71,8 @@ def test_a_run_that_fails_leaves_no_partial_files(monkeypatch, tmp_path):
     monkeypatch.setattr(loop_mod.ClosedLoop, "run", boom)
     s = run_scenario(parse_scenario(make_scenario(), "test.yaml"), tmp_path)
     assert s["outcome"] == "error"
-    assert os.listdir(tmp_path) == ["summary.json"]
+    # SUMO's messages are kept (they may say why), the streamed files are not
+    assert sorted(os.listdir(tmp_path)) == ["summary.json", "sumo.log"]
 
 
 def long_scenario(minutes: float) -> dict:

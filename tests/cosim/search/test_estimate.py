@@ -8,8 +8,8 @@ import json
 
 import numpy as np
 import pytest
-import search_helpers as S
 
+import tests.search_helpers as S
 from cosim.batch.tables import upper_bound
 from cosim.cli import main
 from cosim.errors import InputError
