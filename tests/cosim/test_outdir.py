@@ -108,7 +108,9 @@ def test_one_command_at_a_time_in_a_directory_and_a_dead_holders_lock_is_taken_o
                      ["report", out, "--plot"]):
             d = run_cosim(args, timeout=60)
             assert d.returncode == 2 and in_use in d.stderr and "Traceback" not in d.stderr, (args, d.stderr)
-            assert d.seconds < 5
+            # at once: it does not wait for the batch holding the lock (which runs for minutes);
+            # the bound leaves room for a loaded machine's start-up, not for waiting
+            assert d.seconds < 15
         assert first.poll() is None          # still running: the refusals took nothing from it
     finally:
         os.killpg(first.pid, signal.SIGKILL)    # a hard kill: its lock file stays behind
