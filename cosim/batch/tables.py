@@ -277,8 +277,13 @@ def to_latex(df: pd.DataFrame) -> str:
 
 
 def to_csv(df: pd.DataFrame) -> str:
-    """CSV of a summary table: the column keys, floats to 6 significant digits (the runs table,
-    runs.csv, keeps full precision)."""
+    """CSV at full precision (tables of runs: a search's worst.csv, ...)."""
+    return df.to_csv(index=False)
+
+
+def to_summary_csv(df: pd.DataFrame) -> str:
+    """CSV of a summary table (summary.csv, comparison.csv, paired.csv): the column keys, floats
+    to 6 significant digits (the runs table, runs.csv, keeps full precision)."""
     return df.to_csv(index=False, float_format="%.6g")
 
 
@@ -321,11 +326,11 @@ def side_by_side(summary: pd.DataFrame, column: str = COMPARE_COLUMN) -> pd.Data
 
 def write_summary(summary: pd.DataFrame, out_dir: Path, compare: str = COMPARE_COLUMN) -> None:
     out_dir = Path(out_dir)
-    atomic_write_text(out_dir / "summary.csv", to_csv(summary))
+    atomic_write_text(out_dir / "summary.csv", to_summary_csv(summary))
     atomic_write_text(out_dir / "summary.md", to_markdown(summary))
     comparison = side_by_side(summary, compare)
     if comparison is not None:
-        atomic_write_text(out_dir / "comparison.csv", to_csv(comparison))
+        atomic_write_text(out_dir / "comparison.csv", to_summary_csv(comparison))
         atomic_write_text(out_dir / "comparison.md", to_markdown(comparison))
 
 
@@ -334,5 +339,5 @@ def write_paired(paired: pd.DataFrame | None, out_dir: Path) -> None:
     if paired is None:
         return
     out_dir = Path(out_dir)
-    atomic_write_text(out_dir / "paired.csv", to_csv(paired))
+    atomic_write_text(out_dir / "paired.csv", to_summary_csv(paired))
     atomic_write_text(out_dir / "paired.md", to_markdown(paired))
