@@ -20,12 +20,15 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ego.lanes import half_extents, in_ego_lane, lateral_gap, uses_left_lane, wholly_in_ego_lane
 from ego.types import EgoState, TrafficSnapshot
 
 from . import geometry
 
 CUT_IN_WINDOW = 3.0   # s after a return during which the time gap to an overtaken car is watched
+SMALL_TRAFFIC = 8     # vehicles in range up to which every one is looked at (no numpy filter)
 
 
 class Referee:
@@ -100,23 +103,26 @@ class Referee:
 
     def _vehicles(self, t: float, ego: EgoState, hx: float, hy: float, traffic: TrafficSnapshot,
                   returning: bool, watch_cut_in: bool) -> set[str]:
-        """Every vehicle against the ego: gaps, TTC, headways, cut-in and return margins,
-        overtakes; returns the vehicles that overlap the ego. (One loop over the vehicles, not a
-        call per vehicle: it runs every step for every vehicle in range.)"""
+        """Every vehicle that can change a measure this step against the ego (`_candidates`):
+        gaps, TTC, headways, cut-in and return margins, overtakes; returns the vehicles that
+        overlap the ego. The others cannot change any of them, so the result is the same as
+        looking at every vehicle (tests/test_referee.py checks it)."""
         w, L, W = self.w, self.L, self.W
         ex, ey, epsi = ego.x, ego.y, ego.psi
         evx = ego.vx * math.cos(epsi) - ego.vy * math.sin(epsi)     # inertial, report §1.2
-        e_lo, e_hi = ey - hy, ey + hy
         wholly_in_lane = wholly_in_ego_lane(ego.y, hy, w)
         e_rear = ex - hx
         ego_rect = (ex, ey, epsi, L, W)
-
         touching: set[str] = set()
-        hypot = math.hypot
+        if not len(traffic):
+            return touching
+        xs, ys, vxs, psis, ls, ws, _ = traffic.columns()
+        hypot, pi = math.hypot, math.pi
         return_margin = math.inf
-        for vid, x, y, vx, psi, Lj, Wj in zip(traffic.ids, traffic.x, traffic.y, traffic.vx,
-                                               traffic.psi, traffic.length, traffic.width):
-            if psi == 0.0 or psi == math.pi or psi == -math.pi:
+        for i in self._candidates(traffic, ex, ey, hx, hy, evx, returning, watch_cut_in, e_rear,
+                                  wholly_in_lane):
+            vid, x, y, vx, psi, Lj, Wj = traffic.ids[i], xs[i], ys[i], vxs[i], psis[i], ls[i], ws[i]
+            if psi == 0.0 or psi == pi or psi == -pi:
                 jhx, jhy = 0.5 * Lj, 0.5 * Wj
             else:
                 jhx, jhy = half_extents(psi, Lj, Wj)
@@ -125,7 +131,7 @@ class Referee:
             # the box distance is a lower bound of the true one: skip exact work when it cannot matter
             box = hypot(dx if dx > 0.0 else 0.0, dy if dy > 0.0 else 0.0)
             if box < self.min_gap or (dx < 0 and dy < 0):
-                if epsi == 0.0 and (psi == 0.0 or abs(psi) == math.pi):
+                if epsi == 0.0 and (psi == 0.0 or abs(psi) == pi):
                     # both axis-aligned: the boxes are the footprints, the box distance is exact
                     if dx < 0 and dy < 0:
                         touching.add(vid)
@@ -142,27 +148,12 @@ class Referee:
             if dx < 0.0 and dy < self.min_lateral_clearance:
                 self.min_lateral_clearance = max(dy, 0.0)
             if dy < 0.0 and dx > 0.0:                      # shared lane
-                ahead = x > ex
-                closing = (evx - vx) if ahead else (vx - evx)
-                if closing > 0.0:
-                    ttc = dx / closing
-                    if ttc < self.min_ttc:
-                        self.min_ttc = ttc
-                if ahead and vx > 0.0:
-                    if dx < self.min_headway:
-                        self.min_headway = dx
-                    if evx > 0.1 and dx / evx < self.min_time_headway:
-                        self.min_time_headway = dx / evx
-                elif (not ahead and watch_cut_in and vx > 0.5
-                      and (vid in self._overtaken or vid in self._ahead)):
-                    if dx / vx < self.min_cut_in_gap:
-                        self.min_cut_in_gap = dx / vx
+                self._shared_lane(t, vid, x > ex, dx, vx, evx, watch_cut_in)
             if returning and vx < 0.0 and x > ex and dx > 0.0:
                 closing = evx - vx
                 if closing > 0.0:
                     return_margin = min(return_margin, dx / closing)
-            # overtakes
-            if vx > 0.0:
+            if vx > 0.0:                                   # overtakes
                 if vid not in self._overtaken and in_ego_lane(y, w) and x > ex:
                     self._ahead.add(vid)
                 elif vid in self._ahead and wholly_in_lane and x + jhx < e_rear:
@@ -174,6 +165,73 @@ class Referee:
         if return_margin < self.min_return_margin:
             self.min_return_margin = return_margin
         return touching
+
+    def _shared_lane(self, t: float, vid: str, ahead: bool, dx: float, vx: float, evx: float,
+                     watch_cut_in: bool) -> None:
+        """A vehicle in the ego's lane (the footprints overlap laterally) `dx` m away along x:
+        TTC, headway and cut-in time gap."""
+        closing = (evx - vx) if ahead else (vx - evx)
+        if closing > 0.0:
+            ttc = dx / closing
+            if ttc < self.min_ttc:
+                self.min_ttc = ttc
+        if ahead and vx > 0.0:
+            if dx < self.min_headway:
+                self.min_headway = dx
+            if evx > 0.1 and dx / evx < self.min_time_headway:
+                self.min_time_headway = dx / evx
+        elif (not ahead and watch_cut_in and vx > 0.5
+              and (vid in self._overtaken or vid in self._ahead)):
+            if dx / vx < self.min_cut_in_gap:
+                self.min_cut_in_gap = dx / vx
+
+    def _candidates(self, traffic: TrafficSnapshot, ex: float, ey: float, hx: float, hy: float,
+                    evx: float, returning: bool, watch_cut_in: bool, e_rear: float,
+                    wholly_in_lane: bool) -> list[int]:
+        """Indexes of the vehicles that can change a measure this step; every one of a handful
+        (numpy's per-call cost would exceed the loop's). Conservative: the gaps are computed
+        as in `_vehicles` (the same float operations, so the same numbers), and a vehicle is
+        left out only if no branch of `_vehicles` could use it: its box distance is no smaller
+        than the smallest gap so far (box >= max(dx, dy)), it is not beside the ego, it gives
+        no smaller TTC or headway, no cut-in gap can be watched, no return margin is measured
+        and it cannot newly count as ahead of the ego or as overtaken."""
+        n = len(traffic)
+        if n <= SMALL_TRAFFIC:
+            return list(range(n))
+        x, y, vx, psi, length, width = traffic.arrays()
+        jhx, jhy = 0.5 * length, 0.5 * width
+        tilted = np.flatnonzero((psi != 0.0) & (np.abs(psi) != math.pi))
+        if len(tilted):
+            jhx, jhy = jhx.copy(), jhy.copy()
+            for i in tilted.tolist():
+                jhx[i], jhy[i] = half_extents(float(psi[i]), float(length[i]), float(width[i]))
+        dx = np.abs(x - ex) - hx - jhx
+        dy = np.abs(ey - y) - hy - jhy
+        keep = (np.maximum(dx, dy) < self.min_gap) | ((dx < 0.0) & (dy < 0.0))
+        keep |= (dx < 0.0) & (dy < self.min_lateral_clearance)
+        ahead = x > ex
+        shared = (dy < 0.0) & (dx > 0.0)
+        closing = np.where(ahead, evx - vx, vx - evx)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            keep |= shared & (closing > 0.0) & (dx / closing < self.min_ttc)
+            head = dx < self.min_headway
+            if evx > 0.1:
+                head |= dx / evx < self.min_time_headway
+        keep |= shared & ahead & (vx > 0.0) & head
+        if watch_cut_in:
+            keep |= shared & ~ahead & (vx > 0.5)
+        if returning:
+            keep |= (vx < 0.0) & ahead & (dx > 0.0)
+        fwd = vx > 0.0
+        ids = traffic.ids
+        for i in np.flatnonzero(fwd & ahead & ~keep & in_ego_lane(y, self.w)).tolist():
+            if ids[i] not in self._overtaken:                      # ahead of the ego in its lane
+                self._ahead.add(ids[i])
+        out = np.flatnonzero(keep).tolist()
+        if wholly_in_lane:                                         # can be overtaken now
+            passed = np.flatnonzero(fwd & (x + jhx < e_rear) & ~keep).tolist()
+            out = sorted(out + [i for i in passed if ids[i] in self._ahead])
+        return out
 
     def _collisions(self, t: float, touching: set[str], sumo_hits: list[tuple[str, str]]) -> None:
         """New overlap episodes, ours and SUMO's (a second opinion)."""

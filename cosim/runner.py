@@ -102,7 +102,7 @@ class Run:
         recorder = RunRecorder(referee, self.plans, self.trace, self.traffic)
         sumo_args = list(agent.sumo_args) + (self.sumo_files.args() if self.sumo_files else [])
         sim = SumoSim(str(net), s.road.layout, s.road.length, s.simulation.step, s.simulation.seed,
-                      s.road.speed_limit, sumo_args)
+                      s.road.speed_limit, sumo_args, lane_ids=self.traffic is not None)
         with sim:
             scripts, at_start = add_traffic(sim, s, p.length)
             agent.insert(sim)

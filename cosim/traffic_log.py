@@ -9,6 +9,8 @@ from itertools import repeat
 from pathlib import Path
 from typing import Sequence
 
+import numpy as np
+
 from .csv_log import CsvLog
 
 COLUMNS = ("t", "id", "x", "y", "speed", "lane", "sumo_lane")
@@ -20,6 +22,11 @@ class TrafficLog(CsvLog):
 
     def add(self, t: float, ids: Sequence[str], xs: Sequence[float], ys: Sequence[float],
             speeds: Sequence[float], sumo_lanes: Sequence[str]) -> None:
-        """The rows of one step."""
+        """The rows of one step (numpy columns are written as the Python floats they hold)."""
+        xs, ys, speeds = _floats(xs), _floats(ys), _floats(speeds)
         lanes = ["left" if y > 0.0 else "ego" for y in ys]
         self.writerows(zip(repeat(t), ids, xs, ys, speeds, lanes, sumo_lanes))
+
+
+def _floats(col: Sequence[float]) -> Sequence[float]:
+    return col.tolist() if isinstance(col, np.ndarray) else col

@@ -42,6 +42,7 @@ __all__ = ["EgoDriver", "Leader", "find_leader"]
 log = logging.getLogger(__name__)
 
 _T_EPS = 1e-9  # s, tolerance on the replanning clock
+SMALL_TRAFFIC = 8     # vehicles up to which per-vehicle loops look at every one (no numpy filter)
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,9 +66,10 @@ def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
     w = road.lane_width
     ego_hx, _ = half_extents(state.psi, p.length, p.width)
     ego_front = state.x + ego_hx
+    xs, ys, vxs, psis, lns, wds, _ = traffic.columns()
     best_i, best_gap, best_v = -1, math.inf, 0.0
-    for i, (x, y, vx, psi, ln, wd) in enumerate(zip(
-            traffic.x, traffic.y, traffic.vx, traffic.psi, traffic.length, traffic.width)):
+    for i in ahead_candidates(traffic, state.x, ego_front + detect_range):
+        x, y, vx, psi, ln, wd = xs[i], ys[i], vxs[i], psis[i], lns[i], wds[i]
         if x <= state.x or vx < 0.0 or not same_direction(psi):
             continue
         hx, hy = half_extents(psi, ln, wd)
@@ -79,6 +81,20 @@ def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
     if best_i < 0 or best_gap > detect_range:
         return None
     return Leader(best_i, traffic.ids[best_i], best_gap, best_v)
+
+
+def ahead_candidates(traffic: TrafficSnapshot, x0: float, x_rear_max: float) -> list[int]:
+    """Indexes, in order, of the vehicles whose centre is ahead of x0 (m), that do not move
+    backwards and whose rear bumper can be at or before x_rear_max (m): all of a handful, else
+    a numpy filter. Conservative: a footprint's half length along x is at most (length +
+    width) / 2, so a vehicle left out has its rear beyond x_rear_max (find_leader: beyond the
+    detection range, and a nearer vehicle wins anyway)."""
+    n = len(traffic)
+    if n <= SMALL_TRAFFIC:
+        return list(range(n))
+    x, _, vx, _, length, width = traffic.arrays()
+    keep = (x > x0) & (vx >= 0.0) & (x - 0.5 * (length + width) <= x_rear_max + 1e-6)
+    return np.flatnonzero(keep).tolist()
 
 
 class _Reference:

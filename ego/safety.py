@@ -29,6 +29,19 @@ from .lanes import bands_overlap, half_extents, in_ego_lane, same_direction
 
 NEW_ONCOMING_RANGE = 800.0   # m, an oncoming vehicle the plan did not know within this range
 NEW_LEADER_RANGE = 150.0     # m, a vehicle that cut in ahead within this range
+GUARD_RANGE = 300.0          # m, the guard looks at vehicles whose centre is this close ahead
+SMALL_TRAFFIC = 8            # vehicles up to which every one is looked at (no numpy filter)
+
+
+def _window(traffic, x0: float, length: float) -> list[int]:
+    """Indexes, in order, of the vehicles with a centre in (x0, x0 + length] m: all of a
+    handful (numpy's per-call cost would exceed the loop's), else a numpy filter with the same
+    float comparisons as the loops that use it."""
+    n = len(traffic)
+    if n <= SMALL_TRAFFIC:
+        return list(range(n))
+    x = traffic.arrays()[0]
+    return np.flatnonzero((x > x0) & (x - x0 <= length)).tolist()
 
 
 def required_decel(gap: float, v: float, v_lead: float, a_lead: float) -> float:
@@ -82,12 +95,12 @@ class SafetyMonitor:
         if ref_y_ahead is not None:
             lo, hi = min(lo, ref_y_ahead - hy), max(hi, ref_y_ahead + hy)
         front = x + hx
-        ax_all = traffic.ax
+        xs, ys, vxs, psis, ls, ws, ax_all = traffic.columns()
         best, best_id = 0.0, ""
-        for i, (vid, xj, yj, vxj, psij, lj, wj) in enumerate(zip(
-                traffic.ids, traffic.x, traffic.y, traffic.vx, traffic.psi, traffic.length,
-                traffic.width)):
-            if xj <= x or xj - x > 300.0 or not same_direction(psij):
+        for i in _window(traffic, x, GUARD_RANGE):
+            vid, xj, yj, vxj, psij, lj, wj = (traffic.ids[i], xs[i], ys[i], vxs[i], psis[i],
+                                              ls[i], ws[i])
+            if xj <= x or xj - x > GUARD_RANGE or not same_direction(psij):
                 continue
             jhx, jhy = (0.5 * lj, 0.5 * wj) if psij == 0.0 else half_extents(psij, lj, wj)
             if not bands_overlap(yj - jhy - m, yj + jhy + m, lo, hi):
@@ -143,22 +156,25 @@ class SafetyMonitor:
 
     def _deviation(self, t, traffic, pred, uses_left, ego_x, w) -> str:
         cfg = self.cfg
-        pos = {vid: i for i, vid in enumerate(traffic.ids)}
+        xs, _, vxs, psis, _, _, axs = traffic.columns()
         if len(pred):
+            pos = {vid: i for i, vid in enumerate(traffic.ids)}
             px, pv = pred.state_at(t)
             accel_now = t - pred.t0 < pred.accel_time       # the predicted acceleration acts
             for k, vid in enumerate(pred.ids):
                 i = pos.get(vid)
                 if i is None:
                     continue
-                a_meas = 0.0 if traffic.ax is None else traffic.ax[i] * math.cos(traffic.psi[i])
+                a_meas = 0.0 if axs is None else axs[i] * math.cos(psis[i])
                 a_pred = pred.ax[k] if accel_now else 0.0
-                if (abs(traffic.vx[i] - pv[k]) > cfg.replan_dev_speed
-                        or abs(traffic.x[i] - px[k]) > cfg.replan_dev_pos
+                if (abs(vxs[i] - pv[k]) > cfg.replan_dev_speed
+                        or abs(xs[i] - px[k]) > cfg.replan_dev_pos
                         or abs(a_meas - a_pred) > cfg.replan_dev_accel):
                     return "prediction"
         known = set(pred.ids)
-        for vid, xj, yj, psij in zip(traffic.ids, traffic.x, traffic.y, traffic.psi):
+        ys = traffic.columns()[1]
+        for i in _window(traffic, ego_x, max(NEW_LEADER_RANGE, NEW_ONCOMING_RANGE)):
+            vid, xj, yj, psij = traffic.ids[i], xs[i], ys[i], psis[i]
             if vid in known or xj <= ego_x:
                 continue
             fwd = same_direction(psij)
@@ -175,7 +191,10 @@ def b_l_of(a: float) -> float:
 
 def _time_to_close(gap: float, closing: float, b_lead: float) -> float:
     """Time (s) until a gap closes at `closing` m/s growing by b_lead m/s^2 (the leader
-    brakes, the ego holds its speed): gap = closing t + b_lead t^2 / 2."""
+    brakes, the ego holds its speed): gap = closing t + b_lead t^2 / 2. 0 for a gap already
+    closed (the root would be negative, or the square root undefined)."""
+    if gap <= 0.0:
+        return 0.0
     disc = closing * closing + 2.0 * b_lead * gap
     return (-closing + math.sqrt(disc)) / b_lead if b_lead > 0 else gap / closing
 

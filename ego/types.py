@@ -54,9 +54,11 @@ class TrafficSnapshot:
     x, y: centre of the footprint (not SUMO's front bumper); vx: velocity along +x (negative for
     oncoming traffic); psi: heading (rad, 0 = +x); length, width: footprint (m); ax: measured
     acceleration along the heading (m/s^2, negative when braking; None: not measured).
-    The columns are plain sequences of floats (lists from the co-simulation, which builds one
-    every step; numpy arrays work too): per-step code iterates them, vectorised code converts
-    with np.asarray.
+    The columns are float sequences: numpy arrays from the co-simulation (read straight from
+    SUMO's subscription, cosim.sumo_sim.context_snapshot), lists or arrays elsewhere.
+    Vectorised code takes `arrays()`; per-vehicle loops take `columns()`, the same numbers as
+    lists of Python floats, made once per snapshot (a float from a list is cheaper to work with
+    than a numpy scalar, and numpy scalars must not leak into the run files).
     """
 
     t: float
@@ -68,6 +70,8 @@ class TrafficSnapshot:
     length: Sequence[float]
     width: Sequence[float]
     ax: Sequence[float] | None = None
+    _lists: tuple | None = field(default=None, repr=False, compare=False)
+    _arrays: tuple | None = field(default=None, repr=False, compare=False)
 
     @staticmethod
     def empty(t: float = 0.0) -> "TrafficSnapshot":
@@ -75,6 +79,23 @@ class TrafficSnapshot:
 
     def __len__(self) -> int:
         return len(self.ids)
+
+    def columns(self) -> tuple[list[float], ...]:
+        """(x, y, vx, psi, length, width, ax) as lists of Python floats (ax None if not
+        measured), made on the first call."""
+        if self._lists is None:
+            self._lists = tuple(None if c is None else c.tolist() if isinstance(c, np.ndarray)
+                                else [float(v) for v in c]
+                                for c in (self.x, self.y, self.vx, self.psi, self.length,
+                                          self.width, self.ax))
+        return self._lists
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """(x, y, vx, psi, length, width) as float64 arrays, made on the first call."""
+        if self._arrays is None:
+            self._arrays = tuple(np.asarray(c, dtype=float) for c in
+                                 (self.x, self.y, self.vx, self.psi, self.length, self.width))
+        return self._arrays
 
 
 @dataclass(slots=True)

@@ -1,0 +1,80 @@
+"""Start-up: `cosim validate`, `cosim run` and a batch run import only what they use
+(docs/cosim.md "Start-up"). Behaviour, not timing: each command runs in a fresh interpreter
+and reports the heavy packages left in sys.modules."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+HEAVY = ("pandas", "matplotlib", "dask", "distributed", "pyarrow", "optuna")
+
+_PROBE = """
+import json, sys
+from cosim.cli import main
+code = main(sys.argv[2:])
+print(json.dumps({"code": code, "loaded": sorted(m for m in sys.modules if m.split('.')[0] in
+                  sys.argv[1].split(','))}))
+"""
+
+
+def _probe(args: list[str], watched: tuple[str, ...], cwd: Path) -> dict:
+    done = subprocess.run([sys.executable, "-c", _PROBE, ",".join(watched), *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def test_validate_imports_no_tables_plots_cluster_or_solver(tmp_path):
+    watched = HEAVY + ("scipy", "osqp", "libsumo")
+    out = _probe(["validate", str(ROOT / "scenarios" / "seed_oncoming_car.yaml"),
+                  str(ROOT / "scenarios" / "batch_seed_family.yaml")], watched, tmp_path)
+    assert out["code"] == 0
+    assert out["loaded"] == []
+
+
+def test_validate_of_a_bad_file_imports_nothing_heavy_either(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nroad: {length: -5}\n")
+    done = subprocess.run([sys.executable, "-c", _PROBE, ",".join(HEAVY), "validate", str(bad)],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert json.loads(done.stdout.strip().splitlines()[-1]) == {"code": 2, "loaded": []}
+    assert "bad.yaml" in done.stderr and "Traceback" not in done.stderr
+
+
+def _short(tmp_path: Path, name: str = "seed_oncoming_car.yaml") -> Path:
+    data = yaml.safe_load((ROOT / "scenarios" / name).read_text())
+    data["simulation"]["duration"] = 2.0
+    path = tmp_path / "short.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_run_without_figures_imports_no_tables_plots_or_cluster(tmp_path):
+    out = _probe(["run", str(_short(tmp_path)), "--out", str(tmp_path / "run")], HEAVY, tmp_path)
+    assert out["code"] == 0
+    assert out["loaded"] == []
+    assert (tmp_path / "run" / "summary.json").is_file()     # the run did run
+
+
+_WORKER = """
+import json, sys
+import yaml
+from cosim.batch.run_guard import run_scenario_data
+summary = run_scenario_data(yaml.safe_load(open(sys.argv[2])), "short.yaml")
+print(json.dumps({"outcome": summary["outcome"], "loaded": sorted(
+    m for m in sys.modules if m.split('.')[0] in sys.argv[1].split(','))}))
+"""
+
+
+def test_a_batch_run_imports_no_tables_plots_or_cluster(tmp_path):
+    done = subprocess.run([sys.executable, "-c", _WORKER, ",".join(HEAVY), str(_short(tmp_path))],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    assert out["outcome"] != "error"
+    assert out["loaded"] == []
