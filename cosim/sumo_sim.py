@@ -98,7 +98,11 @@ class SumoSim:
         if not SIMULATION_SLOT.take():
             raise RuntimeError("a libsumo simulation is already running in this process")
         try:
-            libsumo.start(self.args)
+            if _KEPT.open:
+                _reload(self.args)
+            else:
+                libsumo.start(self.args)
+                _KEPT.open = _KEPT.wanted
         except Exception:
             SIMULATION_SLOT.give_back()
             raise
@@ -107,10 +111,13 @@ class SumoSim:
         libsumo.route.add("r_left_lane", [LEFT_EDGE[self.layout]])
 
     def close(self) -> None:
+        """End the run: SUMO is closed, or kept for the next run's `libsumo.load`
+        (`keep_sumo_between_runs`)."""
         if self._started:
             self._started = False
             try:
-                libsumo.close()
+                if not _KEPT.open:
+                    libsumo.close()
             finally:
                 SIMULATION_SLOT.give_back()
 
@@ -308,6 +315,46 @@ class SumoSim:
         for v in stuck:
             libsumo.vehicle.remove(v)
         return stuck
+
+
+class _Kept:
+    """The process's SUMO between runs (`keep_sumo_between_runs`)."""
+
+    wanted = False      # keep it open after a run
+    open = False        # a simulation is open: the next start loads into it
+
+
+_KEPT = _Kept()
+
+
+def keep_sumo_between_runs(keep: bool = True) -> None:
+    """Batch workers: keep this process's SUMO open after a run and give the next run a
+    `libsumo.load` of its own options instead of a full start (docs/cosim.md "Batch engine").
+    A load re-reads the network and every option and resets the simulation (clock, vehicles,
+    types, routes, subscriptions, random number generators), so the run is the same as after a
+    fresh start; tests/test_sumo_reuse.py and tools/same_results.py check it."""
+    _KEPT.wanted = keep
+    if not keep and _KEPT.open and SIMULATION_SLOT.take():
+        try:
+            _KEPT.open = False
+            libsumo.close()
+        finally:
+            SIMULATION_SLOT.give_back()
+
+
+def _reload(args: list[str]) -> None:
+    """A run's options loaded into the kept simulation; a full start if that fails (a
+    previous run may have left SUMO closed or broken)."""
+    try:
+        libsumo.load(args[1:])
+    except Exception:   # noqa: BLE001 - start afresh instead
+        _KEPT.open = False
+        try:
+            libsumo.close()
+        except Exception:   # noqa: BLE001 - already closed
+            pass
+        libsumo.start(args)
+        _KEPT.open = _KEPT.wanted
 
 
 def context_snapshot(t: float, res: dict) -> tuple[TrafficSnapshot, np.ndarray]:

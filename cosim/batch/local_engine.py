@@ -195,7 +195,10 @@ class LocalEngine:
             start_method = os.environ.get("COSIM_MP_START") or (
                 "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
         self.ctx = mp.get_context(start_method)
-        self.preload = ("cosim.runner", "cosim.scenario") if self.run_fn is run_scenario_data else ()
+        # what every run needs, imported once in the fork server rather than by each worker's
+        # first run: the run's modules, the planner and its solvers, libsumo
+        self.preload = (("cosim.runner", "cosim.scenario", "ego.planner.planner")
+                        if self.run_fn is run_scenario_data else ())
         if start_method == "forkserver" and self.preload:
             self.ctx.set_forkserver_preload(list(self.preload))
 
@@ -203,7 +206,15 @@ class LocalEngine:
         return {"engine": "local", "workers": self.workers, "start_method": self.ctx.get_start_method()}
 
     def open(self) -> None:
-        """Nothing to connect to: the workers start with each `run`."""
+        """Nothing to connect to: the workers start with each `run`. The fork server (if that
+        is the start method) is started now, so that it imports the preloaded modules while
+        the batch plans its runs."""
+        if self.ctx.get_start_method() == "forkserver" and self.preload:
+            from multiprocessing import forkserver
+            try:
+                forkserver.ensure_running()
+            except Exception:   # noqa: BLE001 - the first worker will start it (or say why not)
+                pass
 
     def close(self) -> None:
         """Nothing left open: `run` stops its workers before it returns."""

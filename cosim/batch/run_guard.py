@@ -14,9 +14,12 @@ RUN_LOCK = threading.Lock()   # one libsumo simulation at a time in this process
 
 
 def run_scenario_data(data: dict, source: str) -> dict:
-    """The default run function: validate the scenario dict and run it closed-loop (libsumo)."""
+    """The default run function: validate the scenario dict and run it closed-loop (libsumo),
+    in the worker's one SUMO, kept open between runs (sumo_sim.keep_sumo_between_runs)."""
     from ..runner import run_scenario
     from ..scenario import parse_scenario
+    from ..sumo_sim import keep_sumo_between_runs
+    keep_sumo_between_runs()
     return run_scenario(parse_scenario(data, source), out_dir=None, plot=False)
 
 
