@@ -1,9 +1,15 @@
-"""Batch throughput: runs per minute of the seed family with 1 and 2 local workers and a 2-worker
-Dask LocalCluster, and the scaling ratios.
+"""Batch throughput: runs per minute of a family (default the seed family and the oncoming-flow
+comparison) with 1 and 2 local workers and a 2-worker Dask LocalCluster, the scaling ratios and
+the engine's overhead per run.
 
-    python bench/bench_batch.py                 # 200 runs of scenarios/batch_seed_family.yaml
-    python bench/bench_batch.py --runs 50 --configs local1,local2
+    python bench/bench_batch.py                 # 60 runs of each default batch
+    python bench/bench_batch.py --runs 50 --configs local1,local2 --batch scenarios/batch_seed_family.yaml
     python bench/bench_batch.py --write         # also replace the "## Batch" section of bench/RESULTS.md
+
+Engine overhead per run = wall x workers / runs - mean run wall time: what the batch adds to
+each run beyond the run's own `wall_time_s` (worker start-up, planning and writing the scenario
+files, shipping the task and the result, journal and tables, idle workers at the end),
+target <= 50 ms.
 
 Each configuration runs in a fresh interpreter. Wall time is measured around the whole batch
 (worker start-up, planning and writing the scenario files, journal and tables included); a Dask
@@ -87,8 +93,9 @@ def bench_in_subprocess(batch_path: Path, runs: int, config: str, root: Path) ->
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--batch", type=Path, default=ROOT / "scenarios" / "batch_seed_family.yaml")
-    ap.add_argument("--runs", type=int, default=200)
+    ap.add_argument("--batch", type=Path, action="append", default=None,
+                    help="batch file (repeatable; default the seed family and the oncoming-flow comparison)")
+    ap.add_argument("--runs", type=int, default=60)
     ap.add_argument("--configs", default="local1,local2,dask2",
                     help="comma-separated: localN (N worker processes), daskN (LocalCluster of N)")
     ap.add_argument("--repeat", type=int, default=1,
@@ -100,72 +107,30 @@ def main(argv=None) -> int:
     if args.one:
         import pickle
         with tempfile.TemporaryDirectory(prefix="bench_batch_") as tmp:
-            r = bench(args.batch, args.runs, args.one, Path(tmp))
+            r = bench(args.batch[0], args.runs, args.one, Path(tmp))
         with open(args.result, "wb") as f:
             pickle.dump(r, f)
         return 0
 
-    load = os.getloadavg()[0]
-    code_at_start = source_hash()
-    results = []
-    with tempfile.TemporaryDirectory(prefix="bench_batch_") as tmp:
-        configs = [c.strip() for c in args.configs.split(",")]
-        best: dict[str, dict] = {}
-        for rep in range(max(1, args.repeat)):
-            for config in configs:
-                r = bench_in_subprocess(args.batch, args.runs, config, Path(tmp))
-                print(f"{r['config']:8s} {r['runs']} runs in {r['wall_s']:.1f} s: {r['runs_per_min']:.1f} runs/min "
-                      f"(mean run {r['mean_run_s']:.3f} s, {r['errors']} errors, success {r['success_rate']:.3f})",
-                      flush=True)
-                r["code"] = source_hash()
-                r["load"] = os.getloadavg()[0]
-                if config not in best or r["wall_s"] < best[config]["wall_s"]:
-                    best[config] = r
-        results = [best[c] for c in configs]
-    ref = results[0]["table"]
-    differences = []
-    for r in results[1:]:
-        cols, runs = [], set()
-        for col in ref.columns:
-            x, y = ref[col], r["table"][col]
-            diff = ~((x == y) | (x.isna() & y.isna()))
-            if diff.any():
-                cols.append(col)
-                runs |= set(ref["run"][diff])
-        if cols:
-            differences.append(f"{r['config']}: {len(runs)} runs differ in {', '.join(cols)}")
-    identical = not differences
-    code_changed = any(r["code"] != code_at_start for r in results)
-    if code_changed:
-        print("WARNING: the project's code changed while the benchmark ran; the comparison is void")
-    for d in differences:
-        print("DIFFERENCE", d)
-    base = results[0]["runs_per_min"]
-    lines = [
-        "## Batch",
-        "",
-        f"Command: `python bench/bench_batch.py --runs {args.runs} --configs {args.configs}"
-        + (f" --repeat {args.repeat}` (the fastest of {args.repeat} interleaved repetitions)" if args.repeat > 1 else "`"),
-        f"(batch `{args.batch.relative_to(ROOT) if args.batch.is_relative_to(ROOT) else args.batch}`, "
-        f"{os.cpu_count()} cores, load average {load:.1f} at the start, Python {platform.python_version()}, "
-        f"{time.strftime('%Y-%m-%d', time.gmtime())}).",
-        "",
-        "| configuration | runs | wall (s) | runs/min | mean run (s) | errors | speed-up vs first | load after |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
-    ]
-    for r in results:
-        lines.append(f"| {r['config']} | {r['runs']} | {r['wall_s']:.1f} | {r['runs_per_min']:.1f} | "
-                     f"{r['mean_run_s']:.3f} | {r['errors']} | {r['runs_per_min'] / base:.2f} | {r['load']:.1f} |")
-    lines += ["", "Each configuration ran in a fresh interpreter; wall time covers the whole batch (worker "
+    batches = args.batch or [ROOT / "scenarios" / "batch_seed_family.yaml",
+                             ROOT / "scenarios" / "batch_compare_oncoming_flow.yaml"]
+    lines = ["## Batch", "",
+             f"Command: `python bench/bench_batch.py --runs {args.runs} --configs {args.configs}"
+             + (f" --repeat {args.repeat}` (the fastest of {args.repeat} interleaved repetitions)"
+                if args.repeat > 1 else "`")
+             + f" ({os.cpu_count()} cores, Python {platform.python_version()}, "
+             f"{time.strftime('%Y-%m-%d', time.gmtime())}).", ""]
+    identical = True
+    for b in batches:
+        same, text = bench_family(b, args)
+        identical &= same
+        lines += text
+    lines += ["Each configuration ran in a fresh interpreter; wall time covers the whole batch (worker "
               "start-up, the scenario files, journal and tables). `mean run` is the wall time of one "
               "run inside its worker: on this shared 2-core VM it rises when other jobs compete for the "
-              "cores, which caps the speed-up below 2. `load after` is the 1-minute load average when the "
-              "configuration finished (2.0 = both cores busy).",
-              "", f"Tables identical across configurations (wall and planner times aside): "
-                  f"{'yes' if identical else 'NO (' + '; '.join(differences) + ')'}. Success rate of the family: "
-                  f"{results[0]['success_rate']:.3f}."
-                  + (" (The project's code changed while the benchmark ran.)"
-                     if code_changed else ""), ""]
+              "cores, which caps the speed-up below 2. `overhead/run` = wall x workers / runs - mean "
+              "run (target <= 50 ms). `load after` is the 1-minute load average when the "
+              "configuration finished (2.0 = both cores busy).", ""]
     text = "\n".join(lines)
     print(text)
     if args.write:
@@ -176,6 +141,65 @@ def main(argv=None) -> int:
         path.write_text(new, encoding="utf-8")
         print(f"wrote {path}")
     return 0 if identical else 1
+
+
+def bench_family(batch: Path, args) -> tuple[bool, list[str]]:
+    """Every configuration on one batch file: (tables identical, the section's lines)."""
+    load = os.getloadavg()[0]
+    code_at_start = source_hash()
+    configs = [c.strip() for c in args.configs.split(",")]
+    best: dict[str, dict] = {}
+    with tempfile.TemporaryDirectory(prefix="bench_batch_") as tmp:
+        for _ in range(max(1, args.repeat)):
+            for config in configs:
+                r = bench_in_subprocess(batch, args.runs, config, Path(tmp))
+                r["workers"] = int(config.lstrip("localdask") or 1)
+                r["overhead_ms"] = 1e3 * (r["wall_s"] * r["workers"] / max(r["runs"], 1)
+                                          - r["mean_run_s"])
+                print(f"{batch.stem} {r['config']:8s} {r['runs']} runs in {r['wall_s']:.1f} s: "
+                      f"{r['runs_per_min']:.1f} runs/min (mean run {r['mean_run_s']:.3f} s, "
+                      f"overhead {r['overhead_ms']:.0f} ms/run, {r['errors']} errors)", flush=True)
+                r["code"] = source_hash()
+                r["load"] = os.getloadavg()[0]
+                if config not in best or r["wall_s"] < best[config]["wall_s"]:
+                    best[config] = r
+    results = [best[c] for c in configs]
+    differences = _differences(results)
+    code_changed = any(r["code"] != code_at_start for r in results)
+    if code_changed:
+        print("WARNING: the project's code changed while the benchmark ran; the comparison is void")
+    base = results[0]["runs_per_min"]
+    name = batch.relative_to(ROOT) if batch.is_relative_to(ROOT) else batch
+    lines = [f"### `{name}`", "", f"Load average {load:.1f} at the start.", "",
+             "| configuration | runs | wall (s) | runs/min | mean run (s) | overhead/run (ms) | errors "
+             "| speed-up vs first | load after |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in results:
+        lines.append(f"| {r['config']} | {r['runs']} | {r['wall_s']:.1f} | {r['runs_per_min']:.1f} | "
+                     f"{r['mean_run_s']:.3f} | {r['overhead_ms']:.0f} | {r['errors']} | "
+                     f"{r['runs_per_min'] / base:.2f} | {r['load']:.1f} |")
+    lines += ["", f"Tables identical across configurations (wall and planner times aside): "
+                  f"{'yes' if not differences else 'NO (' + '; '.join(differences) + ')'}. "
+                  f"Success rate of the family: {results[0]['success_rate']:.3f}."
+                  + (" (The project's code changed while the benchmark ran.)" if code_changed else ""),
+              ""]
+    return not differences, lines
+
+
+def _differences(results: list[dict]) -> list[str]:
+    ref = results[0]["table"]
+    out = []
+    for r in results[1:]:
+        cols, runs = [], set()
+        for col in ref.columns:
+            x, y = ref[col], r["table"][col]
+            diff = ~((x == y) | (x.isna() & y.isna()))
+            if diff.any():
+                cols.append(col)
+                runs |= set(ref["run"][diff])
+        if cols:
+            out.append(f"{r['config']}: {len(runs)} runs differ in {', '.join(cols)}")
+    return out
 
 
 if __name__ == "__main__":

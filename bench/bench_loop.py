@@ -74,7 +74,7 @@ def bare_sumo(s, steps: int, pushed: bool = False) -> float:
     the context subscription, the SUMO-side work of the co-simulation without any of our code."""
     net = build_network(s.road.geometry())
     sim = SumoSim(str(net), s.road.layout, s.road.length, s.simulation.step, s.simulation.seed,
-                  s.road.speed_limit)
+                  s.road.speed_limit, lane_ids=False)     # the closed loop's subscription
     with sim:
         for sp in initial_spawns(s, 4.63):
             sim.add_vehicle(sp.id, sp.lane, sp.x, sp.speed, sp.length, sp.width, sp.driver, sp.depart)
@@ -95,9 +95,12 @@ def bare_sumo(s, steps: int, pushed: bool = False) -> float:
 
 
 def closed_loop(s) -> tuple[float, dict]:
-    t0 = time.perf_counter()
-    summary, rec, _ = Run(s).execute()
-    return time.perf_counter() - t0, summary
+    """(wall seconds of the loop's steps, summary): timed from the end of the first step to the
+    end of the last, so the network, SUMO's start and close are not counted, as in bare_sumo."""
+    stamps: list[float] = []
+    summary, rec, _ = Run(s, on_step=lambda k: stamps.append(time.perf_counter())).execute()
+    per_step = (stamps[-1] - stamps[0]) / max(len(stamps) - 1, 1)
+    return per_step * s.steps, summary
 
 
 def measure(s, reps: int) -> tuple[float, float, float]:
@@ -123,13 +126,15 @@ def main() -> None:
     print(f"closed loop without planner, {dur:g} s simulated at 0.05 s, median of {a.reps}")
     print("bare: SUMO stepping the same traffic, the ego a plain SUMO car; pushed: the same with the")
     print("ego pushed (setSpeed + moveToXY) and read (context subscription) but none of our code;")
-    print("ours = loop - pushed: our own per-step work (snapshot, referee, driver, model, records)")
+    print("ours = loop - pushed: our own per-step work (snapshot, referee, driver, model, records);")
+    print("ours/bare: that work against bare SUMO stepping (targets: <= 1.0 with 5 vehicles,")
+    print("<= 0.5 with about 50 in range). Per step of the loop, SUMO's start and close not counted")
     head = (f"{'vehicles':>8} {'RTF':>6} {'bare us':>8} {'pushed us':>10} {'loop us':>8} "
-            f"{'loop/bare':>9} {'ours us':>8}")
+            f"{'loop/bare':>9} {'ours us':>8} {'ours/bare':>9}")
 
     def row(n, b, pu, lo):
         return (f"{n:>8} {0.05 / lo:>6.0f} {b * 1e6:>8.1f} {pu * 1e6:>10.1f} {lo * 1e6:>8.1f} "
-                f"{lo / b:>9.2f} {(lo - pu) * 1e6:>8.1f}")
+                f"{lo / b:>9.2f} {(lo - pu) * 1e6:>8.1f} {(lo - pu) / b:>9.2f}")
 
     print("\nA. vehicles spread over a 10 km two-way road (sensor range 1000 m: about 10 % in range)")
     print(head)

@@ -1,6 +1,10 @@
 """Whole closed-loop runs of the bundled scenarios, planner included: real-time factor.
 
-    .venv/bin/python bench/bench_scenarios.py [--reps 5] [NAME ...]
+    .venv/bin/python bench/bench_scenarios.py [--reps 5] [--against-sumo NAME] [NAME ...]
+
+B. compares a whole run of our stack (planner, controllers, bicycle model) with the same run
+with `--driver sumo`, SUMO driving the ego itself, interleaved in the same process (target:
+seed_infinite_time at most 2.0x).
 """
 from __future__ import annotations
 
@@ -24,6 +28,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("names", nargs="*", default=DEFAULT)
     ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--against-sumo", nargs="*", default=["seed_infinite_time"])
     a = ap.parse_args()
     print(f"whole runs (network cached, SUMO start, planner, controllers, referee), median of {a.reps}")
     print(f"{'scenario':32s} {'sim s':>6} {'wall s':>7} {'x real time':>11} {'plans':>6} "
@@ -41,6 +46,22 @@ def main() -> None:
         print(f"{name:32s} {summ['sim_time_s']:>6.0f} {wall:>7.3f} {summ['sim_time_s'] / wall:>11.0f} "
               f"{summ['plans']:>6} {summ['plan_ms_median'] or 0:>15.2f} {plan_total / wall:>13.2f} "
               f"{summ['outcome']:>12}")
+    for name in a.against_sumo:
+        against_sumo(name, a.reps)
+
+
+def against_sumo(name: str, reps: int) -> None:
+    s = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
+    walls: dict[str, list[float]] = {"planner": [], "sumo": []}
+    for driver in walls:
+        run_scenario(s, driver=driver)        # warm up
+    for _ in range(reps):
+        for driver, w in walls.items():
+            w.append(run_scenario(s, driver=driver)["wall_time_s"])
+    med = {d: statistics.median(w) for d, w in walls.items()}
+    print(f"\nB. {name}: run wall time (network, SUMO start, the loop), median of {reps} interleaved")
+    print(f"  our stack (planner) {med['planner']:.3f} s, --driver sumo {med['sumo']:.3f} s: "
+          f"{med['planner'] / med['sumo']:.2f}x   (target <= 2.0)")
 
 
 if __name__ == "__main__":

@@ -21,10 +21,12 @@ ROOT = HERE.parent
 # (name, title, arguments, quick arguments): each is `python bench/<name>.py ARGS`
 BENCHES = [
     ("bench_loop", "Closed loop without planner against bare SUMO stepping", [], ["--reps", "2"]),
+    ("bench_profile", "Where the time goes: one step and one replan", [], ["--reps", "1"]),
+    ("bench_startup", "Start-up of the commands against a bare import of libsumo", [], ["--reps", "3"]),
     ("bench_planner", "Planner: time per replan", [], []),
     ("bench_scenarios", "Whole runs of the bundled scenarios: real-time factor", [], ["--reps", "2"]),
     ("bench_scaling", "Planner against horizon sampling N, and every installed QP solver", [], ["--quick"]),
-    ("bench_batch", "Batch throughput", [], ["--runs", "40"]),
+    ("bench_batch", "Batch throughput and engine overhead", [], ["--runs", "30"]),
     ("bench_soak", "Long runs: memory and per-step cost", [], ["--hours", "0.25", "--runs", "200", "--day-hours", "4"]),
 ]
 

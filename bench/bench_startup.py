@@ -1,0 +1,60 @@
+"""Start-up: what a command costs beyond its own work, against a bare `import libsumo`.
+
+    .venv/bin/python bench/bench_startup.py [--reps 5]
+
+Each figure is the median of `reps` fresh interpreters, interleaved: `python -c "import
+libsumo"` (the floor of any run), `cosim validate` of a scenario and a batch file (target
+< 0.3 s), and `cosim run` of scenarios/seed_oncoming_car.yaml, whose overhead is the process
+wall time less the run's own `wall_time_s` (target <= 1.5x the bare import).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+PY = sys.executable
+
+
+def timed(cmd: list[str]) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(cmd, cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--reps", type=int, default=5)
+    a = ap.parse_args()
+    scn = ROOT / "scenarios" / "seed_oncoming_car.yaml"
+    fam = ROOT / "scenarios" / "batch_seed_family.yaml"
+    bare, py, validate, run_wall, run_own = [], [], [], [], []
+    with tempfile.TemporaryDirectory(prefix="bench_startup_") as tmp:
+        out = Path(tmp) / "run"
+        for _ in range(a.reps + 1):            # the first round warms the file cache
+            py.append(timed([PY, "-c", "pass"]))
+            bare.append(timed([PY, "-c", "import libsumo"]))
+            validate.append(timed([PY, "-m", "cosim", "validate", str(scn), str(fam)]))
+            run_wall.append(timed([PY, "-m", "cosim", "run", str(scn), "--out", str(out),
+                                   "--force"]))
+            run_own.append(json.loads((out / "summary.json").read_text())["wall_time_s"])
+    med = lambda v: statistics.median(v[1:])      # noqa: E731
+    over = [w - o for w, o in zip(run_wall, run_own)]
+    print(f"start-up, median of {a.reps} fresh interpreters (interleaved)")
+    print(f"  python -c pass                      {med(py):6.3f} s")
+    print(f"  python -c 'import libsumo'          {med(bare):6.3f} s")
+    print(f"  cosim validate (scenario + batch)   {med(validate):6.3f} s   (target < 0.3 s)")
+    print(f"  cosim run seed_oncoming_car         {med(run_wall):6.3f} s, of which the run "
+          f"{med(run_own):.3f} s")
+    print(f"  cosim run overhead (wall - run)     {med(over):6.3f} s = "
+          f"{med(over) / med(bare):.2f}x the bare import   (target <= 1.5x)")
+
+
+if __name__ == "__main__":
+    main()
