@@ -53,7 +53,7 @@ STAGES = [
     ("SUMO collisions and ego queries", libsumo.simulation, "getCollisions"),
     ("SUMO collisions and ego queries", libsumo.vehicle, "getLeader"),
     ("SUMO collisions and ego queries", libsumo.vehicle, "getAcceleration"),
-    ("snapshot (subscription to columns)", cosim.sumo_sim, "context_snapshot"),
+    ("snapshot (subscription to columns)", cosim.sumo_sim, "context_columns"),
     ("read (ego pose, lanes, collisions)", cosim.sumo_sim.SumoSim, "read"),
     ("planner", OvertakePlanner, "plan"),
     ("find leader", ego.driver, "find_leader"),

@@ -28,7 +28,9 @@ from ego.types import EgoState, TrafficSnapshot
 from . import geometry
 
 CUT_IN_WINDOW = 3.0   # s after a return during which the time gap to an overtaken car is watched
-SMALL_TRAFFIC = 8     # vehicles in range up to which every one is looked at (no numpy filter)
+# vehicles in range up to which every one is looked at: below that the numpy filter costs
+# more than the loop it saves (measured break-even 150-300 vehicles, bench/RESULTS.md)
+SMALL_TRAFFIC = 150
 
 
 class Referee:
@@ -188,8 +190,8 @@ class Referee:
     def _candidates(self, traffic: TrafficSnapshot, ex: float, ey: float, hx: float, hy: float,
                     evx: float, returning: bool, watch_cut_in: bool, e_rear: float,
                     wholly_in_lane: bool) -> list[int]:
-        """Indexes of the vehicles that can change a measure this step; every one of a handful
-        (numpy's per-call cost would exceed the loop's). Conservative: the gaps are computed
+        """Indexes of the vehicles that can change a measure this step; every one up to
+        SMALL_TRAFFIC vehicles (numpy's per-call cost would exceed the loop's). Conservative: the gaps are computed
         as in `_vehicles` (the same float operations, so the same numbers), and a vehicle is
         left out only if no branch of `_vehicles` could use it: its box distance is no smaller
         than the smallest gap so far (box >= max(dx, dy)), it is not beside the ego, it gives

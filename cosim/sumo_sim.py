@@ -10,11 +10,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from itertools import chain
-from operator import itemgetter
 
 import libsumo
-import numpy as np
 import traci.constants as tc
 
 from ego.types import TrafficSnapshot
@@ -57,7 +54,7 @@ class SumoReading:
 
     ego: SumoEgo
     traffic: TrafficSnapshot            # the vehicles within the sensor range, the ego excluded
-    speeds: np.ndarray                  # m/s, their speed magnitudes (traffic.csv)
+    speeds: list[float]                 # m/s, their speed magnitudes (traffic.csv)
     sumo_lanes: list[str] | None        # their SUMO lane ids (traffic.csv; nothing decides on
                                         # them); None when not read (SumoSim.lane_ids False)
     collisions: list[tuple[str, str]]   # this step's SUMO collisions of the ego (ego_collisions)
@@ -282,16 +279,16 @@ class SumoSim:
         """The state after the last SUMO step, as the run's step at time `t` sees it; None if
         SUMO no longer has the ego."""
         res = self.read_context()
-        rec = res.pop(EGO_ID, None)        # a new dict every call: the rest is the traffic
+        rec = res.get(EGO_ID)
         if rec is None:
             return None
         (xf, yf), angle = rec[_POS], rec[_ANGLE]
         psi = frames.sumo_angle_to_yaw(angle)
         x, y = frames.front_to_centre(xf, yf, psi, self.ego_length)
-        traffic, speeds = context_snapshot(t, res)
-        lanes = [v[_LANE] for v in res.values()] if self.lane_ids else None
-        return SumoReading(SumoEgo(x, y, psi, rec[_SPEED]), traffic, speeds, lanes,
-                           self.ego_collisions())
+        ids, xs, ys, vxs, psis, ls, ws, lanes, speeds, accs = context_columns(res, self.lane_ids)
+        return SumoReading(SumoEgo(x, y, psi, rec[_SPEED]),
+                           TrafficSnapshot(t, ids, xs, ys, vxs, psis, ls, ws, accs),
+                           speeds, lanes, self.ego_collisions())
 
     def ego_pose_in_sumo(self) -> tuple[float, float, float, float]:
         """(x_front, y_front, angle_deg, speed) of the ego as SUMO holds it."""
@@ -357,31 +354,37 @@ def _reload(args: list[str]) -> None:
         _KEPT.open = _KEPT.wanted
 
 
-def context_snapshot(t: float, res: dict) -> tuple[TrafficSnapshot, np.ndarray]:
-    """The surrounding vehicles of a context-subscription result (the ego's entry removed) as
-    numpy columns: the TrafficSnapshot at time t, and the speed magnitudes (m/s).
+def context_columns(res: dict, lanes: bool = True):
+    """Split a context-subscription result into columns (plain lists) of the surrounding vehicles.
 
-    One pass over the result takes the numbers out (speed, angle, length, width,
-    acceleration, front bumper); the rest is done on whole columns: the yaw from SUMO's angle
-    (frames.sumo_angle_to_yaw: SUMO angles are in [0, 360), so the yaw is wrapped once), the
-    footprint centre from the front bumper (frames.front_to_centre) and vx = speed cos(yaw).
-    The same floats as the scalar conversions, element by element.
+    Returns (ids, x_centre, y_centre, vx, psi, length, width, sumo_lane, speed, accel); accel is
+    SUMO's acceleration along the heading (m/s^2); sumo_lane is None when `lanes` is False (not
+    subscribed). Positions are converted from SUMO's front bumper to the footprint centre
+    (frames.front_to_centre, inlined: this runs every step for every vehicle in range). Plain
+    lists, not numpy: up to a few hundred vehicles numpy's per-call overhead costs more than
+    this loop (bench/RESULTS.md); the planner converts once per replan.
     """
-    n = len(res)
-    if n == 0:
-        return TrafficSnapshot.empty(t), np.empty(0)
-    vals = res.values()
-    speed, angle, length, width, accel = np.fromiter(
-        chain.from_iterable(map(_NUMBERS, vals)), float, 5 * n).reshape(n, 5).T
-    xf, yf = np.fromiter(chain.from_iterable(map(_POSITION, vals)), float, 2 * n).reshape(n, 2).T
-    psi = np.radians(90.0 - angle)
-    psi[psi <= -math.pi] += 2.0 * math.pi
-    c = np.cos(psi)
-    half = 0.5 * length
-    traffic = TrafficSnapshot(t, tuple(res), xf - half * c, yf - half * np.sin(psi), speed * c,
-                              psi, length, width, accel)
-    return traffic, speed
-
-
-_NUMBERS = itemgetter(_SPEED, _ANGLE, _LEN, _WID, _ACC)
-_POSITION = itemgetter(_POS)
+    ids, xs, ys, vxs, psis, ls, ws, speeds, accs = [], [], [], [], [], [], [], [], []
+    lane_ids: list[str] | None = [] if lanes else None
+    cos, sin, rad = math.cos, math.sin, math.radians
+    for vid, v in res.items():
+        if vid == EGO_ID:
+            continue
+        (xf, yf), length, sp = v[_POS], v[_LEN], v[_SPEED]
+        psi = rad(90.0 - v[_ANGLE])          # frames.sumo_angle_to_yaw; SUMO angles are [0, 360)
+        if psi <= -math.pi:
+            psi += 2.0 * math.pi
+        c = cos(psi)
+        half = 0.5 * length
+        ids.append(vid)
+        xs.append(xf - half * c)
+        ys.append(yf - half * sin(psi))
+        vxs.append(sp * c)
+        psis.append(psi)
+        ls.append(length)
+        ws.append(v[_WID])
+        if lane_ids is not None:
+            lane_ids.append(v[_LANE])
+        speeds.append(sp)
+        accs.append(v[_ACC])
+    return tuple(ids), xs, ys, vxs, psis, ls, ws, lane_ids, speeds, accs

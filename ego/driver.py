@@ -42,7 +42,9 @@ __all__ = ["EgoDriver", "Leader", "find_leader"]
 log = logging.getLogger(__name__)
 
 _T_EPS = 1e-9  # s, tolerance on the replanning clock
-SMALL_TRAFFIC = 8     # vehicles up to which per-vehicle loops look at every one (no numpy filter)
+# vehicles in range up to which every one is looked at: below that the numpy filter costs
+# more than the loop it saves (measured break-even 150-300 vehicles, bench/RESULTS.md)
+SMALL_TRAFFIC = 150
 
 
 @dataclass(frozen=True, slots=True)
@@ -85,8 +87,8 @@ def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
 
 def ahead_candidates(traffic: TrafficSnapshot, x0: float, x_rear_max: float) -> list[int]:
     """Indexes, in order, of the vehicles whose centre is ahead of x0 (m), that do not move
-    backwards and whose rear bumper can be at or before x_rear_max (m): all of a handful, else
-    a numpy filter. Conservative: a footprint's half length along x is at most (length +
+    backwards and whose rear bumper can be at or before x_rear_max (m): all up to SMALL_TRAFFIC
+    vehicles, else a numpy filter. Conservative: a footprint's half length along x is at most (length +
     width) / 2, so a vehicle left out has its rear beyond x_rear_max (find_leader: beyond the
     detection range, and a nearer vehicle wins anyway)."""
     n = len(traffic)

@@ -30,12 +30,14 @@ from .lanes import bands_overlap, half_extents, in_ego_lane, same_direction
 NEW_ONCOMING_RANGE = 800.0   # m, an oncoming vehicle the plan did not know within this range
 NEW_LEADER_RANGE = 150.0     # m, a vehicle that cut in ahead within this range
 GUARD_RANGE = 300.0          # m, the guard looks at vehicles whose centre is this close ahead
-SMALL_TRAFFIC = 8            # vehicles up to which every one is looked at (no numpy filter)
+# vehicles in range up to which every one is looked at: below that the numpy filter costs
+# more than the loop it saves (measured break-even 150-300 vehicles, bench/RESULTS.md)
+SMALL_TRAFFIC = 150
 
 
 def _window(traffic, x0: float, length: float) -> list[int]:
-    """Indexes, in order, of the vehicles with a centre in (x0, x0 + length] m: all of a
-    handful (numpy's per-call cost would exceed the loop's), else a numpy filter with the same
+    """Indexes, in order, of the vehicles with a centre in (x0, x0 + length] m: all up to
+    SMALL_TRAFFIC vehicles (numpy's per-call cost would exceed the loop's), else a numpy filter with the same
     float comparisons as the loops that use it."""
     n = len(traffic)
     if n <= SMALL_TRAFFIC:

@@ -54,11 +54,11 @@ class TrafficSnapshot:
     x, y: centre of the footprint (not SUMO's front bumper); vx: velocity along +x (negative for
     oncoming traffic); psi: heading (rad, 0 = +x); length, width: footprint (m); ax: measured
     acceleration along the heading (m/s^2, negative when braking; None: not measured).
-    The columns are float sequences: numpy arrays from the co-simulation (read straight from
-    SUMO's subscription, cosim.sumo_sim.context_snapshot), lists or arrays elsewhere.
-    Vectorised code takes `arrays()`; per-vehicle loops take `columns()`, the same numbers as
-    lists of Python floats, made once per snapshot (a float from a list is cheaper to work with
-    than a numpy scalar, and numpy scalars must not leak into the run files).
+    The columns are float sequences: lists from the co-simulation, which builds one every step
+    (cosim.sumo_sim.context_columns), lists or numpy arrays elsewhere. Per-vehicle loops take
+    `columns()`, lists of Python floats (the lists themselves when they are lists: a float from
+    a list is cheaper to work with than a numpy scalar, and numpy scalars must not reach the run
+    files); vectorised code takes `arrays()`; each is made once per snapshot.
     """
 
     t: float
@@ -84,7 +84,8 @@ class TrafficSnapshot:
         """(x, y, vx, psi, length, width, ax) as lists of Python floats (ax None if not
         measured), made on the first call."""
         if self._lists is None:
-            self._lists = tuple(None if c is None else c.tolist() if isinstance(c, np.ndarray)
+            self._lists = tuple(None if c is None else c if type(c) is list
+                                else c.tolist() if isinstance(c, np.ndarray)
                                 else [float(v) for v in c]
                                 for c in (self.x, self.y, self.vx, self.psi, self.length,
                                           self.width, self.ax))
