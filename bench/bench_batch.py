@@ -153,7 +153,7 @@ def bench_family(batch: Path, args) -> tuple[bool, list[str]]:
         for _ in range(max(1, args.repeat)):
             for config in configs:
                 r = bench_in_subprocess(batch, args.runs, config, Path(tmp))
-                r["workers"] = int(config.lstrip("localdask") or 1)
+                r["workers"] = int(config.removeprefix("local").removeprefix("dask") or 1)
                 r["overhead_ms"] = 1e3 * (r["wall_s"] * r["workers"] / max(r["runs"], 1)
                                           - r["mean_run_s"])
                 print(f"{batch.stem} {r['config']:8s} {r['runs']} runs in {r['wall_s']:.1f} s: "

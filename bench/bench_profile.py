@@ -27,21 +27,21 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-import libsumo                                   # noqa: E402
+import libsumo  # noqa: E402
+from bench_loop import scenario as spread  # noqa: E402
 
-from bench_loop import scenario as spread        # noqa: E402
-import cosim.recorder                            # noqa: E402
-import cosim.referee                             # noqa: E402
-import cosim.sumo_sim                            # noqa: E402
-import ego.bicycle                               # noqa: E402
-import ego.controllers                           # noqa: E402
-import ego.driver                                # noqa: E402
-import ego.safety                                # noqa: E402
-from cosim.plan_record import PlanRecord         # noqa: E402
-from cosim.runner import Run                     # noqa: E402
-from cosim.scenario import load_scenario         # noqa: E402
-from cosim.trace_log import TraceLog             # noqa: E402
-from cosim.traffic_log import TrafficLog         # noqa: E402
+import cosim.recorder  # noqa: E402
+import cosim.referee  # noqa: E402
+import cosim.sumo_sim  # noqa: E402
+import ego.bicycle  # noqa: E402
+import ego.controllers  # noqa: E402
+import ego.driver  # noqa: E402
+import ego.safety  # noqa: E402
+from cosim.plan_record import PlanRecord  # noqa: E402
+from cosim.runner import Run  # noqa: E402
+from cosim.scenario import load_scenario  # noqa: E402
+from cosim.trace_log import TraceLog  # noqa: E402
+from cosim.traffic_log import TrafficLog  # noqa: E402
 from ego.planner.planner import OvertakePlanner  # noqa: E402
 
 # (stage, object, attribute): the function of each stage (SUMO's first, then ours)

@@ -45,7 +45,7 @@ def main() -> None:
                                    "--force"]))
             run_own.append(json.loads((out / "summary.json").read_text())["wall_time_s"])
     med = lambda v: statistics.median(v[1:])      # noqa: E731
-    over = [w - o for w, o in zip(run_wall, run_own)]
+    over = [w - o for w, o in zip(run_wall, run_own, strict=True)]
     print(f"start-up, median of {a.reps} fresh interpreters (interleaved)")
     print(f"  python -c pass                      {med(py):6.3f} s")
     print(f"  python -c 'import libsumo'          {med(bare):6.3f} s")

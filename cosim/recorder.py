@@ -21,6 +21,7 @@ from .sumo_sim import SumoReading
 from .trace_log import TraceLog
 from .traffic_log import TrafficLog
 
+
 @dataclass(frozen=True)
 class RunEnd:
     """How a run ended: `end_reason` of the summary, and the error of a failed run."""
@@ -58,7 +59,9 @@ class RunRecorder:
         self.referee.update(t, state, seen.traffic, seen.collisions)
         if self.traffic is not None:
             tr = seen.traffic
-            self.traffic.add(t, tr.ids, tr.x, tr.y, seen.speeds, seen.sumo_lanes)
+            # lane ids are subscribed whenever traffic.csv is written (Run: lane_ids)
+            lanes = seen.sumo_lanes if seen.sumo_lanes is not None else [""] * len(tr.ids)
+            self.traffic.add(t, tr.ids, tr.x, tr.y, seen.speeds, lanes)
         if self.trace is not None:
             self.trace.add(t, state, cmd, ego.beta)
         self.t_end = t

@@ -108,7 +108,7 @@ class Referee:
         """Every vehicle that can change a measure this step against the ego (`_candidates`):
         gaps, TTC, headways, cut-in and return margins, overtakes; returns the vehicles that
         overlap the ego. The others cannot change any of them, so the result is the same as
-        looking at every vehicle (tests/test_referee.py checks it)."""
+        looking at every vehicle (tests/cosim/test_hot_path.py checks it)."""
         w, L, W = self.w, self.L, self.W
         ex, ey, epsi = ego.x, ego.y, ego.psi
         evx = ego.vx * math.cos(epsi) - ego.vy * math.sin(epsi)     # inertial, report §1.2

@@ -18,7 +18,7 @@ from ego.types import TrafficSnapshot
 from sumo_net import EGO_EDGE, LEFT_EDGE, LEFT_LANE_INDEX
 
 from . import frames
-from .scenario import MAX_SPEED     # m/s, every vehicle type's maximum speed
+from .scenario import MAX_SPEED  # m/s, every vehicle type's maximum speed
 from .sumo_slot import SIMULATION_SLOT
 
 VARS = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LENGTH, tc.VAR_WIDTH,
@@ -118,7 +118,7 @@ class SumoSim:
             finally:
                 SIMULATION_SLOT.give_back()
 
-    def __enter__(self) -> "SumoSim":
+    def __enter__(self) -> SumoSim:
         self.start()
         return self
 
@@ -326,10 +326,10 @@ _KEPT = _Kept()
 
 def keep_sumo_between_runs(keep: bool = True) -> None:
     """Batch workers: keep this process's SUMO open after a run and give the next run a
-    `libsumo.load` of its own options instead of a full start (docs/cosim.md "Batch engine").
+    `libsumo.load` of its own options instead of a full start (docs/cosim.md "Batch engine and start-up").
     A load re-reads the network and every option and resets the simulation (clock, vehicles,
     types, routes, subscriptions, random number generators), so the run is the same as after a
-    fresh start; tests/test_sumo_reuse.py and tools/same_results.py check it."""
+    fresh start; tests/cosim/test_sumo_reuse.py and tools/same_results.py check it."""
     _KEPT.wanted = keep
     if not keep and _KEPT.open and SIMULATION_SLOT.take():
         try:

@@ -12,9 +12,10 @@ Every step, on the measured states (not on a prediction made at the last replan)
   overtake), the ego never closes below guard_gap on a vehicle it can still stop behind.
 * Replan triggers. The planner is called beside its period when a vehicle the tracked plan was
   verified against moves away from its predicted state (speed by `replan_dev_speed`, position by
-  `replan_dev_pos`, acceleration by `replan_dev_accel`), when a vehicle the plan did not know enters the ego lane ahead or comes
-  against a plan that uses the left lane, or when the guard engages; event replans at most
-  every `replan_min_interval` s (the periodic ones go on regardless).
+  `replan_dev_pos`, acceleration by `replan_dev_accel`), when a vehicle the plan did not know
+  enters the ego lane ahead or comes against a plan that uses the left lane, or when the guard
+  engages; event replans at most every `replan_min_interval` s (the periodic ones go on
+  regardless).
 * Speed governor: the acceleration never takes the ego above the road's speed limit.
 """
 from __future__ import annotations

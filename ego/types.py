@@ -74,7 +74,7 @@ class TrafficSnapshot:
     _arrays: tuple | None = field(default=None, repr=False, compare=False)
 
     @staticmethod
-    def empty(t: float = 0.0) -> "TrafficSnapshot":
+    def empty(t: float = 0.0) -> TrafficSnapshot:
         return TrafficSnapshot(t, (), [], [], [], [], [], [], [])
 
     def __len__(self) -> int:

@@ -4,7 +4,7 @@ Plain numbers and numpy arrays only: nothing here imports SUMO or cosim.
 
 `OvertakePlanner` is imported on first use (PEP 562): reading a scenario needs only
 `PlannerConfig`, and the planner's own imports (scipy.sparse, the QP solvers) are most of
-`cosim validate`'s start-up (docs/cosim.md "Start-up").
+`cosim validate`'s start-up (docs/cosim.md "Batch engine and start-up").
 """
 from .config import PlannerConfig
 

@@ -1,5 +1,5 @@
 """Start-up: `cosim validate`, `cosim run` and a batch run import only what they use
-(docs/cosim.md "Start-up"). Behaviour, not timing: each command runs in a fresh interpreter
+(docs/cosim.md "Batch engine and start-up"). Behaviour, not timing: each command runs in a fresh interpreter
 and reports the heavy packages left in sys.modules."""
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ from pathlib import Path
 
 import yaml
 
-ROOT = Path(__file__).resolve().parent.parent
+from tests.conftest import ROOT
+
 HEAVY = ("pandas", "matplotlib", "dask", "distributed", "pyarrow", "optuna")
 
 _PROBE = """

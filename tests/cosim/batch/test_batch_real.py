@@ -7,7 +7,7 @@ import sys
 import pandas as pd
 import pytest
 
-import batch_helpers as H
+import tests.batch_helpers as H
 from cosim.batch.journal import read_journal
 from cosim.batch.report import report_command
 from cosim.batch.runner import run_batch

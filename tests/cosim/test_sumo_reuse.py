@@ -12,8 +12,8 @@ import yaml
 from cosim.runner import run_scenario
 from cosim.scenario import parse_scenario
 from cosim.sumo_sim import keep_sumo_between_runs
+from tests.conftest import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 TIMING = ("wall_time_s", "plan_ms_median", "plan_ms_max", "plan_ms_p99")
 
 
