@@ -62,6 +62,31 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--format", choices=["markdown", "csv", "latex"], default="markdown")
     rep.add_argument("--plot", action="store_true", help="write PNG plots into DIR/plots")
 
+    se = sub.add_parser("search", help="an optimiser's search for the worst runs of a scenario family")
+    se.add_argument("search", type=Path)
+    se.add_argument("--out", type=Path, default=None, help="output directory (default runs/<search name>)")
+    se.add_argument("--workers", type=int, default=None,
+                    help="local worker processes, and trials asked together (default: cores)")
+    se.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
+    se.add_argument("--resume", action="store_true", help="continue the search in the output directory")
+    se.add_argument("--force", action="store_true", help="start over in a non-empty output directory")
+    se.add_argument("--run-timeout", type=float, default=600.0, help="seconds before a run is killed")
+
+    es = sub.add_parser("estimate", help="failure probability of a search's family, by importance sampling")
+    es.add_argument("dir", type=Path, help="a search directory")
+    es.add_argument("--runs", type=int, required=True, help="runs drawn around the failures found")
+    th = es.add_mutually_exclusive_group()
+    th.add_argument("--below", type=float, default=None,
+                    help="also count a run whose objective is below this value as failed (a minimising search)")
+    th.add_argument("--above", type=float, default=None,
+                    help="also count a run whose objective is above this value as failed (a maximising search)")
+    es.add_argument("--out", type=Path, default=None, help="output directory (default DIR/estimate)")
+    es.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
+    es.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
+    es.add_argument("--resume", action="store_true", help="continue the estimate in the output directory")
+    es.add_argument("--force", action="store_true", help="start over in a non-empty output directory")
+    es.add_argument("--run-timeout", type=float, default=600.0, help="seconds before a run is killed")
+
     pl = sub.add_parser("plot", help="redraw the figures of a run directory from its files")
     pl.add_argument("dir", type=Path)
     pl.add_argument("--animate", action="store_true", help="also write the animation")
@@ -69,7 +94,7 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--scenario", type=Path, default=None,
                     help="the run's scenario file (default DIR/scenario.yaml)")
 
-    v = sub.add_parser("validate", help="check scenario and batch files, print every problem")
+    v = sub.add_parser("validate", help="check scenario, batch and search files, print every problem")
     v.add_argument("files", type=Path, nargs="+")
     return p
 
@@ -131,6 +156,18 @@ def cmd_report(args) -> int:
     return report_command(args)
 
 
+def cmd_search(args) -> int:
+    from .search.command import search_command
+
+    return search_command(args)
+
+
+def cmd_estimate(args) -> int:
+    from .search.command import estimate_command
+
+    return estimate_command(args)
+
+
 def cmd_plot(args) -> int:
     from .plot_command import plot_command
 
@@ -138,7 +175,7 @@ def cmd_plot(args) -> int:
 
 
 COMMANDS = {"run": cmd_run, "validate": cmd_validate, "batch": cmd_batch, "report": cmd_report,
-            "plot": cmd_plot}
+            "plot": cmd_plot, "search": cmd_search, "estimate": cmd_estimate}
 
 
 def main(argv: list[str] | None = None) -> int:
