@@ -59,7 +59,9 @@ class RunRecorder:
         self.referee.update(t, state, seen.traffic, seen.collisions)
         if self.traffic is not None:
             tr = seen.traffic
-            self.traffic.add(t, tr.ids, tr.x, tr.y, seen.speeds, seen.sumo_lanes)
+            # lane ids are subscribed whenever traffic.csv is written (Run: lane_ids)
+            lanes = seen.sumo_lanes if seen.sumo_lanes is not None else [""] * len(tr.ids)
+            self.traffic.add(t, tr.ids, tr.x, tr.y, seen.speeds, lanes)
         if self.trace is not None:
             self.trace.add(t, state, cmd, ego.beta)
         self.t_end = t

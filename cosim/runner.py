@@ -105,7 +105,8 @@ class Run:
         sumo_args = list(agent.sumo_args) + (self.sumo_files.args() if self.sumo_files else [])
         sim = SumoSim(str(net), s.road.layout, s.road.length, s.simulation.step, s.simulation.seed,
                       s.road.speed_limit, sumo_args, vtypes_xml=traffic.types.xml(),
-                      error_log=str(log.tmp) if log is not None else None)
+                      error_log=str(log.tmp) if log is not None else None,
+                      lane_ids=self.traffic is not None)
         reactions = None
         with sim:
             scripts, at_start = add_traffic(sim, s, traffic)

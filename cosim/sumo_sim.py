@@ -58,7 +58,8 @@ class SumoReading:
     ego: SumoEgo
     traffic: TrafficSnapshot            # the vehicles within the sensor range, the ego excluded
     speeds: list[float]                 # m/s, their speed magnitudes (traffic.csv)
-    sumo_lanes: list[str]               # their SUMO lane ids (traffic.csv; nothing decides on them)
+    sumo_lanes: list[str] | None        # their SUMO lane ids (traffic.csv; nothing decides on
+                                        # them); None when not read (SumoSim.lane_ids False)
     collisions: list[tuple[str, str]]   # this step's SUMO collisions of the ego (ego_collisions)
 
 
@@ -67,8 +68,12 @@ class SumoSim:
 
     def __init__(self, net_path: str, layout: str, road_length: float, step: float, seed: int,
                  speed_limit: float, extra_args: list[str] | None = None, *,
-                 vtypes_xml: str | None = None, error_log: str | None = None):
+                 vtypes_xml: str | None = None, error_log: str | None = None,
+                 lane_ids: bool = True):
         self.layout = layout
+        # read the vehicles' SUMO lane ids (only traffic.csv has them: a batch run does not
+        # subscribe to them, which SUMO's state does not depend on)
+        self.lane_ids = lane_ids
         self.road_length = road_length
         self.speed_limit = speed_limit
         self.args = [
@@ -107,7 +112,11 @@ class SumoSim:
                 path = Path(tmp) / "vtypes.add.xml"
                 path.write_text(xml, encoding="utf-8")
                 args += ["--additional-files", str(path)]
-            libsumo.start(args)
+            if _KEPT.open:
+                _reload(args)
+            else:
+                libsumo.start(args)
+                _KEPT.open = _KEPT.wanted
         except Exception:
             SIMULATION_SLOT.give_back()
             raise
@@ -119,10 +128,13 @@ class SumoSim:
         libsumo.route.add("r_left_lane", [LEFT_EDGE[self.layout]])
 
     def close(self) -> None:
+        """End the run: SUMO is closed, or kept for the next run's `libsumo.load`
+        (`keep_sumo_between_runs`)."""
         if self._started:
             self._started = False
             try:
-                libsumo.close()
+                if not _KEPT.open:
+                    libsumo.close()
             finally:
                 SIMULATION_SLOT.give_back()
 
@@ -240,7 +252,7 @@ class SumoSim:
         libsumo.vehicle.setLaneChangeMode(EGO_ID, 0)
         self.ego_length = length
         self.push_ego(x, y, psi, speed)
-        libsumo.vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, sensor_range, VARS)
+        self._subscribe(sensor_range)
 
     def add_ego_sumo_driven(self, x: float, speed: float, set_speed: float, length: float,
                             width: float, sensor_range: float, vtype: str | None = None) -> None:
@@ -261,7 +273,12 @@ class SumoSim:
         else:
             libsumo.vehicle.setSpeedFactor(EGO_ID, set_speed / self.speed_limit)
         self.ego_length = length
-        libsumo.vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, sensor_range, VARS)
+        self._subscribe(sensor_range)
+
+    def _subscribe(self, sensor_range: float) -> None:
+        """The context subscription around the ego (docs/cosim.md "Subscriptions")."""
+        wanted = VARS if self.lane_ids else [v for v in VARS if v != _LANE]
+        libsumo.vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, sensor_range, wanted)
 
     def vehicle_types(self) -> dict[str, dict[str, object]]:
         """The vehicle types this run made (the run's vTypes, `passenger0`, `truck1`, ...,
@@ -316,7 +333,7 @@ class SumoSim:
         (xf, yf), angle = rec[_POS], rec[_ANGLE]
         psi = frames.sumo_angle_to_yaw(angle)
         x, y = frames.front_to_centre(xf, yf, psi, self.ego_length)
-        ids, xs, ys, vxs, psis, ls, ws, lanes, speeds, accs = context_columns(res)
+        ids, xs, ys, vxs, psis, ls, ws, lanes, speeds, accs = context_columns(res, self.lane_ids)
         return SumoReading(SumoEgo(x, y, psi, rec[_SPEED]),
                            TrafficSnapshot(t, ids, xs, ys, vxs, psis, ls, ws, accs),
                            speeds, lanes, self.ego_collisions())
@@ -349,17 +366,58 @@ class SumoSim:
         return stuck
 
 
-def context_columns(res: dict):
+class _Kept:
+    """The process's SUMO between runs (`keep_sumo_between_runs`)."""
+
+    wanted = False      # keep it open after a run
+    open = False        # a simulation is open: the next start loads into it
+
+
+_KEPT = _Kept()
+
+
+def keep_sumo_between_runs(keep: bool = True) -> None:
+    """Batch workers: keep this process's SUMO open after a run and give the next run a
+    `libsumo.load` of its own options instead of a full start (docs/cosim.md "Batch engine and start-up").
+    A load re-reads the network and every option and resets the simulation (clock, vehicles,
+    types, routes, subscriptions, random number generators), so the run is the same as after a
+    fresh start; tests/cosim/test_sumo_reuse.py and tools/same_results.py check it."""
+    _KEPT.wanted = keep
+    if not keep and _KEPT.open and SIMULATION_SLOT.take():
+        try:
+            _KEPT.open = False
+            libsumo.close()
+        finally:
+            SIMULATION_SLOT.give_back()
+
+
+def _reload(args: list[str]) -> None:
+    """A run's options loaded into the kept simulation; a full start if that fails (a
+    previous run may have left SUMO closed or broken)."""
+    try:
+        libsumo.load(args[1:])
+    except Exception:   # noqa: BLE001 - start afresh instead
+        _KEPT.open = False
+        try:
+            libsumo.close()
+        except Exception:   # noqa: BLE001 - already closed
+            pass
+        libsumo.start(args)
+        _KEPT.open = _KEPT.wanted
+
+
+def context_columns(res: dict, lanes: bool = True):
     """Split a context-subscription result into columns (plain lists) of the surrounding vehicles.
 
     Returns (ids, x_centre, y_centre, vx, psi, length, width, sumo_lane, speed, accel); accel is
-    SUMO's acceleration along the heading (m/s^2). Positions are
-    converted from SUMO's front bumper to the footprint centre (frames.front_to_centre, inlined:
-    this runs every step for every vehicle in range). Plain lists, not numpy: with a handful of
-    vehicles numpy's per-call overhead would dominate the step; the planner converts once per
-    replan.
+    SUMO's acceleration along the heading (m/s^2); sumo_lane is None when `lanes` is False (not
+    subscribed). Positions are converted from SUMO's front bumper to the footprint centre
+    (frames.front_to_centre, inlined: this runs every step for every vehicle in range). Plain
+    lists, not numpy: up to a few hundred vehicles numpy's per-call overhead costs more than
+    this loop (bench/RESULTS.md); the planner converts once per replan.
     """
-    ids, xs, ys, vxs, psis, ls, ws, lanes, speeds, accs = [], [], [], [], [], [], [], [], [], []
+    ids, xs, ys, vxs, psis, ls, ws, speeds, accs = [], [], [], [], [], [], [], [], []
+    lane_ids: list[str] | None = [] if lanes else None
     cos, sin, rad = math.cos, math.sin, math.radians
     for vid, v in res.items():
         if vid == EGO_ID:
@@ -377,7 +435,8 @@ def context_columns(res: dict):
         psis.append(psi)
         ls.append(length)
         ws.append(v[_WID])
-        lanes.append(v[_LANE])
+        if lane_ids is not None:
+            lane_ids.append(v[_LANE])
         speeds.append(sp)
         accs.append(v[_ACC])
-    return tuple(ids), xs, ys, vxs, psis, ls, ws, lanes, speeds, accs
+    return tuple(ids), xs, ys, vxs, psis, ls, ws, lane_ids, speeds, accs
