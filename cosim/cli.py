@@ -21,6 +21,15 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
+
+def _engine_options(p: argparse.ArgumentParser, workers: str, scheduler: str, resume: str) -> None:
+    """The options of a command that runs many runs on an engine (batch, search, estimate)."""
+    p.add_argument("--workers", type=int, default=None, help=workers)
+    p.add_argument("--scheduler", default=None, help=scheduler)
+    p.add_argument("--resume", action="store_true", help=resume)
+    p.add_argument("--force", action="store_true", help="start over in a non-empty output directory")
+    p.add_argument("--run-timeout", type=float, default=600.0, help="seconds before a run is killed")
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="cosim", description="Autonomous-overtaking co-simulation with SUMO.")
     p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
@@ -53,13 +62,9 @@ def _parser() -> argparse.ArgumentParser:
     b = sub.add_parser("batch", help="many randomised runs of a scenario family")
     b.add_argument("batch", type=Path, help="the batch file (YAML, docs/formats.md)")
     b.add_argument("--out", type=Path, default=None, help="output directory (default runs/<batch name>)")
-    b.add_argument("--workers", type=int, default=None,
-                   help="local worker processes (default: cores); not with --scheduler")
-    b.add_argument("--scheduler", default=None,
-                   help="address of a Dask distributed scheduler (its workers run the batch)")
-    b.add_argument("--resume", action="store_true", help="skip runs already in the output directory")
-    b.add_argument("--force", action="store_true", help="start over in a non-empty output directory")
-    b.add_argument("--run-timeout", type=float, default=600.0, help="seconds before a run is killed")
+    _engine_options(b, "local worker processes (default: cores); not with --scheduler",
+                    "address of a Dask distributed scheduler (its workers run the batch)",
+                    "skip runs already in the output directory")
 
     rep = sub.add_parser("report", help="summary tables of a batch directory")
     rep.add_argument("dir", type=Path, help="a batch output directory (cosim batch --out)")
@@ -85,12 +90,9 @@ def _parser() -> argparse.ArgumentParser:
     se = sub.add_parser("search", help="an optimiser's search for the worst runs of a scenario family")
     se.add_argument("search", type=Path)
     se.add_argument("--out", type=Path, default=None, help="output directory (default runs/<search name>)")
-    se.add_argument("--workers", type=int, default=None,
-                    help="local worker processes, and trials asked together (default: cores)")
-    se.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
-    se.add_argument("--resume", action="store_true", help="continue the search in the output directory")
-    se.add_argument("--force", action="store_true", help="start over in a non-empty output directory")
-    se.add_argument("--run-timeout", type=float, default=600.0, help="seconds before a run is killed")
+    _engine_options(se, "local worker processes, and trials asked together (default: cores)",
+                    "address of a Dask distributed scheduler",
+                    "continue the search in the output directory")
 
     es = sub.add_parser("estimate", help="failure probability of a search's family, by importance sampling")
     es.add_argument("dir", type=Path, help="a search directory")
@@ -101,11 +103,9 @@ def _parser() -> argparse.ArgumentParser:
     th.add_argument("--above", type=float, default=None,
                     help="also count a run whose objective is above this value as failed (a maximising search)")
     es.add_argument("--out", type=Path, default=None, help="output directory (default DIR/estimate)")
-    es.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
-    es.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
-    es.add_argument("--resume", action="store_true", help="continue the estimate in the output directory")
-    es.add_argument("--force", action="store_true", help="start over in a non-empty output directory")
-    es.add_argument("--run-timeout", type=float, default=600.0, help="seconds before a run is killed")
+    _engine_options(es, "local worker processes (default: cores)",
+                    "address of a Dask distributed scheduler",
+                    "continue the estimate in the output directory")
 
     pl = sub.add_parser("plot", help="redraw the figures of a run directory from its files")
     pl.add_argument("dir", type=Path, help="a run directory (cosim run --out)")

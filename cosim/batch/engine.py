@@ -36,3 +36,14 @@ class Engine(Protocol):
         thread. A run that raises, hangs past the engine's time limit or kills its process is
         reported as an error, never raised. KeyboardInterrupt propagates."""
         ...
+
+
+def make_engine(scheduler: Any, workers: int | None, run_fn: RunFn | None,
+                run_timeout: float | None, start_method: str | None = None) -> Engine:
+    """The engine of `--scheduler` (an address or a dask Client: the cluster's workers) or,
+    without one, `workers` local processes (batches, searches and estimates alike)."""
+    if scheduler is not None:
+        from .dask_engine import DaskEngine
+        return DaskEngine(scheduler, run_fn, run_timeout)
+    from .local_engine import LocalEngine
+    return LocalEngine(workers, run_fn, run_timeout, start_method)

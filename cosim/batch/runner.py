@@ -16,9 +16,7 @@ from typing import Any
 from .. import outdir
 from .batch_dir import end_meta, prepare_dir, read_meta, start_meta, write_meta
 from .batch_file import Batch, load_batch
-from .dask_engine import DaskEngine
-from .engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn
-from .local_engine import LocalEngine
+from .engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn, make_engine
 from .paired import paired_of_batch
 from .plan import plan_runs
 from .rows import Rows
@@ -54,11 +52,7 @@ def run_batch(batch: Batch | str | Path, out_dir: str | Path | None = None, *,
     if not isinstance(batch, Batch):
         batch = load_batch(batch, parse=parse) if parse else load_batch(batch)
     out = Path(out_dir) if out_dir is not None else Path("runs") / batch.path.stem
-    engine: Engine
-    if scheduler is not None:
-        engine = DaskEngine(scheduler, run_fn, run_timeout)
-    else:
-        engine = LocalEngine(workers, run_fn, run_timeout, start_method)
+    engine = make_engine(scheduler, workers, run_fn, run_timeout, start_method)
     engine.open()                    # an unreachable scheduler is reported before DIR is touched
     try:
         with outdir.locked(out):     # a second batch into `out` is refused while this one runs

@@ -16,10 +16,8 @@ import numpy as np
 import pandas as pd
 
 from .. import outdir
-from ..batch.dask_engine import DaskEngine
-from ..batch.engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn
+from ..batch.engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn, make_engine
 from ..batch.journal import JOURNAL, json_default, read_journal
-from ..batch.local_engine import LocalEngine
 from ..batch.plan import SCENARIO_DIR, plan_run, scenario_files
 from ..batch.tables import to_markdown
 from ..errors import InputError
@@ -124,8 +122,7 @@ def run_estimate(d: str | Path, runs: int, out: str | Path | None = None, *, bel
     search, rows = search_of(d)
     below = threshold(search, below, above)
     out = Path(out) if out is not None else d / "estimate"
-    engine: Engine = (DaskEngine(scheduler, run_fn, run_timeout) if scheduler is not None
-                      else LocalEngine(workers, run_fn, run_timeout))
+    engine = make_engine(scheduler, workers, run_fn, run_timeout)
     engine.open()
     try:
         with outdir.locked(out):

@@ -24,8 +24,7 @@ import pandas as pd
 
 from .. import outdir
 from ..batch.dask_engine import DaskEngine
-from ..batch.engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn
-from ..batch.local_engine import LocalEngine
+from ..batch.engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn, make_engine
 from ..batch.plan import SCENARIO_DIR, RunPlan, plan_run
 from . import objective, search_dir
 from . import study as st
@@ -63,11 +62,7 @@ def run_search(search: Search | str | Path, out_dir: str | Path | None = None, *
     if not isinstance(search, Search):
         search = load_search(search)
     out = Path(out_dir) if out_dir is not None else Path("runs") / search.path.stem
-    engine: Engine
-    if scheduler is not None:
-        engine = DaskEngine(scheduler, run_fn, run_timeout)
-    else:
-        engine = LocalEngine(workers, run_fn, run_timeout, start_method)
+    engine = make_engine(scheduler, workers, run_fn, run_timeout, start_method)
     engine.open()
     try:
         with outdir.locked(out):
