@@ -88,8 +88,10 @@ def test_force_in_a_directory_written_before_manifests(tmp_path):
 
 
 def test_one_command_at_a_time_in_a_directory_and_a_dead_holders_lock_is_taken_over(tmp_path):
+    RUNS = 300
     write(tmp_path / "base.yaml", yaml.safe_load((SCENARIOS / "seed_oncoming_car.yaml").read_text()))
-    batch = write(tmp_path / "b.yaml", {"scenario": "base.yaml", "runs": 60, "seed": 3, "sampling": "lhs",
+    # enough runs (about 6 per second here) for the batch to hold the lock through the refusals
+    batch = write(tmp_path / "b.yaml", {"scenario": "base.yaml", "runs": RUNS, "seed": 3, "sampling": "lhs",
                                         "vary": {"traffic.lead.speed": {"uniform": [12, 18]}}})
     other = write(tmp_path / "other.yaml", {"scenario": "base.yaml", "runs": 3, "seed": 4})
     out = tmp_path / "out"
@@ -118,7 +120,7 @@ def test_one_command_at_a_time_in_a_directory_and_a_dead_holders_lock_is_taken_o
     assert (out / ".cosim.lock").read_text().strip() == str(first.pid)
     ok(run_cosim(["batch", batch, "--out", out, "--resume", "--workers", "1"], timeout=300))
     runs = pd.read_csv(out / "runs.csv")
-    assert list(runs.run) == list(range(60)) and (runs.error.isna() | (runs.error == "")).all()
+    assert list(runs.run) == list(range(RUNS)) and (runs.error.isna() | (runs.error == "")).all()
     assert json.loads((out / "batch.json").read_text())["batch_file"] == str(batch)
     assert not (out / ".cosim.lock").exists()
 
