@@ -19,12 +19,12 @@ from .. import outdir
 from ..batch.engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn, make_engine
 from ..batch.journal import JOURNAL, json_default, read_journal
 from ..batch.plan import SCENARIO_DIR, plan_run, scenario_files
+from ..batch.rows import RowBook
 from ..batch.tables import to_markdown
 from ..errors import InputError
 from ..outputs import atomic_write_text
 from . import objective, search_dir
 from .rare_event import MAX_CENTRES, Proposal, estimate, fit_proposal
-from .rows import RowBook
 from .search_file import Search, load_search
 from .unit_space import units_of, values_of
 

@@ -26,10 +26,10 @@ from .. import outdir
 from ..batch.dask_engine import DaskEngine
 from ..batch.engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn, make_engine
 from ..batch.plan import SCENARIO_DIR, RunPlan, plan_run
+from ..batch.rows import RowBook
 from . import objective, search_dir
 from . import study as st
 from .results import ranks, write_tables
-from .rows import RowBook
 from .search_file import Search, load_search
 from .unit_space import values_of
 
