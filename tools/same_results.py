@@ -5,7 +5,7 @@ that a change of the code left every figure of the physics and the tables as it 
     .venv/bin/python tools/same_results.py compare BEFORE AFTER
 
 `write` runs every bundled scenario (scenarios/*.yaml, not batch_*) with both drivers into
-DIR/runs/<name>-<driver>/ (one `cosim run` each) and the given batch files with `cosim batch
+DIR/runs/<name>-<driver>/ (one `cosim run` each; batch_* and search_* files are not scenarios) and the given batch files with `cosim batch
 --workers N` into DIR/batches/<name>/. `compare` checks that trace.csv and traffic.csv are
 byte-identical, summary.json identical except wall_time_s and plan_ms_*, plans.csv identical
 except solve_ms, and each batch's runs.csv identical except the timing columns
@@ -26,7 +26,9 @@ TIMING = ("wall_time_s", "plan_ms_median", "plan_ms_max", "plan_ms_p99")
 
 
 def scenarios() -> list[Path]:
-    return sorted(p for p in (ROOT / "scenarios").glob("*.yaml") if not p.name.startswith("batch_"))
+    """The bundled scenario files (not the batch and search files, which name a base scenario)."""
+    return sorted(p for p in (ROOT / "scenarios").glob("*.yaml")
+                  if not p.name.startswith(("batch_", "search_")))
 
 
 def write(out: Path, batches: list[str], workers: int) -> None:
