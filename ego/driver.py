@@ -33,7 +33,7 @@ from .control_config import ControlConfig
 from .controllers import CruiseControl, LateralController, SpacingControl, course_reference
 from .lanes import half_extents, same_direction, uses_ego_lane, uses_left_lane
 from .planner_protocol import Planner
-from .safety import SafetyMonitor, reference_clear_time
+from .safety import ReferenceClearance, SafetyMonitor
 from .types import Command, EgoState, PlanResult, RoadGeometry, TrafficSnapshot, Trajectory
 from .vehicle import VehicleParams
 
@@ -42,9 +42,6 @@ __all__ = ["EgoDriver", "Leader", "find_leader"]
 log = logging.getLogger(__name__)
 
 _T_EPS = 1e-9  # s, tolerance on the replanning clock
-# vehicles in range up to which every one is looked at: below that the numpy filter costs
-# more than the loop it saves (measured break-even 150-300 vehicles, bench/RESULTS.md)
-SMALL_TRAFFIC = 150
 
 
 @dataclass(frozen=True, slots=True)
@@ -71,10 +68,12 @@ def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
     ego_front = state.x + ego_hx
     xs, ys, vxs, psis, lns, wds, _ = traffic.columns()
     best_i, best_gap, best_v = -1, math.inf, 0.0
-    for i in ahead_candidates(traffic, state.x, ego_front + detect_range):
-        x, y, vx, psi, ln, wd = xs[i], ys[i], vxs[i], psis[i], lns[i], wds[i]
-        if x <= state.x or vx < 0.0 or not same_direction(psi):
+    x_ego = state.x
+    for i, x in enumerate(xs):
+        vx, psi = vxs[i], psis[i]
+        if x <= x_ego or vx < 0.0 or not same_direction(psi):
             continue
+        y, ln, wd = ys[i], lns[i], wds[i]
         hx, hy = half_extents(psi, ln, wd)
         if not (uses_ego_lane(y, hy, w) if lane == "ego" else uses_left_lane(y, hy)):
             continue
@@ -86,27 +85,16 @@ def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
     return Leader(best_i, traffic.ids[best_i], best_gap, best_v)
 
 
-def ahead_candidates(traffic: TrafficSnapshot, x0: float, x_rear_max: float) -> list[int]:
-    """Indexes, in order, of the vehicles whose centre is ahead of x0 (m), that do not move
-    backwards and whose rear bumper can be at or before x_rear_max (m): all up to SMALL_TRAFFIC
-    vehicles, else a numpy filter. Conservative: a footprint's half length along x is at most (length +
-    width) / 2, so a vehicle left out has its rear beyond x_rear_max (find_leader: beyond the
-    detection range, and a nearer vehicle wins anyway)."""
-    n = len(traffic)
-    if n <= SMALL_TRAFFIC:
-        return list(range(n))
-    x, _, vx, _, length, width = traffic.arrays()
-    keep = (x > x0) & (vx >= 0.0) & (x - 0.5 * (length + width) <= x_rear_max + 1e-6)
-    return np.flatnonzero(keep).tolist()
-
-
 class _Reference:
-    """A Trajectory cached as Python lists for cheap scalar interpolation every step."""
+    """A Trajectory cached as Python lists for cheap scalar interpolation every step, and its
+    footprint clearance for the guard (ego/safety.py ReferenceClearance), made once per plan."""
 
-    __slots__ = ("traj", "t", "x", "y", "vx", "vy", "ax", "t_end", "left_until")
+    __slots__ = ("traj", "t", "x", "y", "vx", "vy", "ax", "t_end", "left_until", "clearance")
 
-    def __init__(self, traj: Trajectory, ego_half_width: float) -> None:
+    def __init__(self, traj: Trajectory, ego_length: float, ego_width: float) -> None:
+        ego_half_width = 0.5 * ego_width
         self.traj = traj
+        self.clearance = ReferenceClearance(traj, ego_length, ego_width)
         self.t = np.asarray(traj.t, float).tolist()     # floats, fast to index one by one
         self.x = np.asarray(traj.x, float).tolist()
         self.y = np.asarray(traj.y, float).tolist()
@@ -136,25 +124,28 @@ class _Reference:
         i = bisect.bisect_right(ts, t) - 1
         return i, (t - ts[i]) / (ts[i + 1] - ts[i])
 
-    @staticmethod
-    def _lerp(a: list[float], i: int, w: float) -> float:
-        if w == 0.0:
-            return a[i]
-        return a[i] + w * (a[i + 1] - a[i])
-
     def at(self, t: float) -> tuple[float, float, float, float, float]:
-        """(x, y, vx, vy, ax) at t, linear interpolation as Trajectory.at, held at the ends."""
+        """(x, y, vx, vy, ax) at t, linear interpolation as Trajectory.at, held at the ends:
+        a[i] + w (a[i+1] - a[i]) (a[i] itself for w = 0)."""
         i, w = self._locate(t)
-        lp = self._lerp
-        return lp(self.x, i, w), lp(self.y, i, w), lp(self.vx, i, w), lp(self.vy, i, w), lp(self.ax, i, w)
+        x, y, vx, vy, ax = self.x, self.y, self.vx, self.vy, self.ax
+        if w == 0.0:
+            return x[i], y[i], vx[i], vy[i], ax[i]
+        j = i + 1
+        return (x[i] + w * (x[j] - x[i]), y[i] + w * (y[j] - y[i]), vx[i] + w * (vx[j] - vx[i]),
+                vy[i] + w * (vy[j] - vy[i]), ax[i] + w * (ax[j] - ax[i]))
 
     def y_at(self, t: float) -> float:
         i, w = self._locate(t)
-        return self._lerp(self.y, i, w)
+        y = self.y
+        return y[i] if w == 0.0 else y[i] + w * (y[i + 1] - y[i])
 
     def velocity_at(self, t: float) -> tuple[float, float]:
         i, w = self._locate(t)
-        return self._lerp(self.vx, i, w), self._lerp(self.vy, i, w)
+        vx, vy = self.vx, self.vy
+        if w == 0.0:
+            return vx[i], vy[i]
+        return vx[i] + w * (vx[i + 1] - vx[i]), vy[i] + w * (vy[i + 1] - vy[i])
 
 
 class EgoDriver:
@@ -250,7 +241,7 @@ class EgoDriver:
             if res.trajectory is None:
                 log.warning("planner accepted a plan without trajectory at t=%.3f; ignored", t)
             else:
-                self._ref = _Reference(res.trajectory, 0.5 * self.params.width)
+                self._ref = _Reference(res.trajectory, self.params.length, self.params.width)
                 self._prediction = res.prediction
         elif res.drop_previous:
             # the planner re-checked the reference being tracked and found it unsafe now:
@@ -326,8 +317,7 @@ class EgoDriver:
 
         # ---- safety layer: guard and speed governor (ego/safety.py) ----
         y_ahead = ref.y_at(t + safe.guard_look) if ref is not None else None
-        clear = (reference_clear_time(ref.traj, t, self.params.length, self.params.width)
-                 if ref is not None else None)
+        clear = ref.clearance.at(t) if ref is not None else None
         verdict = self.safety.guard(t, state.x, state.y, state.psi, state.vx, traffic, y_ahead, clear)
         accel = self.safety.limit(accel, verdict)
         self.guard = self.safety.engaged

@@ -7,7 +7,7 @@ each vehicle's measured acceleration: the acceleration is extrapolated for a lim
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,9 +30,45 @@ class Prediction:
     half_y: np.ndarray
     length: np.ndarray
     accel_time: float
+    # (x, vx, ax) as lists of Python floats and the set of ids, made on the first `floats_at`
+    _floats: tuple | None = field(default=None, repr=False, compare=False)
 
     def __len__(self) -> int:
         return len(self.ids)
+
+    def known(self) -> frozenset:
+        """The ids of the predicted vehicles."""
+        return self._lists()[3]
+
+    def _lists(self) -> tuple:
+        if self._floats is None:
+            object.__setattr__(self, "_floats", (self.x.tolist(), self.vx.tolist(),
+                                                 self.ax.tolist(), frozenset(self.ids)))
+        return self._floats  # type: ignore[return-value]
+
+    def floats_at(self, t: float) -> tuple[list[float], list[float], list[float]]:
+        """(x, vx, ax) of every vehicle at the one time t, as lists of Python floats: the
+        per-step path of `state_at` (the replan triggers watch one or two vehicles every step,
+        where numpy's per-call cost is most of the work). The same float operations in the
+        same order as `state_at`, so the same numbers to the bit (tests/ego/test_safety.py);
+        ax is the measured acceleration the prediction holds (not its value at t)."""
+        xs, vs, accs, _ = self._lists()
+        tau = t - self.t0
+        if tau < 0.0:
+            tau = 0.0
+        t_acc = tau if tau < self.accel_time else self.accel_time
+        px, pv = [], []
+        for x0, v0, a in zip(xs, vs, accs, strict=True):
+            # the acceleration acts until accel_time, or until the vehicle stops (no reversing)
+            ta = t_acc
+            if v0 * a < 0.0:
+                t_stop = -v0 / a
+                if t_stop < ta:
+                    ta = t_stop
+            v_end = v0 + a * ta
+            px.append(x0 + v0 * ta + 0.5 * a * (ta * ta) + v_end * (tau - ta))
+            pv.append(v_end)
+        return px, pv, accs
 
     def state_at(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """(x, vx) of every vehicle at time(s) t; shape (len(t), n) for an array t."""

@@ -20,31 +20,18 @@ Every step, on the measured states (not on a prediction made at the last replan)
 """
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .control_config import SafetyConfig
-from .lanes import bands_overlap, half_extents, in_ego_lane, same_direction
+from .lanes import bands_overlap, half_extents, in_ego_lane
 
 NEW_ONCOMING_RANGE = 800.0   # m, an oncoming vehicle the plan did not know within this range
 NEW_LEADER_RANGE = 150.0     # m, a vehicle that cut in ahead within this range
 GUARD_RANGE = 300.0          # m, the guard looks at vehicles whose centre is this close ahead
-# vehicles in range up to which every one is looked at: below that the numpy filter costs
-# more than the loop it saves (measured break-even 150-300 vehicles, bench/RESULTS.md)
-SMALL_TRAFFIC = 150
-
-
-def _window(traffic, x0: float, length: float) -> list[int]:
-    """Indexes, in order, of the vehicles with a centre in (x0, x0 + length] m: all up to
-    SMALL_TRAFFIC vehicles (numpy's per-call cost would exceed the loop's), else a numpy filter with the same
-    float comparisons as the loops that use it."""
-    n = len(traffic)
-    if n <= SMALL_TRAFFIC:
-        return list(range(n))
-    x = traffic.arrays()[0]
-    return np.flatnonzero((x > x0) & (x - x0 <= length)).tolist()
 
 
 def required_decel(gap: float, v: float, v_lead: float, a_lead: float) -> float:
@@ -99,18 +86,22 @@ class SafetyMonitor:
             lo, hi = min(lo, ref_y_ahead - hy), max(hi, ref_y_ahead + hy)
         front = x + hx
         xs, ys, vxs, psis, ls, ws, ax_all = traffic.columns()
+        cos, dt, gap_keep = math.cos, self.dt, cfg.guard_gap
         best, best_id = 0.0, ""
-        for i in _window(traffic, x, GUARD_RANGE):
-            vid, xj, yj, vxj, psij, lj, wj = (traffic.ids[i], xs[i], ys[i], vxs[i], psis[i],
-                                              ls[i], ws[i])
-            if xj <= x or xj - x > GUARD_RANGE or not same_direction(psij):
+        for i, xj in enumerate(xs):
+            if xj <= x or xj - x > GUARD_RANGE:
                 continue
+            psij = psis[i]
+            c = cos(psij)
+            if not c > 0.0:                          # lanes.same_direction
+                continue
+            yj, vxj, lj, wj = ys[i], vxs[i], ls[i], ws[i]
             jhx, jhy = (0.5 * lj, 0.5 * wj) if psij == 0.0 else half_extents(psij, lj, wj)
             if not bands_overlap(yj - jhy - m, yj + jhy + m, lo, hi):
                 continue
             gap = xj - jhx - front
-            a_j = 0.0 if ax_all is None else ax_all[i] * math.cos(psij)
-            usable = gap - cfg.guard_gap - max(v - vxj, 0.0) * self.dt
+            a_j = 0.0 if ax_all is None else ax_all[i] * c
+            usable = gap - gap_keep - max(v - vxj, 0.0) * dt
             b = required_decel(usable, v, vxj, a_j)
             if b <= best:
                 continue
@@ -124,7 +115,7 @@ class SafetyMonitor:
                     t_contact = min(t_contact, _time_to_close(usable, closing, b_l_of(a_j)))
                 if t_clear + 0.3 < t_contact:
                     continue
-            best, best_id = b, vid
+            best, best_id = b, traffic.ids[i]
         return GuardVerdict(best, best_id)
 
     def limit(self, accel: float, verdict: GuardVerdict) -> float:
@@ -159,29 +150,28 @@ class SafetyMonitor:
 
     def _deviation(self, t, traffic, pred, uses_left, ego_x, w) -> str:
         cfg = self.cfg
-        xs, _, vxs, psis, _, _, axs = traffic.columns()
+        xs, ys, vxs, psis, _, _, axs = traffic.columns()
+        ids = traffic.ids
+        cos = math.cos
         if len(pred):
-            pos = {vid: i for i, vid in enumerate(traffic.ids)}
-            px, pv = pred.state_at(t)
+            px, pv, pa = pred.floats_at(t)
             accel_now = t - pred.t0 < pred.accel_time       # the predicted acceleration acts
             for k, vid in enumerate(pred.ids):
-                i = pos.get(vid)
-                if i is None:
+                if vid not in ids:
                     continue
-                a_meas = 0.0 if axs is None else axs[i] * math.cos(psis[i])
-                a_pred = pred.ax[k] if accel_now else 0.0
+                i = ids.index(vid)
+                a_meas = 0.0 if axs is None else axs[i] * cos(psis[i])
+                a_pred = pa[k] if accel_now else 0.0
                 if (abs(vxs[i] - pv[k]) > cfg.replan_dev_speed
                         or abs(xs[i] - px[k]) > cfg.replan_dev_pos
                         or abs(a_meas - a_pred) > cfg.replan_dev_accel):
                     return "prediction"
-        known = set(pred.ids)
-        ys = traffic.columns()[1]
-        for i in _window(traffic, ego_x, max(NEW_LEADER_RANGE, NEW_ONCOMING_RANGE)):
-            vid, xj, yj, psij = traffic.ids[i], xs[i], ys[i], psis[i]
-            if vid in known or xj <= ego_x:
+        known = pred.known()
+        for i, xj in enumerate(xs):
+            if xj <= ego_x or ids[i] in known:
                 continue
-            fwd = same_direction(psij)
-            if fwd and in_ego_lane(yj, w) and xj - ego_x < NEW_LEADER_RANGE:
+            fwd = cos(psis[i]) > 0.0                        # lanes.same_direction
+            if fwd and in_ego_lane(ys[i], w) and xj - ego_x < NEW_LEADER_RANGE:
                 return "new_vehicle"
             if not fwd and uses_left and xj - ego_x < NEW_ONCOMING_RANGE:
                 return "new_vehicle"
@@ -202,18 +192,39 @@ def _time_to_close(gap: float, closing: float, b_lead: float) -> float:
     return (-closing + math.sqrt(disc)) / b_lead if b_lead > 0 else gap / closing
 
 
-def reference_clear_time(traj, t: float, length: float, width: float, horizon: float = 6.0):
-    """A function (y_lo, y_hi) -> seconds until the reference trajectory `traj` has the ego's
-    footprint (length x width m, turned by the reference's course angle) wholly outside
-    [y_lo, y_hi]; inf if not within `horizon` s. The arrays are only looked at when the
-    function is called."""
+class ReferenceClearance:
+    """When a reference trajectory takes the ego's footprint (length x width m, turned by the
+    reference's course angle gamma = atan2(Ydot, Xdot), report eq. 17) wholly out of a lateral
+    band. The footprint's lateral extent at every sample is computed once per reference (it
+    is the same at every step that tracks it); `at(t)` gives the guard's function of a step."""
 
-    def clear(y_lo: float, y_hi: float) -> float:
-        i0, i1 = np.searchsorted(traj.t, [t, t + horizon])
-        yy = traj.y[i0:i1]
-        g = np.abs(np.arctan2(traj.vy[i0:i1], np.maximum(traj.vx[i0:i1], 1e-3)))
+    __slots__ = ("t", "lo", "hi", "horizon")
+
+    def __init__(self, traj, length: float, width: float, horizon: float = 6.0) -> None:
+        g = np.abs(np.arctan2(traj.vy, np.maximum(traj.vx, 1e-3)))
         hy = 0.5 * (length * np.sin(g) + width * np.cos(g))
-        k = np.flatnonzero((yy - hy >= y_hi) | (yy + hy <= y_lo))
-        return float(traj.t[i0 + k[0]] - t) if len(k) else math.inf
+        self.t = np.asarray(traj.t, float).tolist()
+        y = np.asarray(traj.y, float)
+        self.lo = y - hy                # m, right edge of the footprint at each sample
+        self.hi = y + hy                # m, left edge
+        self.horizon = horizon
 
-    return clear
+    def at(self, t: float):
+        """A function (y_lo, y_hi) -> seconds from t until the footprint is wholly outside
+        [y_lo, y_hi]; inf if not within `horizon` s."""
+        ts = self.t
+        i0, i1 = bisect.bisect_left(ts, t), bisect.bisect_left(ts, t + self.horizon)
+        lo, hi = self.lo[i0:i1], self.hi[i0:i1]
+
+        def clear(y_lo: float, y_hi: float) -> float:
+            out = (lo >= y_hi) | (hi <= y_lo)
+            k = int(out.argmax()) if len(out) else 0
+            return ts[i0 + k] - t if len(out) and out[k] else math.inf
+
+        return clear
+
+
+def reference_clear_time(traj, t: float, length: float, width: float, horizon: float = 6.0):
+    """The function (y_lo, y_hi) -> seconds until `traj` has the ego's footprint wholly outside
+    [y_lo, y_hi] (ReferenceClearance, made for this one time t)."""
+    return ReferenceClearance(traj, length, width, horizon).at(t)
