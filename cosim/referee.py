@@ -20,17 +20,12 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from ego.lanes import half_extents, in_ego_lane, lateral_gap, uses_left_lane, wholly_in_ego_lane
+from ego.lanes import half_extents, uses_left_lane, wholly_in_ego_lane
 from ego.types import EgoState, TrafficSnapshot
 
 from . import geometry
 
 CUT_IN_WINDOW = 3.0   # s after a return during which the time gap to an overtaken car is watched
-# vehicles in range up to which every one is looked at: below that the numpy filter costs
-# more than the loop it saves (measured break-even 150-300 vehicles, bench/RESULTS.md)
-SMALL_TRAFFIC = 150
 
 
 class Referee:
@@ -105,35 +100,36 @@ class Referee:
 
     def _vehicles(self, t: float, ego: EgoState, hx: float, hy: float, traffic: TrafficSnapshot,
                   returning: bool, watch_cut_in: bool) -> set[str]:
-        """Every vehicle that can change a measure this step against the ego (`_candidates`):
-        gaps, TTC, headways, cut-in and return margins, overtakes; returns the vehicles that
-        overlap the ego. The others cannot change any of them, so the result is the same as
-        looking at every vehicle (tests/cosim/test_hot_path.py checks it)."""
+        """Every vehicle against the ego: gaps, TTC, headways, cut-in and return margins,
+        overtakes; returns the vehicles that overlap the ego. The exact footprint distance
+        (geometry.distance) is only computed where the box distance, a lower bound of it, is
+        below the smallest gap so far."""
         w, L, W = self.w, self.L, self.W
         ex, ey, epsi = ego.x, ego.y, ego.psi
         evx = ego.vx * math.cos(epsi) - ego.vy * math.sin(epsi)     # inertial, report §1.2
         wholly_in_lane = wholly_in_ego_lane(ego.y, hy, w)
         e_rear = ex - hx
         ego_rect = (ex, ey, epsi, L, W)
+        ego_aligned = epsi == 0.0
         touching: set[str] = set()
         if not len(traffic):
             return touching
         xs, ys, vxs, psis, ls, ws, _ = traffic.columns()
         hypot, pi = math.hypot, math.pi
         return_margin = math.inf
-        for i in self._candidates(traffic, ex, ey, hx, hy, evx, returning, watch_cut_in, e_rear,
-                                  wholly_in_lane):
-            vid, x, y, vx, psi, Lj, Wj = traffic.ids[i], xs[i], ys[i], vxs[i], psis[i], ls[i], ws[i]
-            if psi == 0.0 or psi == pi or psi == -pi:
+        for i, vid in enumerate(traffic.ids):
+            x, y, vx, psi, Lj, Wj = xs[i], ys[i], vxs[i], psis[i], ls[i], ws[i]
+            aligned = psi == 0.0 or psi == pi or psi == -pi
+            if aligned:
                 jhx, jhy = 0.5 * Lj, 0.5 * Wj
             else:
                 jhx, jhy = half_extents(psi, Lj, Wj)
             dx = abs(x - ex) - hx - jhx
-            dy = lateral_gap(ey, hy, y, jhy)                # < 0: the footprints share a lane
+            dy = abs(ey - y) - hy - jhy         # lanes.lateral_gap: < 0, the footprints share a lane
             # the box distance is a lower bound of the true one: skip exact work when it cannot matter
             box = hypot(dx if dx > 0.0 else 0.0, dy if dy > 0.0 else 0.0)
             if box < self.min_gap or (dx < 0 and dy < 0):
-                if epsi == 0.0 and (psi == 0.0 or abs(psi) == pi):
+                if ego_aligned and aligned:
                     # both axis-aligned: the boxes are the footprints, the box distance is exact
                     if dx < 0 and dy < 0:
                         touching.add(vid)
@@ -156,7 +152,7 @@ class Referee:
                 if closing > 0.0:
                     return_margin = min(return_margin, dx / closing)
             if vx > 0.0:                                   # overtakes
-                if vid not in self._overtaken and in_ego_lane(y, w) and x > ex:
+                if vid not in self._overtaken and -w < y < 0.0 and x > ex:    # lanes.in_ego_lane
                     self._ahead.add(vid)
                 elif vid in self._ahead and wholly_in_lane and x + jhx < e_rear:
                     self._ahead.discard(vid)
@@ -186,54 +182,6 @@ class Referee:
               and (vid in self._overtaken or vid in self._ahead)):
             if dx / vx < self.min_cut_in_gap:
                 self.min_cut_in_gap = dx / vx
-
-    def _candidates(self, traffic: TrafficSnapshot, ex: float, ey: float, hx: float, hy: float,
-                    evx: float, returning: bool, watch_cut_in: bool, e_rear: float,
-                    wholly_in_lane: bool) -> list[int]:
-        """Indexes of the vehicles that can change a measure this step; every one up to
-        SMALL_TRAFFIC vehicles (numpy's per-call cost would exceed the loop's). Conservative: the gaps are computed
-        as in `_vehicles` (the same float operations, so the same numbers), and a vehicle is
-        left out only if no branch of `_vehicles` could use it: its box distance is no smaller
-        than the smallest gap so far (box >= max(dx, dy)), it is not beside the ego, it gives
-        no smaller TTC or headway, no cut-in gap can be watched, no return margin is measured
-        and it cannot newly count as ahead of the ego or as overtaken."""
-        n = len(traffic)
-        if n <= SMALL_TRAFFIC:
-            return list(range(n))
-        x, y, vx, psi, length, width = traffic.arrays()
-        jhx, jhy = 0.5 * length, 0.5 * width
-        tilted = np.flatnonzero((psi != 0.0) & (np.abs(psi) != math.pi))
-        if len(tilted):
-            jhx, jhy = jhx.copy(), jhy.copy()
-            for i in tilted.tolist():
-                jhx[i], jhy[i] = half_extents(float(psi[i]), float(length[i]), float(width[i]))
-        dx = np.abs(x - ex) - hx - jhx
-        dy = np.abs(ey - y) - hy - jhy
-        keep = (np.maximum(dx, dy) < self.min_gap) | ((dx < 0.0) & (dy < 0.0))
-        keep |= (dx < 0.0) & (dy < self.min_lateral_clearance)
-        ahead = x > ex
-        shared = (dy < 0.0) & (dx > 0.0)
-        closing = np.where(ahead, evx - vx, vx - evx)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            keep |= shared & (closing > 0.0) & (dx / closing < self.min_ttc)
-            head = dx < self.min_headway
-            if evx > 0.1:
-                head |= dx / evx < self.min_time_headway
-        keep |= shared & ahead & (vx > 0.0) & head
-        if watch_cut_in:
-            keep |= shared & ~ahead & (vx > 0.5)
-        if returning:
-            keep |= (vx < 0.0) & ahead & (dx > 0.0)
-        fwd = vx > 0.0
-        ids = traffic.ids
-        for i in np.flatnonzero(fwd & ahead & ~keep & in_ego_lane(y, self.w)).tolist():
-            if ids[i] not in self._overtaken:                      # ahead of the ego in its lane
-                self._ahead.add(ids[i])
-        out = np.flatnonzero(keep).tolist()
-        if wholly_in_lane:                                         # can be overtaken now
-            passed = np.flatnonzero(fwd & (x + jhx < e_rear) & ~keep).tolist()
-            out = sorted(out + [i for i in passed if ids[i] in self._ahead])
-        return out
 
     def _collisions(self, t: float, touching: set[str], sumo_hits: list[tuple[str, str]]) -> None:
         """New overlap episodes, ours and SUMO's (a second opinion)."""

@@ -334,9 +334,10 @@ class SumoSim:
         psi = frames.sumo_angle_to_yaw(angle)
         x, y = frames.front_to_centre(xf, yf, psi, self.ego_length)
         ids, xs, ys, vxs, psis, ls, ws, lanes, speeds, accs = context_columns(res, self.lane_ids)
-        return SumoReading(SumoEgo(x, y, psi, rec[_SPEED]),
-                           TrafficSnapshot(t, ids, xs, ys, vxs, psis, ls, ws, accs),
-                           speeds, lanes, self.ego_collisions())
+        snap = TrafficSnapshot(t, ids, xs, ys, vxs, psis, ls, ws, accs,   # columns(): the lists
+                               (xs, ys, vxs, psis, ls, ws, accs))
+        return SumoReading(SumoEgo(x, y, psi, rec[_SPEED]), snap, speeds, lanes,
+                           self.ego_collisions())
 
     def ego_pose_in_sumo(self) -> tuple[float, float, float, float]:
         """(x_front, y_front, angle_deg, speed) of the ego as SUMO holds it."""
@@ -345,7 +346,7 @@ class SumoSim:
 
     def ego_collisions(self) -> list[tuple[str, str]]:
         """(other vehicle, SUMO collision type) for this step's SUMO collisions involving the ego."""
-        out = []
+        out: list[tuple[str, str]] = []
         for c in libsumo.simulation.getCollisions():
             if c.collider == EGO_ID:
                 out.append((c.victim, c.type))

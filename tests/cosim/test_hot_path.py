@@ -1,114 +1,134 @@
-"""The per-step traffic code looks only at the vehicles that can matter (cosim/referee.py
-`_candidates`, ego/driver.py `ahead_candidates`, ego/safety.py `_window`): with many vehicles in
-range its results must be exactly those of looking at every vehicle. Random traffic around an
-ego that overtakes (tilted and oncoming vehicles, some overlapping), stepped many times."""
+"""The per-step code's fast paths give the same numbers, to the bit, as the plain forms they
+replace (docs/cosim.md "Speed of a step"): the footprint geometry of the referee
+(cosim/geometry.py), the replan triggers' prediction at one time (Prediction.floats_at against
+the numpy state_at the planner uses) and the guard's reference clearance computed once per plan
+(ego/safety.py ReferenceClearance). The plain forms are written out here as the oracle, on
+random cases that hit every branch (overlaps, touching boxes, braking vehicles that stop,
+times before the prediction and beyond its acceleration time, references that leave a band
+and ones that never do)."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
-import cosim.referee
-import ego.driver
-import ego.safety
-from cosim.referee import Referee
-from ego.control_config import SafetyConfig
-from ego.driver import find_leader
-from ego.safety import SafetyMonitor
-from ego.types import EgoState, RoadGeometry, TrafficSnapshot
-from ego.vehicle import vehicle_params
-
-ROAD = RoadGeometry("two_way", 3000.0, 3.5, 25.0)
-N = 60
+from cosim import geometry
+from ego.prediction import predict
+from ego.safety import ReferenceClearance
+from ego.types import TrafficSnapshot, Trajectory
 
 
-def _snapshot(rng, t: float, ego_x: float, step: int) -> TrafficSnapshot:
-    """N vehicles within 400 m of the ego: same direction in the ego lane (some close ahead or
-    beside), oncoming in the left lane, a few tilted (changing lanes)."""
-    fwd = rng.random(N) < 0.6
-    near = [400.0, 60.0, 320.0][step % 3]         # some steps: all far, or all 250-320 m away
-    x = ego_x + rng.uniform(-near, near, N)
-    if step % 3 == 2:
-        x = np.where(x > ego_x, x, x + 640.0) - 70.0 * (rng.random(N) < 0.5)
-    if step % 5 == 4:
-        x = ego_x + rng.uniform(250.0, 320.0, N)              # at the guard's reach
-    if step % 7 == 0:
-        x[:4] = ego_x + np.array([6.0, -6.0, 1.0, 30.0])     # close ones, overlaps
-    y = np.where(fwd, -1.75, 1.75) + rng.normal(0.0, 0.3, N)
-    psi = np.where(fwd, 0.0, math.pi)
-    tilted = rng.random(N) < 0.15
-    psi[tilted] += rng.normal(0.0, 0.1, tilted.sum())
-    psi[psi > math.pi] -= 2 * math.pi
-    speed = rng.uniform(0.0, 30.0, N)
-    vx = speed * np.cos(psi)
-    length = rng.choice([4.5, 12.0], N)
-    width = np.full(N, 1.8)
-    ax = rng.normal(0.0, 1.0, N)
-    ids = tuple(f"v{i}" for i in range(N))
-    return TrafficSnapshot(t, ids, x, y, vx, psi, length, width, ax)
+# ---- the plain forms (the code as it was before the fast paths) ----------------------------
+def _corners(x, y, psi, length, width):
+    c, s = math.cos(psi), math.sin(psi)
+    hl, hw = 0.5 * length, 0.5 * width
+    return [(x + c * dx - s * dy, y + s * dx + c * dy)
+            for dx, dy in ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))]
 
 
-def _ego(k: int) -> EgoState:
-    """An ego that pulls out into the left lane and comes back (k: step)."""
-    y = -1.75 + 3.5 * max(0.0, math.sin(k / 40.0))
-    return EgoState(x=1000.0 + 1.2 * k, y=y, psi=0.02 * math.cos(k / 40.0), vx=24.0, vy=0.1,
-                    yaw_rate=0.0)
+def _overlap(a, b):
+    ca, cb = _corners(*a), _corners(*b)
+    axes = []
+    for psi in (a[2], b[2]):
+        c, s = math.cos(psi), math.sin(psi)
+        axes += [(c, s), (-s, c)]
+    for ux, uy in axes:
+        pa = [px * ux + py * uy for px, py in ca]
+        pb = [px * ux + py * uy for px, py in cb]
+        if max(pa) <= min(pb) or max(pb) <= min(pa):
+            return False
+    return True
 
 
-def _referee_states(monkeypatch, small: int) -> list:
-    monkeypatch.setattr(cosim.referee, "SMALL_TRAFFIC", small)
-    rng = np.random.default_rng(3)
-    ref = Referee(3.5, 4.8, 1.9, 0.05)
-    out = []
-    for k in range(300):
-        ego = _ego(k)
-        if k % 2:      # thresholds the vehicles of this step may or may not beat
-            ref.min_gap, ref.min_ttc, ref.min_headway = rng.uniform(0.0, 60.0, 3)
-            ref.min_time_headway, ref.min_cut_in_gap = rng.uniform(0.0, 4.0, 2)
-            ref.min_lateral_clearance = rng.uniform(0.0, 3.0)
-        ref.update(0.05 * k, ego, _snapshot(rng, 0.05 * k, ego.x, k), [])
-        out.append({a: getattr(ref, a) for a in ("collisions", "min_gap", "min_ttc", "overtakes",
-                                                 "min_headway", "min_time_headway",
-                                                 "min_cut_in_gap", "min_return_margin",
-                                                 "min_lateral_clearance", "first_overtake_t")}
-                   | {"ahead": sorted(ref._ahead), "overtaken": sorted(ref._overtaken),
-                      "with": list(ref.collided_with)})
-    return out
+def _point_segment(px, py, ax, ay, bx, by):
+    dx, dy = bx - ax, by - ay
+    L2 = dx * dx + dy * dy
+    u = 0.0 if L2 == 0 else max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / L2))
+    return math.hypot(px - ax - u * dx, py - ay - u * dy)
 
 
-def test_referee_with_a_filter_equals_every_vehicle(monkeypatch):
-    filtered = _referee_states(monkeypatch, 8)
-    every = _referee_states(monkeypatch, 10**9)
-    assert filtered == every
-    last = every[-1]
-    # the case exercises what the filter could get wrong
-    assert last["collisions"] > 0 and last["overtakes"] > 0 and math.isfinite(last["min_ttc"])
-    assert math.isfinite(last["min_cut_in_gap"]) and math.isfinite(last["min_headway"])
+def _distance(a, b):
+    if _overlap(a, b):
+        return 0.0
+    ca, cb = _corners(*a), _corners(*b)
+    return min(_point_segment(px, py, *Q[i], *Q[(i + 1) % 4])
+               for P, Q in ((ca, cb), (cb, ca)) for px, py in P for i in range(4))
 
 
-def _driver_results(monkeypatch, small: int) -> list:
-    monkeypatch.setattr(ego.driver, "SMALL_TRAFFIC", small)
-    monkeypatch.setattr(ego.safety, "SMALL_TRAFFIC", small)
-    rng = np.random.default_rng(5)
-    p = vehicle_params("volvo_s60")
-    mon = SafetyMonitor(SafetyConfig(), p.length, p.width, 0.05)
-    out = []
-    for k in range(300):
-        e = _ego(k)
-        tr = _snapshot(rng, 0.05 * k, e.x, k)
-        leader = find_leader(e, tr, ROAD, p, rng.uniform(0.0, 80.0))
-        v = mon.guard(0.05 * k, e.x, e.y, e.psi, e.vx, tr, None if k % 2 else 1.75,
-                      (lambda lo, hi: 0.5 * (hi - lo)) if k % 3 else None)
-        out.append((leader, v))
-    return out
+def _clear_time(traj, t, length, width, horizon=6.0):
+    def clear(y_lo, y_hi):
+        i0, i1 = np.searchsorted(traj.t, [t, t + horizon])
+        yy = traj.y[i0:i1]
+        g = np.abs(np.arctan2(traj.vy[i0:i1], np.maximum(traj.vx[i0:i1], 1e-3)))
+        hy = 0.5 * (length * np.sin(g) + width * np.cos(g))
+        k = np.flatnonzero((yy - hy >= y_hi) | (yy + hy <= y_lo))
+        return float(traj.t[i0 + k[0]] - t) if len(k) else math.inf
+    return clear
 
 
-def test_find_leader_and_guard_with_a_filter_equal_every_vehicle(monkeypatch):
-    filtered = _driver_results(monkeypatch, 8)
-    every = _driver_results(monkeypatch, 10**9)
-    assert filtered == every
-    assert sum(lead is not None for lead, _ in every) > 100
-    assert sum(v.decel > 0.0 for _, v in every) > 50
+# ---- the tests ---------------------------------------------------------------------------------
+def _rect(rng, near):
+    psi = rng.choice([0.0, math.pi, -math.pi, rng.normal(0.0, 0.3), rng.uniform(-math.pi, math.pi)])
+    return (float(near[0] + rng.uniform(-8.0, 8.0)), float(near[1] + rng.uniform(-3.0, 3.0)),
+            float(psi), float(rng.choice([0.0, 4.5, 12.0])), float(rng.choice([0.0, 1.8, 2.5])))
+
+
+def test_footprint_geometry_is_the_plain_form_to_the_bit():
+    rng = np.random.default_rng(11)
+    overlaps = apart = 0
+    for _ in range(4000):
+        a = _rect(rng, (0.0, 0.0))
+        b = _rect(rng, a[:2])
+        if rng.random() < 0.1:          # touching axis-aligned boxes: the SAT's edge case
+            b = (a[0] + 0.5 * (a[3] + b[3]), a[1], 0.0, b[3], b[4])
+            a = (a[0], a[1], 0.0, a[3], a[4])
+        assert geometry.overlap(a, b) is _overlap(a, b)
+        d = geometry.distance(a, b)
+        assert d == _distance(a, b) and type(d) is float
+        assert geometry.corners(*a) == _corners(*a)
+        overlaps += d == 0.0
+        apart += d > 0.0
+    assert overlaps > 500 and apart > 500
+
+
+def test_prediction_at_one_time_is_the_numpy_prediction_to_the_bit():
+    rng = np.random.default_rng(12)
+    n = 40
+    for k in range(200):
+        speed = rng.uniform(0.0, 30.0, n)
+        psi = np.where(rng.random(n) < 0.5, 0.0, math.pi) + rng.normal(0.0, 0.05, n) * (rng.random(n) < 0.2)
+        vx = speed * np.cos(psi)
+        ax = rng.normal(0.0, 3.0, n) * (rng.random(n) < 0.8)
+        tr = TrafficSnapshot(10.0, tuple(f"v{i}" for i in range(n)), rng.uniform(0, 3000, n),
+                             rng.normal(0.0, 2.0, n), vx, psi, np.full(n, 4.5), np.full(n, 1.8), ax)
+        pred = predict(tr, range(n) if k % 2 else rng.permutation(n)[:3], accel_time=2.0,
+                       t0=None if k % 3 else 10.4)
+        for t in (9.0, pred.t0, pred.t0 + 0.05, pred.t0 + 1.3, pred.t0 + 2.0, pred.t0 + 7.7):
+            px, pv, pa = pred.floats_at(t)
+            nx, nv = pred.state_at(t)
+            assert px == nx.tolist() and pv == nv.tolist() and pa == pred.ax.tolist()
+            assert all(type(v) is float for v in px + pv)
+    assert pred.known() == frozenset(pred.ids)
+
+
+def test_reference_clearance_is_the_per_call_computation_to_the_bit():
+    rng = np.random.default_rng(13)
+    found = never = 0
+    for _ in range(60):
+        t = np.cumsum(rng.uniform(0.02, 0.2, 300)) + rng.uniform(0.0, 5.0)
+        y = -1.75 + 3.5 * np.clip(np.sin(rng.uniform(0.05, 0.5) * t + rng.uniform(0, 6)), 0, None)
+        vx = rng.uniform(-0.5, 25.0, 300)
+        traj = Trajectory(t, np.cumsum(vx) * 0.05, y, vx, np.gradient(y, t), np.zeros(300))
+        clear = ReferenceClearance(traj, 4.6, 1.8)
+        for t_now in (t[0] - 1.0, t[5], 0.5 * (t[40] + t[41]), t[-3], t[-1] + 1.0):
+            fast, plain = clear.at(float(t_now)), _clear_time(traj, float(t_now), 4.6, 1.8)
+            for lo in (-3.5, -2.6, -1.0, 0.0, 1.0):
+                for hi in (lo + 0.2, lo + 1.9, lo + 4.0):
+                    got = fast(lo, hi)
+                    assert got == plain(lo, hi)
+                    found += math.isfinite(got)
+                    never += not math.isfinite(got)
+    assert found > 500 and never > 500
 
 
 def test_snapshot_columns_are_python_floats():
