@@ -36,12 +36,16 @@ class PlannerAgent:
 
     def drive(self, t: float, seen: SumoReading) -> EgoStep:
         self.command = self.driver.step(t, self.state, seen.traffic)
-        return EgoStep(self.state, self.command, bicycle.beta(self.command.steer, self.p), None)
+        # the driver's beta is bicycle.beta of the commanded steer (§1.3.2), already computed
+        return EgoStep(self.state, self.command, self.driver.beta, None)
 
     def move(self, t: float) -> EgoMove:
         state, cmd, dt = self.state, self.command, self.dt
         new = bicycle.step(state, cmd.accel, cmd.steer, dt, self.p)
-        if not all(map(math.isfinite, (new.x, new.y, new.psi, new.vx, new.vy, new.yaw_rate))):
+        # a sum of finite floats is finite unless it overflows: then look at each
+        if (not math.isfinite(new.x + new.y + new.psi + new.vx + new.vy + new.yaw_rate)
+                and not all(map(math.isfinite, (new.x, new.y, new.psi, new.vx, new.vy,
+                                                new.yaw_rate)))):
             return EgoMove(error=f"non-finite ego state at t = {t + dt:.3f} s")
         self.state = new
         self.sim.push_ego(new.x, new.y, new.psi, math.hypot(new.vx, new.vy))

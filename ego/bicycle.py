@@ -55,6 +55,41 @@ __all__ = [
 ]
 
 
+class _Constants:
+    """The parameter-only terms of eq. 8 and eq. 14 for one VehicleParams, formed once (each
+    with the very float operations the step uses, so the numbers are the same)."""
+
+    __slots__ = ("p", "m", "iz", "lf", "L", "two_cf", "c_sum", "c_mom", "c_sq", "b_vy", "b_r",
+                 "k_beta", "s_sum", "s_mom", "s_sq")
+
+    def __init__(self, p: VehicleParams) -> None:
+        self.p = p
+        self.m, self.iz, self.lf = p.mass, p.yaw_inertia, p.lf
+        self.L = p.lf + p.lr
+        two_cf = self.two_cf = 2.0 * p.cf
+        self.c_sum = two_cf + 2.0 * p.cr                          # 2Cf + 2Cr            (N/rad)
+        self.c_mom = two_cf * p.lf - 2.0 * p.cr * p.lr            # 2Cf lf - 2Cr lr      (N*m/rad)
+        self.c_sq = two_cf * p.lf * p.lf + 2.0 * p.cr * p.lr * p.lr   # 2Cf lf^2 + 2Cr lr^2
+        self.b_vy = two_cf / p.mass                               # 2Cf/m   (m/s^2 per rad)
+        self.b_r = two_cf * p.lf / p.yaw_inertia                  # 2Cf lf/Iz (rad/s^2 per rad)
+        self.k_beta = p.lr / self.L                               # §1.3.2
+        # the same sums as _substeps forms them (2 (Cf + Cr) is not always 2Cf + 2Cr to the bit)
+        self.s_sum = 2.0 * (p.cf + p.cr)
+        self.s_mom = 2.0 * (p.cf * p.lf - p.cr * p.lr)
+        self.s_sq = 2.0 * (p.cf * p.lf * p.lf + p.cr * p.lr * p.lr)
+
+
+_LAST: list[_Constants] = []     # the constants of the parameters of the last step
+
+
+def _constants(p: VehicleParams) -> _Constants:
+    if _LAST and _LAST[0].p is p:
+        return _LAST[0]
+    k = _Constants(p)
+    _LAST[:] = [k]
+    return k
+
+
 def _substeps(vx: float, dt: float, p: VehicleParams) -> int:
     """Number of Euler sub-steps that keeps the explicit Euler of eq. 8 stable at speed vx.
 
@@ -62,15 +97,12 @@ def _substeps(vx: float, dt: float, p: VehicleParams) -> int:
     Complex pair a +- ib: |1 + h*lambda|^2 = 1 + h*tr + h^2*det <= 1  <=>  h <= -tr/det;
     we keep 20 % margin (h <= 0.8 * -tr/det).
     """
-    m = p.mass
-    iz = p.yaw_inertia
-    c_sum = 2.0 * (p.cf + p.cr)
-    c_mom = 2.0 * (p.cf * p.lf - p.cr * p.lr)
-    c_sq = 2.0 * (p.cf * p.lf * p.lf + p.cr * p.lr * p.lr)
-    a11 = -c_sum / (m * vx)
-    a12 = -vx - c_mom / (m * vx)
-    a21 = -c_mom / (iz * vx)
-    a22 = -c_sq / (iz * vx)
+    k = _constants(p)
+    m, iz = k.m, k.iz
+    a11 = -k.s_sum / (m * vx)
+    a12 = -vx - k.s_mom / (m * vx)
+    a21 = -k.s_mom / (iz * vx)
+    a22 = -k.s_sq / (iz * vx)
     tr = a11 + a22
     det = a11 * a22 - a12 * a21
     disc = 0.25 * tr * tr - det
@@ -98,21 +130,17 @@ def step(state: EgoState, accel: float, steer: float, dt: float, p: VehicleParam
     r = state.yaw_rate
     d = steer
 
-    m = p.mass
-    iz = p.yaw_inertia
-    lf = p.lf
-    L = p.lf + p.lr
-    two_cf = 2.0 * p.cf
-    c_sum = two_cf + 2.0 * p.cr                      # 2Cf + 2Cr            (N/rad)
-    c_mom = two_cf * lf - 2.0 * p.cr * p.lr           # 2Cf lf - 2Cr lr      (N*m/rad)
-    c_sq = two_cf * lf * lf + 2.0 * p.cr * p.lr * p.lr  # 2Cf lf^2 + 2Cr lr^2 (N*m^2/rad)
-    b_vy = two_cf / m * d                            # 2Cf/m delta          (m/s^2)
-    b_r = two_cf * lf / iz * d                       # 2Cf lf/Iz delta      (rad/s^2)
+    k = _constants(p)
+    m, iz, lf, L, c_sum, c_mom, c_sq = k.m, k.iz, k.lf, k.L, k.c_sum, k.c_mom, k.c_sq
+    b_vy = k.b_vy * d                                # 2Cf/m delta          (m/s^2)
+    b_r = k.b_r * d                                  # 2Cf lf/Iz delta      (rad/s^2)
+    k_drag = k.b_vy                                  # 2Cf/m of eq. 14
     tan_d = math.tan(d)
-    tan_beta = p.lr / L * tan_d                      # §1.3.2
+    tan_beta = k.k_beta * tan_d                      # §1.3.2
 
     n = _substeps(vx, dt, p) if vx >= V_KINEMATIC else 1
     h = dt / n
+    cos, sin = math.cos, math.sin
     for _ in range(n):
         if vx >= V_KINEMATIC:
             inv_mv = 1.0 / (m * vx)
@@ -123,7 +151,7 @@ def step(state: EgoState, accel: float, steer: float, dt: float, p: VehicleParam
             vy = vy + vy_dot * h
             r = r + r_dot * h
             # eqs. 12-14: steering drag with the new vy, r and the previous vx
-            a_drag = two_cf / m * (d - (vy + lf * r) / vx) * d
+            a_drag = k_drag * (d - (vy + lf * r) / vx) * d
             vx = vx + (accel - a_drag) * h
             if vx < 0.0:
                 vx = 0.0
@@ -135,8 +163,8 @@ def step(state: EgoState, accel: float, steer: float, dt: float, p: VehicleParam
             vy = vx * tan_beta
             r = vx * tan_d / L
         psi = psi + r * h
-        c = math.cos(psi)
-        s = math.sin(psi)
+        c = cos(psi)
+        s = sin(psi)
         x = x + (c * vx - s * vy) * h   # §1.2, Xdot
         y = y + (s * vx + c * vy) * h   # §1.2, Ydot
     return EgoState(x, y, psi, vx, vy, r)

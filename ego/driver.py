@@ -74,7 +74,7 @@ def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
         if x <= x_ego or vx < 0.0 or not same_direction(psi):
             continue
         y, ln, wd = ys[i], lns[i], wds[i]
-        hx, hy = half_extents(psi, ln, wd)
+        hx, hy = (0.5 * ln, 0.5 * wd) if psi == 0.0 else half_extents(psi, ln, wd)
         if not (uses_ego_lane(y, hy, w) if lane == "ego" else uses_left_lane(y, hy)):
             continue
         gap = x - hx - ego_front
