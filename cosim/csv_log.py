@@ -13,7 +13,7 @@ import csv
 import math
 import os
 import weakref
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import IO
 
@@ -33,9 +33,8 @@ class CsvLog:
         self._drop = weakref.finalize(self, _drop, self._file, self._tmp)
         self._rows = csv.writer(self._file, lineterminator="\n")
         self._rows.writerow(columns)
-
-    def writerows(self, rows: Iterable[Sequence]) -> None:
-        self._rows.writerows(rows)
+        self.writerow = self._rows.writerow      # one row as it is (no NaN in it)
+        self.writerows = self._rows.writerows    # rows as they are
 
     def writerow_with_nan(self, row: Sequence) -> None:
         """One row whose floats may be NaN (written as an empty field, as pandas does)."""

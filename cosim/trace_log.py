@@ -18,6 +18,10 @@ class TraceLog(CsvLog):
 
     def add(self, t: float, state: EgoState, cmd: Command, beta: float) -> None:
         """The row of one step; `beta` is the side slip at the CoG, the course angle psi + beta."""
-        self.writerow_with_nan((t, state.x, state.y, state.psi, state.vx, state.vy,
-                                state.yaw_rate, cmd.accel, cmd.steer, beta, state.psi + beta,
-                                cmd.gamma_ref, cmd.y_ref, cmd.mode))
+        row = (t, state.x, state.y, state.psi, state.vx, state.vy, state.yaw_rate, cmd.accel,
+               cmd.steer, beta, state.psi + beta, cmd.gamma_ref, cmd.y_ref)
+        total = sum(row)                # NaN if any field is NaN (or two infinities cancel)
+        if total == total:
+            self.writerow(row + (cmd.mode,))
+        else:
+            self.writerow_with_nan(row + (cmd.mode,))

@@ -29,4 +29,4 @@ class TrafficLog(CsvLog):
 
 
 def _floats(col: Sequence[float]) -> Sequence[float]:
-    return col.tolist() if isinstance(col, np.ndarray) else col
+    return col if type(col) is list else col.tolist() if isinstance(col, np.ndarray) else col
