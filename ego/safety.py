@@ -196,30 +196,55 @@ class ReferenceClearance:
     """When a reference trajectory takes the ego's footprint (length x width m, turned by the
     reference's course angle gamma = atan2(Ydot, Xdot), report eq. 17) wholly out of a lateral
     band. The footprint's lateral extent at every sample is computed once per reference (it
-    is the same at every step that tracks it); `at(t)` gives the guard's function of a step."""
+    is the same at every step that tracks it); `at(t)` gives the guard's function of a step.
 
-    __slots__ = ("t", "lo", "hi", "horizon")
+    The first sample k of the window [t, t + horizon) with lo[k] >= y_hi or hi[k] <= y_lo is
+    found with range maxima of lo and minima of hi over blocks of 2^j samples (a sparse table,
+    built once): a window that holds no such sample is ruled out with two look-ups, otherwise
+    the first one is found in log2(window) steps. The comparisons are those of a scan of the
+    samples, so the answer is the same."""
+
+    __slots__ = ("t", "top", "bottom", "horizon")
 
     def __init__(self, traj, length: float, width: float, horizon: float = 6.0) -> None:
         g = np.abs(np.arctan2(traj.vy, np.maximum(traj.vx, 1e-3)))
         hy = 0.5 * (length * np.sin(g) + width * np.cos(g))
-        self.t = np.asarray(traj.t, float).tolist()
         y = np.asarray(traj.y, float)
-        self.lo = y - hy                # m, right edge of the footprint at each sample
-        self.hi = y + hy                # m, left edge
+        lo, hi = y - hy, y + hy             # m, the footprint's right and left edges
+        # a NaN edge compares False, as -inf (lo) and +inf (hi) do against a finite band
+        lo, hi = np.where(np.isnan(lo), -np.inf, lo), np.where(np.isnan(hi), np.inf, hi)
+        self.t = np.asarray(traj.t, float).tolist()
+        # top[j][i] = max(lo[i : i + 2^j]), bottom[j][i] = min(hi[i : i + 2^j])
+        self.top, self.bottom = [lo.tolist()], [hi.tolist()]
+        j = 1
+        while (1 << j) <= len(y):
+            h = 1 << (j - 1)
+            lo, hi = np.maximum(lo[:-h], lo[h:]), np.minimum(hi[:-h], hi[h:])
+            self.top.append(lo.tolist())
+            self.bottom.append(hi.tolist())
+            j += 1
         self.horizon = horizon
 
     def at(self, t: float):
         """A function (y_lo, y_hi) -> seconds from t until the footprint is wholly outside
         [y_lo, y_hi]; inf if not within `horizon` s."""
-        ts = self.t
+        ts, top, bottom = self.t, self.top, self.bottom
         i0, i1 = bisect.bisect_left(ts, t), bisect.bisect_left(ts, t + self.horizon)
-        lo, hi = self.lo[i0:i1], self.hi[i0:i1]
+        n = i1 - i0
+        jmax = n.bit_length() - 1
 
         def clear(y_lo: float, y_hi: float) -> float:
-            out = (lo >= y_hi) | (hi <= y_lo)
-            k = int(out.argmax()) if len(out) else 0
-            return ts[i0 + k] - t if len(out) and out[k] else math.inf
+            if n <= 0:
+                return math.inf
+            # no sample in the window clears the band
+            tj, bj, k = top[jmax], bottom[jmax], i1 - (1 << jmax)
+            if tj[i0] < y_hi and tj[k] < y_hi and bj[i0] > y_lo and bj[k] > y_lo:
+                return math.inf
+            pos = i0            # the samples before pos do not clear it
+            for j in range(jmax, -1, -1):
+                if pos + (1 << j) <= i1 and top[j][pos] < y_hi and bottom[j][pos] > y_lo:
+                    pos += 1 << j
+            return ts[pos] - t
 
         return clear
 

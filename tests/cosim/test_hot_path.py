@@ -114,16 +114,25 @@ def test_prediction_at_one_time_is_the_numpy_prediction_to_the_bit():
 def test_reference_clearance_is_the_per_call_computation_to_the_bit():
     rng = np.random.default_rng(13)
     found = never = 0
-    for _ in range(60):
-        t = np.cumsum(rng.uniform(0.02, 0.2, 300)) + rng.uniform(0.0, 5.0)
+    for trial in range(60):
+        n = 300 if trial % 4 else int(rng.integers(1, 40))     # short ones: windows at the end
+        t = np.cumsum(rng.uniform(0.02, 0.2, n)) + rng.uniform(0.0, 5.0)
         y = -1.75 + 3.5 * np.clip(np.sin(rng.uniform(0.05, 0.5) * t + rng.uniform(0, 6)), 0, None)
-        vx = rng.uniform(-0.5, 25.0, 300)
-        traj = Trajectory(t, np.cumsum(vx) * 0.05, y, vx, np.gradient(y, t), np.zeros(300))
+        vx = rng.uniform(-0.5, 25.0, n)
+        vy = np.gradient(y, t) if n > 1 else np.zeros(n)
+        if trial % 5 == 0:                  # NaN samples never clear a band
+            y[rng.integers(0, n, 3)] = np.nan
+            vy[rng.integers(0, n, 3)] = np.nan
+        traj = Trajectory(t, np.cumsum(vx) * 0.05, y, vx, vy, np.zeros(n))
         clear = ReferenceClearance(traj, 4.6, 1.8)
-        for t_now in (t[0] - 1.0, t[5], 0.5 * (t[40] + t[41]), t[-3], t[-1] + 1.0):
+        for t_now in (t[0] - 1.0, t[n // 7], 0.5 * (t[n // 3] + t[-1]), t[-(n > 2) - 1], t[-1] + 1.0):
             fast, plain = clear.at(float(t_now)), _clear_time(traj, float(t_now), 4.6, 1.8)
-            for lo in (-3.5, -2.6, -1.0, 0.0, 1.0):
-                for hi in (lo + 0.2, lo + 1.9, lo + 4.0):
+            g = np.abs(np.arctan2(vy, np.maximum(vx, 1e-3)))
+            hy = 0.5 * (4.6 * np.sin(g) + 1.8 * np.cos(g))
+            e = np.r_[y - hy, y + hy]
+            edges = [float(v) for v in rng.choice(e[np.isfinite(e)], 4)]     # ties
+            for lo in [-3.5, -2.6, -1.0, 0.0, 1.0] + edges:
+                for hi in [lo + 0.2, lo + 1.9, lo + 4.0] + edges:
                     got = fast(lo, hi)
                     assert got == plain(lo, hi)
                     found += math.isfinite(got)
