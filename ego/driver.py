@@ -94,7 +94,7 @@ class _Reference:
     def __init__(self, traj: Trajectory, ego_length: float, ego_width: float) -> None:
         ego_half_width = 0.5 * ego_width
         self.traj = traj
-        self.clearance = ReferenceClearance(traj, ego_length, ego_width)
+
         self.t = np.asarray(traj.t, float).tolist()     # floats, fast to index one by one
         self.x = np.asarray(traj.x, float).tolist()
         self.y = np.asarray(traj.y, float).tolist()
@@ -105,6 +105,7 @@ class _Reference:
         if n == 0 or not all(len(a) == n for a in (self.x, self.y, self.vx, self.vy, self.ax)):
             raise ValueError("trajectory arrays must be non-empty and of equal length")
         self.t_end = self.t[-1]
+        self.clearance = ReferenceClearance(traj, ego_length, ego_width, times=self.t)
         # the reference "enters the left lane from t on" iff t < left_until: the end of the
         # last sample interval with some part of the footprint in the left lane
         left = np.flatnonzero(uses_left_lane(np.asarray(traj.y, float), ego_half_width))

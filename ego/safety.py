@@ -199,52 +199,69 @@ class ReferenceClearance:
     is the same at every step that tracks it); `at(t)` gives the guard's function of a step.
 
     The first sample k of the window [t, t + horizon) with lo[k] >= y_hi or hi[k] <= y_lo is
-    found with range maxima of lo and minima of hi over blocks of 2^j samples (a sparse table,
-    built once): a window that holds no such sample is ruled out with two look-ups, otherwise
-    the first one is found in log2(window) steps. The comparisons are those of a scan of the
-    samples, so the answer is the same."""
+    found with range maxima of lo and minima of hi over blocks of 2^j samples (a sparse table):
+    a window that holds no such sample is ruled out with two look-ups, otherwise the first one
+    is found in log2(window) steps. The comparisons are those of a scan of the samples, so the
+    answer is the same. The table covers a stretch of samples from the first window asked for
+    (SPAN or twice the window), and is rebuilt from the window that leaves it: a step costs a
+    few look-ups, a plan a table over the stretch it is tracked along, not over its whole
+    horizon."""
 
-    __slots__ = ("t", "top", "bottom", "horizon")
+    SPAN = 256      # samples of a table (12.8 s at 0.05 s)
+    __slots__ = ("t", "lo", "hi", "horizon", "base", "end", "top", "bottom")
 
-    def __init__(self, traj, length: float, width: float, horizon: float = 6.0) -> None:
+    def __init__(self, traj, length: float, width: float, horizon: float = 6.0,
+                 times: list[float] | None = None) -> None:
         g = np.abs(np.arctan2(traj.vy, np.maximum(traj.vx, 1e-3)))
         hy = 0.5 * (length * np.sin(g) + width * np.cos(g))
         y = np.asarray(traj.y, float)
         lo, hi = y - hy, y + hy             # m, the footprint's right and left edges
         # a NaN edge compares False, as -inf (lo) and +inf (hi) do against a finite band
-        lo, hi = np.where(np.isnan(lo), -np.inf, lo), np.where(np.isnan(hi), np.inf, hi)
-        self.t = np.asarray(traj.t, float).tolist()
-        # top[j][i] = max(lo[i : i + 2^j]), bottom[j][i] = min(hi[i : i + 2^j])
+        self.lo = np.where(np.isnan(lo), -np.inf, lo)
+        self.hi = np.where(np.isnan(hi), np.inf, hi)
+        self.t = times if times is not None else np.asarray(traj.t, float).tolist()
+        self.horizon = horizon
+        self.base = self.end = 0            # the samples [base, end) of the table
+        self.top: list[list[float]] = []    # top[j][i - base] = max(lo[i : i + 2^j])
+        self.bottom: list[list[float]] = []  # bottom[j][i - base] = min(hi[i : i + 2^j])
+
+    def _table(self, i0: int, i1: int) -> None:
+        """The table over a stretch that holds the samples [i0, i1)."""
+        end = min(len(self.t), i0 + max(self.SPAN, 2 * (i1 - i0)))
+        lo, hi = self.lo[i0:end], self.hi[i0:end]
         self.top, self.bottom = [lo.tolist()], [hi.tolist()]
-        j = 1
-        while (1 << j) <= len(y):
-            h = 1 << (j - 1)
+        h = 1
+        while 2 * h <= i1 - i0:
             lo, hi = np.maximum(lo[:-h], lo[h:]), np.minimum(hi[:-h], hi[h:])
             self.top.append(lo.tolist())
             self.bottom.append(hi.tolist())
-            j += 1
-        self.horizon = horizon
+            h *= 2
+        self.base, self.end = i0, end
 
     def at(self, t: float):
         """A function (y_lo, y_hi) -> seconds from t until the footprint is wholly outside
         [y_lo, y_hi]; inf if not within `horizon` s."""
-        ts, top, bottom = self.t, self.top, self.bottom
+        ts = self.t
         i0, i1 = bisect.bisect_left(ts, t), bisect.bisect_left(ts, t + self.horizon)
         n = i1 - i0
         jmax = n.bit_length() - 1
+        tb = self
 
         def clear(y_lo: float, y_hi: float) -> float:
             if n <= 0:
                 return math.inf
+            if i0 < tb.base or i1 > tb.end or jmax >= len(tb.top):
+                tb._table(i0, i1)
+            top, bottom, b = tb.top, tb.bottom, tb.base
             # no sample in the window clears the band
-            tj, bj, k = top[jmax], bottom[jmax], i1 - (1 << jmax)
-            if tj[i0] < y_hi and tj[k] < y_hi and bj[i0] > y_lo and bj[k] > y_lo:
+            tj, bj, p0, k = top[jmax], bottom[jmax], i0 - b, i1 - b - (1 << jmax)
+            if tj[p0] < y_hi and tj[k] < y_hi and bj[p0] > y_lo and bj[k] > y_lo:
                 return math.inf
-            pos = i0            # the samples before pos do not clear it
+            pos = p0            # the samples before pos do not clear it
             for j in range(jmax, -1, -1):
-                if pos + (1 << j) <= i1 and top[j][pos] < y_hi and bottom[j][pos] > y_lo:
+                if pos + (1 << j) <= i1 - b and top[j][pos] < y_hi and bottom[j][pos] > y_lo:
                     pos += 1 << j
-            return ts[pos] - t
+            return ts[pos + b] - t
 
         return clear
 

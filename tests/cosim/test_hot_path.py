@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from cosim import geometry
 from ego.prediction import predict
@@ -111,7 +112,9 @@ def test_prediction_at_one_time_is_the_numpy_prediction_to_the_bit():
     assert pred.known() == frozenset(pred.ids)
 
 
-def test_reference_clearance_is_the_per_call_computation_to_the_bit():
+@pytest.mark.parametrize("span", [256, 8, 1])
+def test_reference_clearance_is_the_per_call_computation_to_the_bit(monkeypatch, span):
+    monkeypatch.setattr(ReferenceClearance, "SPAN", span)     # small: the table is rebuilt often
     rng = np.random.default_rng(13)
     found = never = 0
     for trial in range(60):
