@@ -185,6 +185,8 @@ class Referee:
 
     def _collisions(self, t: float, touching: set[str], sumo_hits: list[tuple[str, str]]) -> None:
         """New overlap episodes, ours and SUMO's (a second opinion)."""
+        if not (touching or self._touching or sumo_hits or self._sumo_touching):
+            return                      # nothing overlaps the ego, now or at the last step
         new = touching - self._touching
         if new:
             self.collisions += len(new)
@@ -204,8 +206,10 @@ class Referee:
     @property
     def terminal_time(self) -> float | None:
         """When the run became decided (first collision or off-road), else None."""
-        times = [x for x in (self.first_collision_t, self.first_off_road_t) if x is not None]
-        return min(times) if times else None
+        a, b = self.first_collision_t, self.first_off_road_t
+        if a is None or b is None:
+            return b if a is None else a
+        return min(a, b)
 
     def outcome(self) -> str:
         if self.collisions or self.sumo_collisions:
