@@ -31,7 +31,7 @@ import numpy as np
 
 from .control_config import ControlConfig
 from .controllers import CruiseControl, LateralController, SpacingControl, course_reference
-from .lanes import half_extents, same_direction, uses_ego_lane, uses_left_lane
+from .lanes import half_extents, uses_left_lane
 from .planner_protocol import Planner
 from .safety import ReferenceClearance, SafetyMonitor
 from .types import Command, EgoState, PlanResult, RoadGeometry, TrafficSnapshot, Trajectory
@@ -68,14 +68,15 @@ def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
     ego_front = state.x + ego_hx
     xs, ys, vxs, psis, lns, wds, _ = traffic.columns()
     best_i, best_gap, best_v = -1, math.inf, 0.0
-    x_ego = state.x
+    x_ego, own_lane, cos = state.x, lane == "ego", math.cos
     for i, x in enumerate(xs):
         vx, psi = vxs[i], psis[i]
-        if x <= x_ego or vx < 0.0 or not same_direction(psi):
+        if x <= x_ego or vx < 0.0 or not cos(psi) > 0.0:        # lanes.same_direction
             continue
         y, ln, wd = ys[i], lns[i], wds[i]
         hx, hy = (0.5 * ln, 0.5 * wd) if psi == 0.0 else half_extents(psi, ln, wd)
-        if not (uses_ego_lane(y, hy, w) if lane == "ego" else uses_left_lane(y, hy)):
+        # lanes.uses_ego_lane, uses_left_lane
+        if not ((y - hy < 0.0 and y + hy > -w) if own_lane else y + hy > 0.0):
             continue
         gap = x - hx - ego_front
         if gap < best_gap:
