@@ -32,7 +32,7 @@ def _engine_options(p: argparse.ArgumentParser, workers: str, scheduler: str, re
 
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="cosim", description="Autonomous-overtaking co-simulation with SUMO.")
-    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    p.add_argument("--version", action=_VersionAction, nargs=0, help="show the version and exit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("run", help="one closed-loop run of a scenario file")
@@ -121,6 +121,15 @@ def _parser() -> argparse.ArgumentParser:
     sc.add_argument("kind", nargs="?", choices=["scenario", "batch"], default="scenario",
                     help="which file's schema (default scenario)")
     return p
+
+
+class _VersionAction(argparse.Action):
+    """--version, with the installed version looked up only when asked for (importlib.metadata
+    costs tens of ms of every command's start-up otherwise, bench/bench_startup.py)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"{parser.prog} {_version()}")
+        parser.exit()
 
 
 def _version() -> str:

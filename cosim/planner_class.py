@@ -18,12 +18,14 @@ import inspect
 import os
 import sys
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pydantic import BaseModel, Field, ValidationInfo, field_validator
 
-from ego.planner_protocol import Planner, PlannerSetup
-from ego.types import EgoState, PlanResult, TrafficSnapshot, Trajectory
+if TYPE_CHECKING:   # the step's types (numpy) only when a run builds the planner: checking a
+    # scenario file needs none of them (docs/cosim.md "Batch engine and start-up")
+    from ego.planner_protocol import Planner, PlannerSetup
+    from ego.types import EgoState, PlanResult, TrafficSnapshot, Trajectory
 
 BUILTIN = "qp"      # planner.class: qp names the project's QP planner (as no class does)
 
@@ -109,14 +111,16 @@ class TimedPlanner:
     """A planner whose every call the harness times: solve_ms = the wall time of plan (ms)."""
 
     def __init__(self, inner: Planner):
+        from ego.types import PlanResult
         self.inner = inner
+        self._result_type = PlanResult
 
     def plan(self, t: float, ego: EgoState, traffic: TrafficSnapshot,
              previous: Trajectory | None) -> PlanResult:
         t0 = time.perf_counter()
         res = self.inner.plan(t, ego, traffic, previous)
         ms = 1000.0 * (time.perf_counter() - t0)
-        if not isinstance(res, PlanResult):
+        if not isinstance(res, self._result_type):
             raise TypeError(f"{type(self.inner).__name__}.plan returned a "
                             f"{type(res).__name__}, not an ego.types.PlanResult")
         return dataclasses.replace(res, solve_ms=ms)

@@ -16,8 +16,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
 from ego.control_config import ControlConfig
 from ego.planner.config import PlannerConfig
+from ego.road import RoadGeometry
 from ego.settings import Setting, Tree, settings_of
-from ego.types import RoadGeometry
 
 from . import vtypes
 from .errors import InputError

@@ -15,7 +15,6 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
-from xml.sax.saxutils import quoteattr
 
 MAX_SPEED = 70.0    # m/s, the fastest any vehicle may drive: the maximum speed of the vehicle types
                     # of a run, and no speed of a scenario file may exceed it (cosim/scenario.py)
@@ -164,6 +163,8 @@ class TypeTable:
 
     def xml(self) -> str:
         """The additional file of the run's vTypes (docs/cosim.md "Vehicle types")."""
+        from xml.sax.saxutils import quoteattr  # here: it imports urllib (~15 ms of validate)
+
         lines = ["<additional>"]
         for s in self.specs:
             lines.append("    <vType " + " ".join(f"{k}={quoteattr(v)}"

@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from .road import RoadGeometry  # noqa: F401 - re-exported: the road is part of the data of a step
+
 
 @dataclass(slots=True)
 class EgoState:
@@ -26,25 +28,6 @@ class EgoState:
     vx: float         # m/s, longitudinal speed (vehicle frame)
     vy: float         # m/s, lateral speed (vehicle frame)
     yaw_rate: float   # rad/s
-
-
-@dataclass(frozen=True, slots=True)
-class RoadGeometry:
-    """The road, the one type of it: a scenario's `road:` block becomes one
-    (cosim.scenario.Road.geometry), the ego stack and the network builder (sumo_net) take it."""
-
-    layout: str            # "two_way" | "one_way"
-    length: float          # m
-    lane_width: float      # m
-    speed_limit: float     # m/s
-
-    @property
-    def ego_lane_y(self) -> float:
-        return -0.5 * self.lane_width
-
-    @property
-    def left_lane_y(self) -> float:
-        return 0.5 * self.lane_width
 
 
 @dataclass(slots=True)        # not frozen: built every step, and frozen __init__ is slow

@@ -15,7 +15,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from ego.types import RoadGeometry
+from ego.road import RoadGeometry
 
 LAYOUTS = ("two_way", "one_way")
 

@@ -24,13 +24,17 @@ seed, so the runs of one point differ only in the paired values.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from statistics import NormalDist
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
+if TYPE_CHECKING:
+    import numpy as np
+# numpy is imported where a design is drawn, not here: checking a batch file (`cosim validate`)
+# needs the distributions, not the draws (docs/cosim.md "Batch engine and start-up")
 
 SAMPLING_METHODS = ("random", "lhs", "grid")
 
@@ -42,7 +46,8 @@ _KEY_LHS = 2
 
 def _py(v: Any) -> Any:
     """numpy scalars -> plain Python values (for YAML, JSON and exact comparisons)."""
-    if isinstance(v, np.generic):
+    np_ = sys.modules.get("numpy")     # not loaded: v cannot be a numpy scalar
+    if np_ is not None and isinstance(v, np_.generic):
         return v.item()
     return v
 
@@ -182,11 +187,15 @@ def run_seed(batch_seed: int, run: int) -> int:
 
     A 31-bit non-negative integer (SUMO's --seed is an int).
     """
+    import numpy as np
+
     ss = np.random.SeedSequence(int(batch_seed), spawn_key=(_KEY_RUN_SEED, int(run)))
     return int(ss.generate_state(1, np.uint32)[0] & 0x7FFFFFFF)
 
 
 def _rng(batch_seed: int, *key: int) -> np.random.Generator:
+    import numpy as np
+
     return np.random.default_rng(np.random.SeedSequence(int(batch_seed), spawn_key=tuple(key)))
 
 
@@ -253,6 +262,8 @@ def sample(dists: dict[str, Distribution], method: str, runs: int, batch_seed: i
     if method == "lhs":
         units = lhs_unit(runs, len(ds), batch_seed)
     else:
+        import numpy as np
+
         units = np.array([random_unit(i, len(ds), batch_seed) for i in range(runs)]).reshape(runs, len(ds))
     return [{p: d.from_unit(float(units[i, j])) for j, (p, d) in enumerate(zip(paths, ds, strict=True))}
             for i in range(runs)]

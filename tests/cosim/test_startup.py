@@ -30,10 +30,13 @@ def _probe(args: list[str], watched: tuple[str, ...], cwd: Path) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def test_validate_imports_no_tables_plots_cluster_or_solver(tmp_path):
-    watched = HEAVY + ("scipy", "osqp", "libsumo")
+def test_validate_imports_no_arrays_tables_plots_cluster_or_solver(tmp_path):
+    # numpy too: checking a file needs no array (the road lives in ego/road.py, a batch's
+    # draws import numpy when they are drawn), and numpy is a third of validate's start-up
+    watched = HEAVY + ("numpy", "scipy", "osqp", "libsumo")
     out = _probe(["validate", str(ROOT / "scenarios" / "seed_oncoming_car.yaml"),
-                  str(ROOT / "scenarios" / "batch_seed_family.yaml")], watched, tmp_path)
+                  str(ROOT / "scenarios" / "batch_seed_family.yaml"),
+                  str(ROOT / "scenarios" / "search_braking_leader.yaml")], watched, tmp_path)
     assert out["code"] == 0
     assert out["loaded"] == []
 
