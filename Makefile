@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test lint docs bench soak config-tables clean
+.PHONY: setup bytecode demo test lint docs bench soak config-tables clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -12,14 +12,20 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test,docs,lint]'
 	touch $(STAMP)
 
-setup: $(STAMP)
+setup: $(STAMP) bytecode
+
+## bytecode: compile the packages' .pyc files, as pip does for a regular install (an editable
+## install does not, and with PYTHONDONTWRITEBYTECODE set every command would recompile ~70
+## modules at start-up, ~0.1 s); files already up to date are skipped
+bytecode: $(STAMP)
+	$(BIN)/python -m compileall -q cosim ego sumo_net
 
 ## demo: the main job end to end on a bundled scenario (report §5.2), with plots
-demo: $(STAMP)
+demo: $(STAMP) bytecode
 	$(BIN)/cosim run scenarios/seed_multiple_reoptimisation.yaml --out runs/demo --plot --force
 
 ## test: the whole test suite
-test: $(STAMP)
+test: $(STAMP) bytecode
 	$(BIN)/python -m pytest -q
 
 ## lint: ruff (style, pyflakes, bugbear, imports) and mypy over the packages (pyproject.toml)
@@ -38,7 +44,7 @@ config-tables: $(STAMP)
 	COSIM_WRITE_DOCS=1 $(BIN)/python -m pytest -q tests/docs/test_config_docs.py
 
 ## bench: every benchmark; rewrites bench/RESULTS.md
-bench: $(STAMP)
+bench: $(STAMP) bytecode
 	$(BIN)/python bench/run_all.py
 
 ## soak: the long robustness checks: 300 random scenarios, peak memory of 4 and 40 min runs, a 1 h run, 1000 runs in one process

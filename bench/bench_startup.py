@@ -5,7 +5,13 @@
 Each figure is the median of `reps` fresh interpreters, interleaved: `python -c "import
 libsumo"` (the floor of any run), `cosim validate` of a scenario and a batch file (target
 < 0.3 s), and `cosim run` of scenarios/seed_oncoming_car.yaml, whose overhead is the process
-wall time less the run's own `wall_time_s` (target <= 1.5x the bare import).
+wall time less the run's own `wall_time_s` (target <= 1.5x the bare import). `import libsumo, osqp` is the floor of a run with the QP
+planner: osqp imports scipy.sparse (whose array-API layer imports every numpy submodule) and
+jinja2, none of which the project can defer.
+
+The packages are byte-compiled first (`make bytecode`), as pip does for a regular install: an
+editable install is not, and with PYTHONDONTWRITEBYTECODE set (as on the CI machine) every
+command would otherwise recompile the project's modules.
 """
 from __future__ import annotations
 
@@ -34,12 +40,14 @@ def main() -> None:
     a = ap.parse_args()
     scn = ROOT / "scenarios" / "seed_oncoming_car.yaml"
     fam = ROOT / "scenarios" / "batch_seed_family.yaml"
-    bare, py, validate, run_wall, run_own = [], [], [], [], []
+    subprocess.run([PY, "-m", "compileall", "-q", "cosim", "ego", "sumo_net"], cwd=ROOT, check=True)
+    bare, solver, py, validate, run_wall, run_own = [], [], [], [], [], []
     with tempfile.TemporaryDirectory(prefix="bench_startup_") as tmp:
         out = Path(tmp) / "run"
         for _ in range(a.reps + 1):            # the first round warms the file cache
             py.append(timed([PY, "-c", "pass"]))
             bare.append(timed([PY, "-c", "import libsumo"]))
+            solver.append(timed([PY, "-c", "import libsumo, osqp"]))
             validate.append(timed([PY, "-m", "cosim", "validate", str(scn), str(fam)]))
             run_wall.append(timed([PY, "-m", "cosim", "run", str(scn), "--out", str(out),
                                    "--force"]))
@@ -49,11 +57,15 @@ def main() -> None:
     print(f"start-up, median of {a.reps} fresh interpreters (interleaved)")
     print(f"  python -c pass                      {med(py):6.3f} s")
     print(f"  python -c 'import libsumo'          {med(bare):6.3f} s")
+    print(f"  python -c 'import libsumo, osqp'    {med(solver):6.3f} s = "
+          f"{(med(solver) - med(py)) / (med(bare) - med(py)):.2f}x the bare import's own time")
     print(f"  cosim validate (scenario + batch)   {med(validate):6.3f} s   (target < 0.3 s)")
     print(f"  cosim run seed_oncoming_car         {med(run_wall):6.3f} s, of which the run "
           f"{med(run_own):.3f} s")
     print(f"  cosim run overhead (wall - run)     {med(over):6.3f} s = "
           f"{med(over) / med(bare):.2f}x the bare import   (target <= 1.5x)")
+    print(f"                                      = {med(over) / med(solver):.2f}x "
+          f"`import libsumo, osqp` (the floor with the QP planner)")
 
 
 if __name__ == "__main__":
