@@ -5,9 +5,11 @@
 Each figure is the median of `reps` fresh interpreters, interleaved: `python -c "import
 libsumo"` (the floor of any run), `cosim validate` of a scenario and a batch file (target
 < 0.3 s), and `cosim run` of scenarios/seed_oncoming_car.yaml, whose overhead is the process
-wall time less the run's own `wall_time_s` (target <= 1.5x the bare import). `import libsumo, osqp` is the floor of a run with the QP
-planner: osqp imports scipy.sparse (whose array-API layer imports every numpy submodule) and
-jinja2, none of which the project can defer.
+wall time less the run's own `wall_time_s` (target <= 1.5x the bare import).
+
+`import libsumo, osqp` is the floor of a run with the QP planner: osqp imports scipy.sparse
+(whose array-API layer imports every numpy submodule) and jinja2, none of which the project
+can defer.
 
 The packages are byte-compiled first (`make bytecode`), as pip does for a regular install: an
 editable install is not, and with PYTHONDONTWRITEBYTECODE set (as on the CI machine) every

@@ -4,12 +4,12 @@ that a change of the code left every figure of the physics and the tables as it 
     .venv/bin/python tools/same_results.py write DIR [--batch BATCH ...] [--workers N]
     .venv/bin/python tools/same_results.py compare BEFORE AFTER
 
-`write` runs every bundled scenario (scenarios/*.yaml, not batch_*) with both drivers into
-DIR/runs/<name>-<driver>/ (one `cosim run` each; batch_* and search_* files are not scenarios) and the given batch files with `cosim batch
---workers N` into DIR/batches/<name>/. `compare` checks that trace.csv and traffic.csv are
-byte-identical, summary.json identical except wall_time_s and plan_ms_*, plans.csv identical
-except solve_ms, and each batch's runs.csv identical except the timing columns
-(docs/cosim.md "Determinism"). Exit status 0 when everything matches, 1 otherwise.
+`write` runs every bundled scenario (scenarios/*.yaml; batch_* and search_* files are not
+scenarios) with both drivers into DIR/runs/<name>-<driver>/ (one `cosim run` each) and the
+given batch files with `cosim batch --workers N` into DIR/batches/<name>/. `compare` checks
+that trace.csv and traffic.csv are byte-identical, summary.json identical except wall_time_s
+and plan_ms_*, plans.csv identical except solve_ms, and each batch's runs.csv identical except
+the timing columns (docs/cosim.md "Determinism"). Exit status 0 when everything matches, 1 otherwise.
 """
 from __future__ import annotations
 
