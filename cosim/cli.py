@@ -194,7 +194,17 @@ def cmd_validate(args) -> int:
     return 2 if problems else 0
 
 
+def _start_local_workers_early(args) -> None:
+    """A command that runs on local workers starts their fork server before importing its own
+    modules (pandas, the batch file's checks): the server's imports overlap them
+    (docs/cosim.md "Batch engine and start-up")."""
+    if not getattr(args, "scheduler", None):
+        from .batch.local_engine import start_fork_server
+        start_fork_server()
+
+
 def cmd_batch(args) -> int:
+    _start_local_workers_early(args)
     from .batch.command import batch_command
 
     return batch_command(args)
@@ -207,12 +217,14 @@ def cmd_report(args) -> int:
 
 
 def cmd_search(args) -> int:
+    _start_local_workers_early(args)
     from .search.command import search_command
 
     return search_command(args)
 
 
 def cmd_estimate(args) -> int:
+    _start_local_workers_early(args)
     from .search.command import estimate_command
 
     return estimate_command(args)

@@ -57,9 +57,16 @@ def project_version() -> str | None:
 
 
 def sumo_version() -> str | None:
+    """The libsumo version, from the installed package's metadata (what libsumo.__version__
+    says) so that the batch's own process need not import libsumo; else from libsumo."""
     try:
-        from ..sumo_sim import sumo_version as version
-        return version()
+        from importlib.metadata import version
+        return version("libsumo")
+    except Exception:   # noqa: BLE001 - e.g. a libsumo built from source: ask it
+        pass
+    try:
+        from ..sumo_sim import sumo_version as sumo_sim_version
+        return sumo_sim_version()
     except Exception:   # noqa: BLE001 - e.g. libsumo missing: batch.json says null
         return None
 

@@ -13,7 +13,6 @@ from .batch_file import load_batch
 from .engine import DEFAULT_RUN_TIMEOUT
 from .journal import JOURNAL
 from .runner import run_batch
-from .table_format import markdown, select_columns
 
 
 def batch_command(args: argparse.Namespace) -> int:
@@ -48,6 +47,8 @@ def batch_command(args: argparse.Namespace) -> int:
               f"kept in {out / JOURNAL}: continue with `cosim batch {batch_path} --out {out} "
               f"--resume`", file=sys.stderr)
         return 1
+    from .table_format import markdown, select_columns
+
     dt = time.monotonic() - t0
     errors = res.meta.get("errors", 0)
     print(f"{res.done} of {res.total} runs ({res.ran} run now, {errors} errors) in {dt:.1f} s -> {out}")

@@ -183,6 +183,32 @@ class _Pool:
             w.kill()
 
 
+# what every run needs, imported once in the fork server rather than by each worker's first run:
+# the run's modules, the planner and its solvers, libsumo
+RUN_MODULES = ("cosim.runner", "cosim.scenario", "ego.planner.planner")
+
+
+def default_start_method() -> str:
+    return os.environ.get("COSIM_MP_START") or (
+        "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
+
+
+def start_fork_server(preload: Sequence[str] = RUN_MODULES, start_method: str | None = None) -> None:
+    """Start the fork server now, with `preload` to import, if that is the start method: it
+    imports them (about a second: libsumo, the solvers) while this process goes on importing
+    its own modules and planning the batch, instead of the first workers waiting for it. Called
+    by the CLI before it imports a local batch's command and by `LocalEngine.open`; a no-op once
+    the server runs. A server that cannot start is left to the first worker to report."""
+    if (start_method or default_start_method()) != "forkserver" or not preload:
+        return
+    from multiprocessing import forkserver
+    try:
+        mp.get_context("forkserver").set_forkserver_preload(list(preload))
+        forkserver.ensure_running()
+    except Exception:   # noqa: BLE001 - the first worker will start it (or say why not)
+        pass
+
+
 class LocalEngine:
     """`workers` processes of our own, one run at a time each, killed and replaced when a run
     hangs past `run_timeout` or kills its process."""
@@ -192,15 +218,9 @@ class LocalEngine:
         self.workers = max(1, int(workers or os.cpu_count() or 1))
         self.run_fn = run_fn or run_scenario_data
         self.run_timeout = run_timeout if run_timeout and run_timeout > 0 else None
-        if start_method is None:
-            start_method = os.environ.get("COSIM_MP_START") or (
-                "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
-        self.ctx = mp.get_context(start_method)
-        # what every run needs, imported once in the fork server rather than by each worker's
-        # first run: the run's modules, the planner and its solvers, libsumo
-        self.preload = (("cosim.runner", "cosim.scenario", "ego.planner.planner")
-                        if self.run_fn is run_scenario_data else ())
-        if start_method == "forkserver" and self.preload:
+        self.ctx = mp.get_context(start_method or default_start_method())
+        self.preload = RUN_MODULES if self.run_fn is run_scenario_data else ()
+        if self.ctx.get_start_method() == "forkserver" and self.preload:
             self.ctx.set_forkserver_preload(list(self.preload))
 
     def describe(self) -> dict:
@@ -208,14 +228,8 @@ class LocalEngine:
 
     def open(self) -> None:
         """Nothing to connect to: the workers start with each `run`. The fork server (if that
-        is the start method) is started now, so that it imports the preloaded modules while
-        the batch plans its runs."""
-        if self.ctx.get_start_method() == "forkserver" and self.preload:
-            from multiprocessing import forkserver
-            try:
-                forkserver.ensure_running()
-            except Exception:   # noqa: BLE001 - the first worker will start it (or say why not)
-                pass
+        is the start method) is started now, if it was not already (start_fork_server)."""
+        start_fork_server(self.preload, self.ctx.get_start_method())
 
     def close(self) -> None:
         """Nothing left open: `run` stops its workers before it returns."""

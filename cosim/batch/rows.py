@@ -16,7 +16,7 @@ from .batch_file import Batch
 from .engine import Task
 from .journal import JOURNAL, Journal, journal_line, read_journal
 from .plan import RunPlan
-from .tables import error_row, result_row, runs_table, write_runs
+from .run_rows import error_row, result_row
 
 TABLE_EVERY_S = 10.0
 
@@ -93,6 +93,8 @@ class RowBook:
 
     def table(self) -> Any:
         """The table of every row so far, with the book's own columns before `error`."""
+        from .tables import runs_table  # pandas: here, not at the batch's start
+
         df = runs_table(self.rows.values(), self.varied)
         if self.columns is not None:
             extra = self.columns(df)
@@ -104,6 +106,8 @@ class RowBook:
         """Rewrite STEM.parquet and STEM.csv (with `every`: only TABLE_EVERY_S after the last)."""
         if every and time.monotonic() - self._last_table < TABLE_EVERY_S:
             return
+        from .tables import write_runs
+
         write_runs(self.table(), self.out, self.stem)
         self._last_table = time.monotonic()
 

@@ -8,6 +8,8 @@ resumed and uninterrupted batches, any number of workers and either engine give 
 """
 from __future__ import annotations
 
+import importlib
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,10 +19,13 @@ from .. import outdir
 from .batch_dir import end_meta, prepare_dir, read_meta, start_meta, write_meta
 from .batch_file import Batch, load_batch
 from .engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn, make_engine
-from .paired import paired_of_batch
 from .plan import plan_runs
 from .rows import Rows
-from .tables import COMPARE_COLUMN, summarise, write_paired, write_runs, write_summary
+
+# what the tables at the end need (pandas, pyarrow, scipy.special: over a second to import),
+# imported by a thread of the batch's own process while its workers run (start_imports)
+TABLE_MODULES = ("cosim.batch.tables", "cosim.batch.paired", "cosim.batch.table_format", "pyarrow",
+                 "scipy.special")
 
 
 @dataclass
@@ -69,6 +74,7 @@ def _run(batch: Batch, out: Path, engine: Engine, resume: bool, run_timeout: flo
     rows = Rows(out, batch, plan_runs(batch, out, parse=parse), resume)
     todo = rows.todo(stop_after)
     rows.show_progress(progress)
+    start_imports(TABLE_MODULES)
     interrupted = failed = False
     try:
         engine.run(todo, rows.on_result)
@@ -82,11 +88,30 @@ def _run(batch: Batch, out: Path, engine: Engine, resume: bool, run_timeout: flo
     return result
 
 
+def start_imports(modules: tuple[str, ...]) -> threading.Thread:
+    """Import `modules` in a daemon thread: the batch's process mostly waits for its workers, so
+    the imports its tables need at the end are done meanwhile instead of after the last run. An
+    import that fails here fails again, and is reported, where the module is used."""
+    def work() -> None:
+        for name in modules:
+            try:
+                importlib.import_module(name)
+            except Exception:   # noqa: BLE001 - reported by the import where it is used
+                pass
+
+    t = threading.Thread(target=work, name="cosim-table-imports", daemon=True)
+    t.start()
+    return t
+
+
 def _finish(out: Path, batch: Batch, meta: dict, rows: Rows, interrupted: bool,
             failed: bool) -> BatchResult:
     """The tables and the final batch.json. After a failure (`failed`) a storage error here is
     not raised: the original error is the one to report, and the journal keeps every row that
     was recorded before it."""
+    from .paired import paired_of_batch
+    from .tables import COMPARE_COLUMN, summarise, write_paired, write_runs, write_summary
+
     rows.close()
     table = rows.table()
     summary = summarise(table, batch.group_by)

@@ -15,7 +15,7 @@ Distributions (one key each, as written in a batch file's ``vary``):
 
 Every distribution maps a unit number u in [0, 1) to a value (its inverse CDF), so random and
 Latin-hypercube sampling share one code path; discrete ones also list their grid values.
-Latin hypercubes are scipy.stats.qmc.LatinHypercube's.
+Latin hypercubes are those scipy.stats.qmc.LatinHypercube draws (`lhs_unit`).
 
 Paired designs (`pair_by`, `design`): the paired paths are left out of the sampling; each
 sampled point is run once per combination of their values, with the same draws and the same
@@ -230,17 +230,27 @@ def grid_cell(values: Sequence[Sequence], i: int) -> tuple:
 
 
 def lhs_unit(n: int, d: int, batch_seed: int) -> np.ndarray:
-    """An n x d Latin-hypercube design on [0, 1)^d (scipy.stats.qmc.LatinHypercube): each column
-    has exactly one point in each of the n strata [k/n, (k+1)/n). It depends on n: the first n
-    points of a larger design are not a Latin hypercube, so an LHS batch cannot be extended."""
-    from scipy.stats import qmc
+    """An n x d Latin-hypercube design on [0, 1)^d (McKay, Beckman & Conover 1979): each column
+    has exactly one point in each of the n strata [k/n, (k+1)/n), a uniform jitter inside it.
+    It depends on n: the first n points of a larger design are not a Latin hypercube, so an
+    LHS batch cannot be extended.
 
-    rng = _rng(batch_seed, _KEY_LHS)
-    try:
-        engine = qmc.LatinHypercube(d=d, rng=rng)
-    except TypeError:           # scipy < 1.15 names it seed
-        engine = qmc.LatinHypercube(d=d, seed=rng)
-    return engine.random(n)
+    The draws are those of scipy.stats.qmc.LatinHypercube(d, rng=<the batch's generator>)
+    .random(n) (scramble on, no optimisation; tests/cosim/batch/test_batch_sampling.py checks
+    they are equal), computed here because importing scipy.stats takes over a second of every
+    LHS batch's start: the generator scipy spawns from the one it is given, an n x d uniform
+    jitter, then one shuffle of the strata 1..n per dimension, (stratum - jitter) / n."""
+    import numpy as np
+
+    parent = _rng(batch_seed, _KEY_LHS).bit_generator
+    seq = parent.seed_seq
+    assert isinstance(seq, np.random.SeedSequence)     # _rng seeds it from one
+    rng = np.random.Generator(type(parent)(seq.spawn(1)[0]))
+    jitter = rng.uniform(size=(n, d))
+    perms = np.tile(np.arange(1, n + 1), (d, 1))
+    for i in range(d):
+        rng.shuffle(perms[i, :])
+    return (perms.T - jitter) / n
 
 
 def random_unit(run: int, d: int, batch_seed: int) -> np.ndarray:

@@ -11,6 +11,7 @@ import pandas as pd
 
 from ..keys import SUMMARY_KEYS
 from ..outputs import atomic_write, atomic_write_text
+from .run_rows import error_row, result_row  # noqa: F401 - re-exported: the rows of the table
 
 OUTCOMES = ("overtake", "no_overtake", "aborted", "collision", "off_road", "error")
 # columns that measure the machine, not the simulation: they differ between identical runs
@@ -42,38 +43,26 @@ def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, floa
 
 
 def upper_bound(events: int, n: int, confidence: float = 0.95) -> float:
-    """Exact one-sided upper confidence bound of a binomial proportion (Clopper-Pearson, with
-    scipy.stats.binomtest): what `events` in `n` runs can claim about the rate, e.g. 0 of 90
-    -> 0.0327 (docs/formats.md "summary.csv, summary.md"); nan if n = 0."""
+    """Exact one-sided upper confidence bound of a binomial proportion (Clopper-Pearson): what
+    `events` in `n` runs can claim about the rate, e.g. 0 of 90 -> 0.0327 (docs/formats.md
+    "summary.csv, summary.md"); nan if n = 0.
+
+    The bound p solves P(X <= events | n, p) = 1 - confidence; as the binomial CDF is a
+    regularised incomplete beta function, p = I^-1(events + 1, n - events; confidence), the
+    `confidence` quantile of Beta(events + 1, n - events) (Clopper & Pearson 1934). scipy.special
+    rather than scipy.stats.binomtest (which root-finds the same bound to ~1e-10): importing
+    scipy.stats costs every batch about a second."""
     if n <= 0:
         return math.nan
     if not 0 <= events <= n:
         raise ValueError(f"events must be in [0, n] (got {events} of {n})")
-    from scipy.stats import binomtest
-    return float(binomtest(int(events), int(n), alternative="less").proportion_ci(confidence, "exact").high)
+    if events == n:
+        return 1.0
+    from scipy.special import betaincinv
+    return float(betaincinv(events + 1, n - events, confidence))
 
 
 # ---------------------------------------------------------------------------------- runs table
-
-def error_row(run: int, seed: int, values: dict, message: str, scenario: str = "") -> dict:
-    """The row of a run that failed: outcome `error`, the message in `error`."""
-    row = {"run": run, "seed": seed, **values}
-    row.update({k: None for k in SUMMARY_KEYS})
-    row.update({"scenario": scenario, "outcome": "error", "seed": seed, "error": message})
-    return row
-
-
-def result_row(run: int, seed: int, values: dict, summary: dict) -> dict:
-    row = {"run": run, "seed": seed, **values}
-    row.update({k: summary.get(k) for k in SUMMARY_KEYS})
-    for k, v in summary.items():          # extra keys a newer runner adds
-        if k not in row and k != "error":
-            row[k] = v
-    row["seed"] = seed
-    err = summary.get("error")
-    row["error"] = "" if err in (None, "") else str(err)
-    return row
-
 
 def runs_table(rows: Iterable[dict], varied: Sequence[str]) -> pd.DataFrame:
     """The runs table: one row per run sorted by `run`, columns run, seed, the varied paths,

@@ -82,3 +82,25 @@ def test_a_batch_run_imports_no_tables_plots_or_cluster(tmp_path):
     out = json.loads(done.stdout.strip().splitlines()[-1])
     assert out["outcome"] != "error"
     assert out["loaded"] == []
+
+
+_COORDINATOR = """
+import json, sys, threading
+import cosim.batch.command, cosim.batch.runner
+before = sorted(m for m in ("pandas", "pyarrow", "scipy") if m in sys.modules)
+t = cosim.batch.runner.start_imports(cosim.batch.runner.TABLE_MODULES)
+t.join(120)
+after = sorted(m for m in ("pandas", "pyarrow", "scipy") if m in sys.modules)
+print(json.dumps({"before": before, "after": after}))
+"""
+
+
+def test_a_batch_imports_its_tables_modules_while_its_workers_run(tmp_path):
+    """The batch's own process starts its workers before pandas, pyarrow and scipy are imported
+    (about a second and a half): its command modules import none of them, and the thread it
+    starts with the workers does (cosim/batch/runner.py start_imports)."""
+    done = subprocess.run([sys.executable, "-c", _COORDINATOR], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout.strip().splitlines()[-1]) == {
+        "before": [], "after": ["pandas", "pyarrow", "scipy"]}

@@ -61,6 +61,19 @@ def test_lhs_stratification(n):
     assert [sum(r["k"] == v for r in rows) for v in (1, 2, 3, 4)] == [10, 10, 10, 10]
 
 
+@pytest.mark.parametrize("n,d,seed", [(1, 1, 0), (7, 3, 5), (100, 4, 123), (60, 2, 2016)])
+def test_lhs_draws_are_scipys(n, d, seed):
+    """lhs_unit computes scipy.stats.qmc.LatinHypercube's design itself (importing scipy.stats
+    costs a second per batch): the same numbers, bit for bit, for the batch's generator; a
+    scipy that changed its algorithm shows here (the bundled LHS tables would change with it)."""
+    from scipy.stats import qmc
+
+    from cosim.batch.sampling import _KEY_LHS, _rng
+    ref = qmc.LatinHypercube(d=d, rng=_rng(seed, _KEY_LHS)).random(n)
+    assert np.array_equal(lhs_unit(n, d, seed), ref)
+    assert not np.array_equal(lhs_unit(n, d, seed + 1), ref)
+
+
 def test_grid_cycles_full_factorial():
     d = {"r": Discrete(tuple(range_values(0, 600, 100)), "range"), "c": Discrete((20, 22))}
     cells = grid_cells(list(d.values()))

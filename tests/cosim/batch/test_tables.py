@@ -164,6 +164,19 @@ def test_collision_upper_bound_known_values(k, n, hi):
         assert upper_bound(k, n) == pytest.approx(1 - 0.05 ** (1 / n), rel=1e-9)
 
 
+def test_collision_upper_bound_is_scipys_binomtest():
+    """The beta-quantile form against scipy.stats.binomtest's root-finding of the same bound."""
+    from scipy.stats import binomtest
+
+    from cosim.batch.tables import upper_bound
+    for n in (1, 7, 90, 300, 2000):
+        for k in sorted({0, 1, n // 3, n - 1}):
+            ref = binomtest(k, n, alternative="less").proportion_ci(0.95, "exact").high
+            assert upper_bound(k, n) == pytest.approx(ref, rel=1e-8)
+            ref99 = binomtest(k, n, alternative="less").proportion_ci(0.99, "exact").high
+            assert upper_bound(k, n, 0.99) == pytest.approx(ref99, rel=1e-8)
+
+
 def test_summary_has_collision_upper_bound():
     s = summarise(runs_table(_rows(), ["ego.set_speed"]), ["ego.set_speed"])
     # group 20: runs 0-2, no collision in 3 runs; group 22: one collision (run 3) in 3 runs
