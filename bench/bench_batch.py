@@ -9,7 +9,9 @@ the engine's overhead per run.
 Engine overhead per run = wall x workers / runs - mean run wall time: what the batch adds to
 each run beyond the run's own `wall_time_s` (worker start-up, planning and writing the scenario
 files, shipping the task and the result, journal and tables, idle workers at the end),
-target <= 50 ms.
+target <= 50 ms. It is split into the steady overhead per run (from the arrival times of the
+results: what a run costs beyond its own wall time once the workers are going), the start
+(until the first result, less one run) and the end (after the last result).
 
 Each configuration runs in a fresh interpreter. Wall time is measured around the whole batch
 (worker start-up, planning and writing the scenario files, journal and tables included); a Dask
@@ -31,6 +33,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from cosim.batch.batch_file import load_batch  # noqa: E402
+from cosim.batch.rows import RowBook  # noqa: E402
 from cosim.batch.runner import run_batch  # noqa: E402
 from cosim.batch.tables import TIMING_COLUMNS  # noqa: E402
 
@@ -59,20 +62,40 @@ def bench(batch_path: Path, runs: int, config: str, root: Path):
         kw["scheduler"] = cluster.scheduler_address
     else:
         kw["workers"] = int(config[5:] or 1)
+    arrivals: list[float] = []           # when each run's result reached the batch
+    orig = RowBook.on_result
+
+    def timed(self, *a, **k):
+        orig(self, *a, **k)
+        arrivals.append(time.perf_counter())
+
+    RowBook.on_result = timed
     try:
         t0 = time.perf_counter()
         res = run_batch(batch, out, progress=False, **kw)
         wall = time.perf_counter() - t0
     finally:
+        RowBook.on_result = orig
         if cluster is not None:
             cluster.close()
     t = res.table
+    mean_run = float(t["wall_time_s"].mean())
+    workers = int(config.removeprefix("local").removeprefix("dask") or 1)
+    # steady state: between the first and the last result each worker runs back to back, so
+    # (last - first) x workers / (results - 1) is the time per run; less the run's own wall time,
+    # what the engine adds to each run once it is going (start and end apart)
+    steady = (1e3 * ((arrivals[-1] - arrivals[0]) * workers / (len(arrivals) - 1) - mean_run)
+              if len(arrivals) > workers else float("nan"))
     return {
         "config": config,
         "runs": len(t),
         "wall_s": wall,
         "runs_per_min": 60.0 * len(t) / wall,
-        "mean_run_s": float(t["wall_time_s"].mean()),
+        "mean_run_s": mean_run,
+        "workers": workers,
+        "steady_ms": steady,
+        "start_s": arrivals[0] - t0 - mean_run if arrivals else float("nan"),
+        "end_s": wall - arrivals[-1] + t0 if arrivals else float("nan"),
         "errors": int((t["outcome"] == "error").sum()),
         "success_rate": float(res.summary.iloc[0]["success_rate"]),
         "table": t.drop(columns=[c for c in TIMING_COLUMNS if c in t.columns]),
@@ -129,7 +152,13 @@ def main(argv=None) -> int:
               "start-up, the scenario files, journal and tables). `mean run` is the wall time of one "
               "run inside its worker: on this shared 2-core VM it rises when other jobs compete for the "
               "cores, which caps the speed-up below 2. `overhead/run` = wall x workers / runs - mean "
-              "run (target <= 50 ms). `load after` is the 1-minute load average when the "
+              "run (target <= 50 ms): everything the batch adds, its start and end spread over its "
+              "runs. `steady overhead/run` = (last result - first result) x workers / (runs - 1) - "
+              "mean run: what each run costs beyond its own wall time once the workers are going "
+              "(shipping the task and the result, journal, the worker's scenario check and SUMO "
+              "reload). `start` = first result - one mean run (worker start-up: the fork server's "
+              "imports, planning the runs); `end` = after the last result (tables, batch.json). "
+              "`load after` is the 1-minute load average when the "
               "configuration finished (2.0 = both cores busy).", ""]
     text = "\n".join(lines)
     print(text)
@@ -153,12 +182,12 @@ def bench_family(batch: Path, args) -> tuple[bool, list[str]]:
         for _ in range(max(1, args.repeat)):
             for config in configs:
                 r = bench_in_subprocess(batch, args.runs, config, Path(tmp))
-                r["workers"] = int(config.removeprefix("local").removeprefix("dask") or 1)
                 r["overhead_ms"] = 1e3 * (r["wall_s"] * r["workers"] / max(r["runs"], 1)
                                           - r["mean_run_s"])
                 print(f"{batch.stem} {r['config']:8s} {r['runs']} runs in {r['wall_s']:.1f} s: "
                       f"{r['runs_per_min']:.1f} runs/min (mean run {r['mean_run_s']:.3f} s, "
-                      f"overhead {r['overhead_ms']:.0f} ms/run, {r['errors']} errors)", flush=True)
+                      f"overhead {r['overhead_ms']:.0f} ms/run: steady {r['steady_ms']:.0f} ms/run, "
+                      f"start {r['start_s']:.2f} s, end {r['end_s']:.2f} s; {r['errors']} errors)", flush=True)
                 r["code"] = source_hash()
                 r["load"] = os.getloadavg()[0]
                 if config not in best or r["wall_s"] < best[config]["wall_s"]:
@@ -171,12 +200,13 @@ def bench_family(batch: Path, args) -> tuple[bool, list[str]]:
     base = results[0]["runs_per_min"]
     name = batch.relative_to(ROOT) if batch.is_relative_to(ROOT) else batch
     lines = [f"### `{name}`", "", f"Load average {load:.1f} at the start.", "",
-             "| configuration | runs | wall (s) | runs/min | mean run (s) | overhead/run (ms) | errors "
-             "| speed-up vs first | load after |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "| configuration | runs | wall (s) | runs/min | mean run (s) | overhead/run (ms) "
+             "| steady overhead/run (ms) | start (s) | end (s) | errors | speed-up vs first | load after |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in results:
         lines.append(f"| {r['config']} | {r['runs']} | {r['wall_s']:.1f} | {r['runs_per_min']:.1f} | "
-                     f"{r['mean_run_s']:.3f} | {r['overhead_ms']:.0f} | {r['errors']} | "
+                     f"{r['mean_run_s']:.3f} | {r['overhead_ms']:.0f} | {r['steady_ms']:.0f} | "
+                     f"{r['start_s']:.2f} | {r['end_s']:.2f} | {r['errors']} | "
                      f"{r['runs_per_min'] / base:.2f} | {r['load']:.1f} |")
     lines += ["", f"Tables identical across configurations (wall and planner times aside): "
                   f"{'yes' if not differences else 'NO (' + '; '.join(differences) + ')'}. "
