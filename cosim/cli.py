@@ -6,6 +6,7 @@ Exit status: 0 the command did its job (whatever the runs' outcomes), 2 invalid 
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import sys
 import traceback
@@ -266,5 +267,16 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
+def entry() -> int:
+    """The `cosim` command's process (`python -m cosim` and the console script): main, then an
+    exit without the interpreter's final garbage collections over every object of the loaded
+    libraries (gc.freeze: they cost about 0.2 s at the end of each `cosim run`,
+    bench/bench_startup.py). Every file the commands write is closed by then, and what is still
+    alive is freed by reference counting as usual."""
+    code = main()
+    gc.freeze()
+    return code
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry())
