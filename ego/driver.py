@@ -53,18 +53,21 @@ class Leader:
 
 
 def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
-                p: VehicleParams, detect_range: float, lane: str = "ego") -> Leader | None:
+                p: VehicleParams, detect_range: float, lane: str = "ego",
+                ego_hx: float | None = None) -> Leader | None:
     """The nearest vehicle ahead in the ego's lane (`lane`: "ego", or "left" for an ego that
     keeps the left lane), or None.
 
     A vehicle qualifies if its footprint overlaps that lane, y in (-w, 0) or (0, w), laterally
     (ego.lanes); it heads along +x and does not move backwards (stopped cars count: they are
     obstacles to stop behind); its centre is ahead of the ego CoG; and the bumper-to-bumper gap
-    is <= detect_range."""
+    is <= detect_range. `ego_hx`: the ego footprint's half extent along x, if the caller has
+    it (lanes.half_extents)."""
     if len(traffic.ids) == 0:
         return None
     w = road.lane_width
-    ego_hx, _ = half_extents(state.psi, p.length, p.width)
+    if ego_hx is None:
+        ego_hx, _ = half_extents(state.psi, p.length, p.width)
     ego_front = state.x + ego_hx
     xs, ys, vxs, psis, lns, wds, _ = traffic.columns()
     best_i, best_gap, best_v = -1, math.inf, 0.0
@@ -277,6 +280,7 @@ class EgoDriver:
 
         ref = self._active_reference(t)
         overtake = ref is not None and t < ref.left_until
+        ego_box = half_extents(state.psi, self.params.length, self.params.width)  # the ego's, once
 
         # ---- lateral (report §3.2) ----
         if ref is not None:
@@ -307,7 +311,7 @@ class EgoDriver:
             accel = self.cruise.update(v_des, state.vx, dt, ax_r)
         else:
             leader = find_leader(state, traffic, self.road, self.params, cfg.acc.detect_range,
-                                 self.lane)
+                                 self.lane, ego_box[0])
             self.leader = leader
             if leader is not None:
                 mode = "follow"
@@ -320,7 +324,8 @@ class EgoDriver:
         # ---- safety layer: guard and speed governor (ego/safety.py) ----
         y_ahead = ref.y_at(t + safe.guard_look) if ref is not None else None
         clear = ref.clearance.at(t) if ref is not None else None
-        verdict = self.safety.guard(t, state.x, state.y, state.psi, state.vx, traffic, y_ahead, clear)
+        verdict = self.safety.guard(t, state.x, state.y, state.psi, state.vx, traffic, y_ahead, clear,
+                                    ego_box)
         accel = self.safety.limit(accel, verdict)
         self.guard = self.safety.engaged
         v_lim = self.road.speed_limit - safe.speed_limit_margin

@@ -72,14 +72,16 @@ class SafetyMonitor:
 
     # ------------------------------------------------------------------ guard
     def guard(self, t: float, x: float, y: float, psi: float, v: float, traffic,
-              ref_y_ahead: float | None, ref_clear_time) -> GuardVerdict:
+              ref_y_ahead: float | None, ref_clear_time,
+              ego_box: tuple[float, float] | None = None) -> GuardVerdict:
         """The most critical vehicle in the ego's path and the braking it needs.
 
         ref_y_ahead: the reference's lateral position guard_look s ahead (None: lane keeping);
         ref_clear_time(y_lo, y_hi): seconds until the tracked reference has taken the ego's
-        footprint out of the lateral band [y_lo, y_hi] (inf if it does not)."""
+        footprint out of the lateral band [y_lo, y_hi] (inf if it does not); ego_box: the
+        ego footprint's half extents at psi (lanes.half_extents), if the caller has them."""
         cfg = self.cfg
-        hx, hy = half_extents(psi, 2 * self.hx, 2 * self.hy)
+        hx, hy = ego_box if ego_box is not None else half_extents(psi, 2 * self.hx, 2 * self.hy)
         m = cfg.guard_lat_margin
         lo, hi = y - hy, y + hy
         if ref_y_ahead is not None:
