@@ -91,43 +91,61 @@ def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
 
 class _Reference:
     """A Trajectory cached as Python lists for cheap scalar interpolation every step, and its
-    footprint clearance for the guard (ego/safety.py ReferenceClearance), made once per plan."""
+    footprint clearance for the guard (ego/safety.py ReferenceClearance), made once per plan.
 
-    __slots__ = ("traj", "t", "x", "y", "vx", "vy", "ax", "t_end", "left_until", "clearance")
+    The times are converted at once (the search needs them); the values as far as a step asks
+    for them (`_grow`): a plan is tracked for a replan period, a small part of its horizon."""
+
+    __slots__ = ("traj", "t", "x", "y", "vx", "vy", "ax", "t_end", "left_until", "clearance",
+                 "_arrays", "_n")
 
     def __init__(self, traj: Trajectory, ego_length: float, ego_width: float) -> None:
         ego_half_width = 0.5 * ego_width
         self.traj = traj
-
         self.t = np.asarray(traj.t, float).tolist()     # floats, fast to index one by one
-        self.x = np.asarray(traj.x, float).tolist()
-        self.y = np.asarray(traj.y, float).tolist()
-        self.vx = np.asarray(traj.vx, float).tolist()
-        self.vy = np.asarray(traj.vy, float).tolist()
-        self.ax = np.asarray(traj.ax, float).tolist()
+        self._arrays = [np.asarray(a, float) for a in (traj.x, traj.y, traj.vx, traj.vy, traj.ax)]
         n = len(self.t)
-        if n == 0 or not all(len(a) == n for a in (self.x, self.y, self.vx, self.vy, self.ax)):
+        if n == 0 or not all(len(a) == n for a in self._arrays):
             raise ValueError("trajectory arrays must be non-empty and of equal length")
+        self._n = 0                             # samples of x, y, vx, vy, ax converted so far
+        self.x: list[float] = []
+        self.y: list[float] = []
+        self.vx: list[float] = []
+        self.vy: list[float] = []
+        self.ax: list[float] = []
+        self._grow(64)
         self.t_end = self.t[-1]
         self.clearance = ReferenceClearance(traj, ego_length, ego_width, times=self.t)
         # the reference "enters the left lane from t on" iff t < left_until: the end of the
         # last sample interval with some part of the footprint in the left lane
-        left = np.flatnonzero(uses_left_lane(np.asarray(traj.y, float), ego_half_width))
+        left = np.flatnonzero(uses_left_lane(self._arrays[1], ego_half_width))
         if len(left) == 0:
             self.left_until = -math.inf
         else:
             last = int(left[-1])
             self.left_until = self.t[last + 1] if last + 1 < n else self.t[last]
 
+    def _grow(self, upto: int) -> None:
+        """Convert the values up to sample `upto` (at least twice as many as so far)."""
+        a, b = self._n, min(len(self.t), max(upto, 2 * self._n))
+        for col, arr in zip((self.x, self.y, self.vx, self.vy, self.ax), self._arrays, strict=True):
+            col.extend(arr[a:b].tolist())
+        self._n = b
+
     def _locate(self, t: float) -> tuple[int, float]:
-        """(i, w): the value at t is a[i] + w*(a[i+1]-a[i]) (held at the ends: w in [0, 1])."""
+        """(i, w): the value at t is a[i] + w*(a[i+1]-a[i]) (held at the ends: w in [0, 1]);
+        the values up to i + 1 are converted."""
         ts = self.t
         if t <= ts[0] or len(ts) == 1:
             return 0, 0.0
         if t >= ts[-1]:
-            return len(ts) - 2, 1.0
-        i = bisect.bisect_right(ts, t) - 1
-        return i, (t - ts[i]) / (ts[i + 1] - ts[i])
+            i, w = len(ts) - 2, 1.0
+        else:
+            i = bisect.bisect_right(ts, t) - 1
+            w = (t - ts[i]) / (ts[i + 1] - ts[i])
+        if i + 1 >= self._n:
+            self._grow(i + 2)
+        return i, w
 
     def at(self, t: float) -> tuple[float, float, float, float, float]:
         """(x, y, vx, vy, ax) at t, linear interpolation as Trajectory.at, held at the ends:

@@ -210,17 +210,11 @@ class ReferenceClearance:
     horizon."""
 
     SPAN = 256      # samples of a table (12.8 s at 0.05 s)
-    __slots__ = ("t", "lo", "hi", "horizon", "base", "end", "top", "bottom")
+    __slots__ = ("traj", "length", "width", "t", "horizon", "base", "end", "top", "bottom")
 
     def __init__(self, traj, length: float, width: float, horizon: float = 6.0,
                  times: list[float] | None = None) -> None:
-        g = np.abs(np.arctan2(traj.vy, np.maximum(traj.vx, 1e-3)))
-        hy = 0.5 * (length * np.sin(g) + width * np.cos(g))
-        y = np.asarray(traj.y, float)
-        lo, hi = y - hy, y + hy             # m, the footprint's right and left edges
-        # a NaN edge compares False, as -inf (lo) and +inf (hi) do against a finite band
-        self.lo = np.where(np.isnan(lo), -np.inf, lo)
-        self.hi = np.where(np.isnan(hi), np.inf, hi)
+        self.traj, self.length, self.width = traj, length, width
         self.t = times if times is not None else np.asarray(traj.t, float).tolist()
         self.horizon = horizon
         self.base = self.end = 0            # the samples [base, end) of the table
@@ -228,9 +222,18 @@ class ReferenceClearance:
         self.bottom: list[list[float]] = []  # bottom[j][i - base] = min(hi[i : i + 2^j])
 
     def _table(self, i0: int, i1: int) -> None:
-        """The table over a stretch that holds the samples [i0, i1)."""
+        """The table over a stretch that holds the samples [i0, i1): the footprint's edges
+        there (elementwise, so the same numbers as over the whole reference), then the
+        maxima and minima over blocks of 2^j."""
         end = min(len(self.t), i0 + max(self.SPAN, 2 * (i1 - i0)))
-        lo, hi = self.lo[i0:end], self.hi[i0:end]
+        tr = self.traj
+        vx = np.asarray(tr.vx, float)[i0:end]
+        g = np.abs(np.arctan2(np.asarray(tr.vy, float)[i0:end], np.maximum(vx, 1e-3)))
+        hy = 0.5 * (self.length * np.sin(g) + self.width * np.cos(g))
+        y = np.asarray(tr.y, float)[i0:end]
+        lo, hi = y - hy, y + hy             # m, the footprint's right and left edges
+        # a NaN edge compares False, as -inf (lo) and +inf (hi) do against a finite band
+        lo, hi = np.where(np.isnan(lo), -np.inf, lo), np.where(np.isnan(hi), np.inf, hi)
         self.top, self.bottom = [lo.tolist()], [hi.tolist()]
         h = 1
         while 2 * h <= i1 - i0:
