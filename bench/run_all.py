@@ -22,6 +22,8 @@ ROOT = HERE.parent
 BENCHES = [
     ("bench_loop", "Closed loop without planner against bare SUMO stepping", [], ["--reps", "2"]),
     ("bench_profile", "Where the time goes: one step and one replan", [], ["--reps", "1"]),
+    ("bench_replay", "Our own per-step work alone: a recorded run replayed without SUMO", [],
+     ["--reps", "5"]),
     ("bench_startup", "Start-up of the commands against a bare import of libsumo", [], ["--reps", "3"]),
     ("bench_planner", "Planner: time per replan", [], []),
     ("bench_scenarios", "Whole runs of the bundled scenarios: real-time factor", [], ["--reps", "2"]),
