@@ -117,8 +117,7 @@ class Referee:
         xs, ys, vxs, psis, ls, ws, _ = traffic.columns()
         hypot, pi = math.hypot, math.pi
         return_margin = math.inf
-        for i, vid in enumerate(traffic.ids):
-            x, y, vx, psi, Lj, Wj = xs[i], ys[i], vxs[i], psis[i], ls[i], ws[i]
+        for vid, x, y, vx, psi, Lj, Wj in zip(traffic.ids, xs, ys, vxs, psis, ls, ws, strict=True):
             aligned = psi == 0.0 or psi == pi or psi == -pi
             if aligned:
                 jhx, jhy = 0.5 * Lj, 0.5 * Wj
