@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from ..errors import InputError
-from .engine import DEFAULT_RUN_TIMEOUT, OnResult, RunFn, Task
+from .engine import DEFAULT_RUN_TIMEOUT, RUN_MODULES, OnResult, RunFn, Task, preload
 from .run_guard import RUN_LOCK, error_message, guarded, run_scenario_data
 
 EVENT_TOPIC = "cosim-batch-run-start"
@@ -85,6 +85,13 @@ class DaskEngine:
         except Exception as e:   # noqa: BLE001
             raise InputError(f"--scheduler {self.scheduler}: cannot connect to the Dask scheduler: "
                              f"{error_message(e)}") from None
+        if self.run_fn is run_scenario_data:
+            # every worker imports what a run needs now, while the batch plans its runs, rather
+            # than in its first task (as the local engine's fork server does)
+            try:
+                self.client.run(preload, RUN_MODULES, wait=False)
+            except Exception:   # noqa: BLE001 - the first task imports them itself
+                pass
 
     def close(self) -> None:
         if self.client is not None and self._own:

@@ -9,6 +9,20 @@ from typing import Any, Protocol
 
 DEFAULT_RUN_TIMEOUT = 600.0     # s, `--run-timeout`
 
+# what every run needs, imported by each worker process before its first task rather than by
+# that task (about a second: the run's modules, the planner and its solvers, libsumo)
+RUN_MODULES = ("cosim.runner", "cosim.scenario", "ego.planner.planner")
+
+
+def preload(modules: Sequence[str]) -> None:
+    """Import `modules` in this (worker) process; one that fails is left to the run to report."""
+    import importlib
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except Exception:   # noqa: BLE001 - the run itself will report it
+            pass
+
 # a run: (run index, resolved scenario dict, source name for messages)
 Task = tuple[int, dict, str]
 # a run function: (scenario dict, source) -> summary dict

@@ -14,7 +14,7 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-from .engine import DEFAULT_RUN_TIMEOUT, OnResult, RunFn, Task
+from .engine import DEFAULT_RUN_TIMEOUT, RUN_MODULES, OnResult, RunFn, Task, preload
 from .run_guard import error_message, execute_task, run_scenario_data
 
 STARTUP_TIMEOUT_S = 120.0
@@ -25,13 +25,9 @@ class WorkerStartError(RuntimeError):
     """Local worker processes cannot be started (not a failure of any one run)."""
 
 
-def _worker_main(conn: Any, run_fn: RunFn, preload: tuple[str, ...]) -> None:
+def _worker_main(conn: Any, run_fn: RunFn, modules: tuple[str, ...]) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)      # the parent handles Ctrl-C
-    for mod in preload:
-        try:
-            __import__(mod)
-        except Exception:   # noqa: BLE001 - the run itself will report it
-            pass
+    preload(modules)          # already done by the fork server (forkserver start), else here
     conn.send(("ready", os.getpid()))
     while True:
         try:
@@ -62,9 +58,9 @@ def _describe_exit(code: int | None) -> str:
 class _Worker:
     """One worker process and the pipe to it."""
 
-    def __init__(self, ctx: Any, run_fn: RunFn, preload: tuple[str, ...]):
+    def __init__(self, ctx: Any, run_fn: RunFn, modules: tuple[str, ...]):
         self.conn, child = ctx.Pipe(duplex=True)
-        self.proc = ctx.Process(target=_worker_main, args=(child, run_fn, preload), daemon=True)
+        self.proc = ctx.Process(target=_worker_main, args=(child, run_fn, modules), daemon=True)
         self.proc.start()
         child.close()
         self.task: int | None = None         # the run it is busy with
@@ -183,27 +179,22 @@ class _Pool:
             w.kill()
 
 
-# what every run needs, imported once in the fork server rather than by each worker's first run:
-# the run's modules, the planner and its solvers, libsumo
-RUN_MODULES = ("cosim.runner", "cosim.scenario", "ego.planner.planner")
-
-
 def default_start_method() -> str:
     return os.environ.get("COSIM_MP_START") or (
         "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
 
 
-def start_fork_server(preload: Sequence[str] = RUN_MODULES, start_method: str | None = None) -> None:
-    """Start the fork server now, with `preload` to import, if that is the start method: it
+def start_fork_server(modules: Sequence[str] = RUN_MODULES, start_method: str | None = None) -> None:
+    """Start the fork server now, with `modules` to import, if that is the start method: it
     imports them (about a second: libsumo, the solvers) while this process goes on importing
     its own modules and planning the batch, instead of the first workers waiting for it. Called
     by the CLI before it imports a local batch's command and by `LocalEngine.open`; a no-op once
     the server runs. A server that cannot start is left to the first worker to report."""
-    if (start_method or default_start_method()) != "forkserver" or not preload:
+    if (start_method or default_start_method()) != "forkserver" or not modules:
         return
     from multiprocessing import forkserver
     try:
-        mp.get_context("forkserver").set_forkserver_preload(list(preload))
+        mp.get_context("forkserver").set_forkserver_preload(list(modules))
         forkserver.ensure_running()
     except Exception:   # noqa: BLE001 - the first worker will start it (or say why not)
         pass
