@@ -125,8 +125,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 class _VersionAction(argparse.Action):
-    """--version, with the installed version looked up only when asked for (importlib.metadata
-    costs tens of ms of every command's start-up otherwise, bench/bench_startup.py)."""
+    """--version, with the installed version looked up (importlib.metadata reads the installed
+    distributions) only when asked for, not at every command's start."""
 
     def __call__(self, parser, namespace, values, option_string=None):
         print(f"{parser.prog} {_version()}")

@@ -15,12 +15,13 @@ RUN_MODULES = ("cosim.runner", "cosim.scenario", "ego.planner.planner")
 
 
 def preload(modules: Sequence[str]) -> None:
-    """Import `modules` in this (worker) process; one that fails is left to the run to report."""
+    """Import `modules` in this process (a worker's, or a batch's thread); one that fails is left
+    to the code that uses it to report."""
     import importlib
     for name in modules:
         try:
             importlib.import_module(name)
-        except Exception:   # noqa: BLE001 - the run itself will report it
+        except Exception:   # noqa: BLE001 - reported where the module is used
             pass
 
 # a run: (run index, resolved scenario dict, source name for messages)

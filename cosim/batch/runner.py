@@ -8,7 +8,6 @@ resumed and uninterrupted batches, any number of workers and either engine give 
 """
 from __future__ import annotations
 
-import importlib
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -18,7 +17,7 @@ from typing import Any
 from .. import outdir
 from .batch_dir import end_meta, prepare_dir, read_meta, start_meta, write_meta
 from .batch_file import Batch, load_batch
-from .engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn, make_engine
+from .engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn, make_engine, preload
 from .plan import plan_runs
 from .rows import Rows
 
@@ -92,14 +91,7 @@ def start_imports(modules: tuple[str, ...]) -> threading.Thread:
     """Import `modules` in a daemon thread: the batch's process mostly waits for its workers, so
     the imports its tables need at the end are done meanwhile instead of after the last run. An
     import that fails here fails again, and is reported, where the module is used."""
-    def work() -> None:
-        for name in modules:
-            try:
-                importlib.import_module(name)
-            except Exception:   # noqa: BLE001 - reported by the import where it is used
-                pass
-
-    t = threading.Thread(target=work, name="cosim-table-imports", daemon=True)
+    t = threading.Thread(target=preload, args=(modules,), name="cosim-table-imports", daemon=True)
     t.start()
     return t
 
