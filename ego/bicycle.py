@@ -79,14 +79,13 @@ class _Constants:
         self.s_sq = 2.0 * (p.cf * p.lf * p.lf + p.cr * p.lr * p.lr)
 
 
-_LAST: list[_Constants] = []     # the constants of the parameters of the last step
+_LAST: list[_Constants | None] = [None]     # the constants of the parameters of the last step
 
 
 def _constants(p: VehicleParams) -> _Constants:
-    if _LAST and _LAST[0].p is p:
-        return _LAST[0]
-    k = _Constants(p)
-    _LAST[:] = [k]
+    k = _LAST[0]            # read once: another thread may replace it meanwhile
+    if k is None or k.p is not p:
+        k = _LAST[0] = _Constants(p)
     return k
 
 

@@ -227,3 +227,15 @@ def test_hot_path_uses_no_numpy():
     import inspect
     src = inspect.getsource(bicycle.step) + inspect.getsource(bicycle._substeps)
     assert "np." not in src and "numpy" not in src
+
+
+def test_steps_of_vehicles_taken_in_turn_use_each_ones_parameters():
+    """The model keeps the parameter terms of the last vehicle it stepped: alternating two
+    vehicles gives each the step it gets alone."""
+    car = vehicle_params("volvo_s60")
+    heavy = dataclasses.replace(car, mass=3 * car.mass, cf=0.5 * car.cf)
+    s = bicycle.EgoState(0.0, -1.75, 0.01, 20.0, 0.1, 0.02)
+    alone = [bicycle.step(s, 0.5, 0.02, 0.05, p) for p in (car, heavy)]
+    for _ in range(3):
+        assert [bicycle.step(s, 0.5, 0.02, 0.05, p) for p in (car, heavy)] == alone
+    assert alone[0] != alone[1]
