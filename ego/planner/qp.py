@@ -27,7 +27,16 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from .operators import GridTerms, banded_hessian, grid_terms, lateral_operators
+
+try:                     # scipy's own sparse matrix-vector kernels, without building matrices
+    from scipy.sparse import _sparsetools
+except ImportError:      # pragma: no cover - a scipy without them: through the matrix classes
+    _sparsetools = None
+
 INF = np.inf
+__all__ = ["INF", "QPData", "Solution", "LethargyQP", "banded_hessian", "lateral_operators",
+           "solver_slack", "objective"]
 
 
 @dataclass(slots=True)
@@ -77,40 +86,12 @@ class Solution:
     status: str
 
 
-def lateral_operators(h: np.ndarray):
-    """Coefficients of p'(s) at the inner nodes and of p''(s) on the inner intervals, as
-    banded rows on Y: a_k = sum_j A[k, j] Y_{k+j} (j = 0..2) is dp/ds at node k+1, and
-    j_k = sum_j J[k, j] Y_{k+j} (j = 0..3) is d2p/ds2 between nodes k+1 and k+2."""
-    h0, h1 = h[:-1], h[1:]
-    hm = 0.5 * (h0 + h1)
-    A = np.stack([1.0 / (h0 * hm), -(1.0 / h0 + 1.0 / h1) / hm, 1.0 / (h1 * hm)], 1)
-    inv = 1.0 / h[1:-1]
-    J = np.stack([-A[:-1, 0], A[1:, 0] - A[:-1, 1], A[1:, 1] - A[:-1, 2], A[1:, 2]], 1) * inv[:, None]
-    return A, J
-
-
-def banded_hessian(w0, h, w1, w2):
-    """Upper diagonals (0, +1, +2) of the Hessian of
-        sum_k w0_k x_k^2 + sum_k w1_k ((x_{k+1} - x_k)/h_k)^2 + sum_k w2_k (a_k)^2
-    with a_k the second-derivative operator of lateral_operators (on x instead of Y)."""
-    N = len(w0)
-    A, _ = lateral_operators(h)
-    d0 = np.asarray(w0, float).copy()
-    g = w1 / h ** 2
-    d0[:-1] += g
-    d0[1:] += g
-    d1 = -g.copy()
-    d2 = np.zeros(N - 2)
-    for i in range(3):
-        d0[i:N - 2 + i] += w2 * A[:, i] ** 2
-    for i, j in ((0, 1), (1, 2)):
-        d1[i:N - 2 + i] += w2 * A[:, i] * A[:, j]
-    d2 += w2 * A[:, 0] * A[:, 2]
-    return np.concatenate([d0, d1, d2])
-
-
 class LethargyQP:
-    """Sparsity structure and numeric assembly of the QP for one key."""
+    """Sparsity structure and numeric assembly of the QP for one key.
+
+    The coefficients are written block by block into views of one value array in the blocks'
+    entry order (`_blk`: rows x entries per row; `_pair`: the two one-sided blocks of C3, C6
+    and C7, which share their coefficients), then gathered into CSC order once."""
 
     def __init__(self, key: tuple) -> None:
         N, R, has_tb, has_occ = key
@@ -119,36 +100,12 @@ class LethargyQP:
         self.key = key
         self.N, self.R, self.has_tb, self.has_occ = N, R, has_tb, has_occ
         self.n = 3 * N
-        k1, kN = np.arange(N - 1), np.arange(N)
-
-        def Y(k): return k
-        def z(k): return N + k
-        def t(k): return 2 * N + k
-
-        zz = np.stack([z(k1), z(k1 + 1)], 1)
-        k2, k3 = np.arange(N - 2), np.arange(N - 3)
-        blocks = [
-            ("Dt", np.stack([t(k1 + 1), t(k1), z(k1), z(k1 + 1)], 1)),
-            ("BY", Y(kN)[:, None]),
-            ("Bz", z(kN)[:, None]),
-            ("Bt", t(kN if has_tb else kN[:1])[:, None]),
-            ("C3a", zz), ("C3b", zz),
-            ("C45", np.stack([Y(k1), Y(k1 + 1)], 1)),
-            ("C6a", np.stack([Y(k2), Y(k2 + 1), Y(k2 + 2), z(k2 + 1)], 1)),
-            ("C6b", np.stack([Y(k2), Y(k2 + 1), Y(k2 + 2), z(k2 + 1)], 1)),
-            ("C7a", np.stack([Y(k3), Y(k3 + 1), Y(k3 + 2), Y(k3 + 3), z(k3 + 1), z(k3 + 2)], 1)),
-            ("C7b", np.stack([Y(k3), Y(k3 + 1), Y(k3 + 2), Y(k3 + 3), z(k3 + 1), z(k3 + 2)], 1)),
-        ]
-        for r in range(R):
-            blocks.append((f"R{r}", np.stack([Y(kN), t(kN)], 1)))
-        if has_occ:
-            blocks.append(("Occ", z(kN)[None, :]))
         self.rows_of: dict[str, slice] = {}
         self.vals_of: dict[str, slice] = {}
         self.width: dict[str, int] = {}          # entries per row of each block
         rows, cols = [], []
         r0 = v0 = 0
-        for name, c in blocks:
+        for name, c in self._blocks():
             nr, ne = c.shape
             self.rows_of[name] = slice(r0, r0 + nr)
             self.vals_of[name] = slice(v0, v0 + nr * ne)
@@ -166,78 +123,129 @@ class LethargyQP:
         prow = np.concatenate([k0, kb, kc, N + k0, N + kb, N + kc])
         pcol = np.concatenate([k0, kb + 1, kc + 2, N + k0, N + kb + 1, N + kc + 2])
         self.P, self.P_perm = _csc_with_perm(prow, pcol, (self.n, self.n))
+        # the diagonal of P: the last entry of each Y and z column (t has no cost)
+        self._P_diag = self.P.indptr[1:2 * N + 1] - 1
+        assert np.array_equal(self.P.indices[self._P_diag], np.arange(2 * N))
+        self._dg = np.zeros(self.n)
         self._Pv = np.empty(len(prow))
         self._l = np.empty(self.m)
         self._u = np.empty(self.m)
-        # Y block of P and what it was built from (grid, weights, values, s_cost)
-        self._PY: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
+        self._o = np.empty(self.n)
         self.shift = np.zeros(self.n)   # [Y_end, zbar, tbar] of the last assembled problem
+        self._views()
+
+    def _blocks(self) -> list[tuple[str, np.ndarray]]:
+        """(name, columns of each row's entries) of every row block, in row order."""
+        N = self.N
+        k1, kN = np.arange(N - 1), np.arange(N)
+
+        def Y(k): return k
+        def z(k): return N + k
+        def t(k): return 2 * N + k
+
+        zz = np.stack([z(k1), z(k1 + 1)], 1)
+        k2, k3 = np.arange(N - 2), np.arange(N - 3)
+        blocks = [
+            ("Dt", np.stack([t(k1 + 1), t(k1), z(k1), z(k1 + 1)], 1)),
+            ("BY", Y(kN)[:, None]),
+            ("Bz", z(kN)[:, None]),
+            ("Bt", t(kN if self.has_tb else kN[:1])[:, None]),
+            ("C3a", zz), ("C3b", zz),
+            ("C45", np.stack([Y(k1), Y(k1 + 1)], 1)),
+            ("C6a", np.stack([Y(k2), Y(k2 + 1), Y(k2 + 2), z(k2 + 1)], 1)),
+            ("C6b", np.stack([Y(k2), Y(k2 + 1), Y(k2 + 2), z(k2 + 1)], 1)),
+            ("C7a", np.stack([Y(k3), Y(k3 + 1), Y(k3 + 2), Y(k3 + 3), z(k3 + 1), z(k3 + 2)], 1)),
+            ("C7b", np.stack([Y(k3), Y(k3 + 1), Y(k3 + 2), Y(k3 + 3), z(k3 + 1), z(k3 + 2)], 1)),
+        ]
+        for r in range(self.R):
+            blocks.append((f"R{r}", np.stack([Y(kN), t(kN)], 1)))
+        if self.has_occ:
+            blocks.append(("Occ", z(kN)[None, :]))
+        return blocks
+
+    def _views(self) -> None:
+        """Views of the value array per block, and what never changes: the +-1 of the travel
+        time and time rows, and the infinite side of the one-sided rows (row 0 of C6, which
+        _rows_first_interval bounds on both sides, is rewritten at every assembly)."""
+        V, l, u = self._V, self._l, self._u
+        self._blk = {k: V[sl].reshape(-1, self.width[k]) for k, sl in self.vals_of.items()}
+        self._pair = {k: V[self.vals_of[k + "a"].start:self.vals_of[k + "b"].stop]
+                      .reshape(2, -1, self.width[k + "a"]) for k in ("C3", "C6", "C7")}
+        self._blk["Dt"][:, 0] = 1.0
+        self._blk["Dt"][:, 1] = -1.0
+        V[self.vals_of["Bt"]] = 1.0
+        ro = self.rows_of
+        l[ro["Dt"]] = u[ro["Dt"]] = 0.0
+        for name in ["C3a", "C6a", "C7a", "Occ"] + [f"R{r}" for r in range(self.R)]:
+            if name in ro:
+                l[ro[name]] = -INF
+        for name in ("C3b", "C6b", "C7b"):
+            u[ro[name]] = INF
 
     # ------------------------------------------------------------------ numeric assembly
     def assemble(self, d: QPData, zbar: np.ndarray, cfg):
         """(Px, q, Ax, l, u) for the linearisation point zbar (node values): the rows, each
         family built by its own method below (the table of docs/planner.md "The QP"), then the
         cost, then the change of variables to deviations from [Y_end, zbar, tbar]."""
-        h = np.diff(d.s)
+        g = grid_terms(d.s)
         zm = 0.5 * (zbar[:-1] + zbar[1:])            # interval midpoints of zbar
         ea = cfg.solve.osqp_eps_abs
         # C5's row is C45's, in heading units: its tolerance is C4's
         k_ax, k_hd, _, k_ay, k_jy = (ea / tol for tol in cfg.solve.row_tol)
         tight = d.tight or {}
-        self._rows_travel_time(h)
-        self._rows_accel(h, zm, k_ax, cfg.limits, cfg.solve.accel_tighten * tight.get("ax", 1.0))
-        self._rows_heading(d, h, zm, k_hd, cfg.limits)
-        ay_lim = self._rows_lateral(h, zbar, k_ay, k_jy, cfg, tight)
-        self._rows_first_interval(d, h, zbar, k_ay, ay_lim, cfg)
+        self._blk["Dt"][:, 2:] = -0.5 * g.h[:, None]      # Dt: t_{k+1} - t_k = h_k (z_k + z_{k+1})/2
+        self._rows_accel(g, zm, k_ax, cfg.limits, cfg.solve.accel_tighten * tight.get("ax", 1.0))
+        self._rows_heading(d, g, zm, k_hd, cfg.limits)
+        ay_lim = self._rows_lateral(g, zbar, k_ay, k_jy, cfg, tight)
+        self._rows_first_interval(d, g.h, zbar, k_ay, ay_lim, cfg)
         self._rows_ramps(d)
         if self.has_occ:
-            self._rows_occupancy(d, h)
-        self._rows_boxes(d, h, zbar)
-        Pv, qv = self._cost(d, h, zbar, zm, cfg.weights)
-        return self._shifted(Pv, qv, d, h, zbar, cfg)
+            self._rows_occupancy(d, g.h)
+        self._rows_boxes(d, g.h, zbar)
+        Pv, qv = self._cost(d, g, zbar, zm, cfg.weights)
+        return self._shifted(Pv, qv, d, g, zbar, cfg)
 
-    def _put(self, name: str, *cols_vals) -> None:
-        """The coefficients of the rows `name`, one column per nonzero of each row."""
-        self._V[self.vals_of[name]] = np.column_stack(cols_vals).ravel()
+    def _ub(self, name: str, hi) -> None:
+        self._u[self.rows_of[name]] = hi
 
-    def _lu(self, name: str, lo, hi) -> None:
-        """The bounds of the rows `name`."""
-        sl = self.rows_of[name]
-        self._l[sl] = lo
-        self._u[sl] = hi
+    def _lb(self, name: str, lo) -> None:
+        self._l[self.rows_of[name]] = lo
 
-    def _rows_travel_time(self, h: np.ndarray) -> None:
-        """Dt: t_{k+1} - t_k = h_k (z_k + z_{k+1})/2 (s)."""
-        one = np.ones(self.N - 1)
-        self._put("Dt", one, -one, -0.5 * h, -0.5 * h)
-        self._lu("Dt", 0.0, 0.0)
-
-    def _rows_accel(self, h: np.ndarray, zm: np.ndarray, k_ax: float, lim, ka_: float) -> None:
+    def _rows_accel(self, g: GridTerms, zm: np.ndarray, k_ax: float, lim, ka_) -> None:
         """C3: -q - ax_max T(zm) <= 0 and -q - ax_min T(zm) >= 0, T = 3 zbar^2 zm - 2 zbar^3
         (the tangent of z^3 lies below it: an inner approximation of |ax| limits), rows
         divided by zbar_m^3 (m/s^2); ka_ the tightening of the band."""
-        inv = 1.0 / h
         amax = lim.ax_max * ka_
         amin = lim.ax_min * ka_
         r3 = k_ax / zm ** 3
         c2 = 1.5 * zm ** 2
-        self._put("C3a", (inv - amax * c2) * r3, (-inv - amax * c2) * r3)
-        self._put("C3b", (inv - amin * c2) * r3, (-inv - amin * c2) * r3)
-        self._lu("C3a", -INF, -2.0 * amax * k_ax)
-        self._lu("C3b", -2.0 * amin * k_ax, INF)
+        W = self._pair["C3"]
+        a_c2 = amax * c2
+        W[0, :, 0] = (g.inv - a_c2) * r3
+        W[0, :, 1] = (-g.inv - a_c2) * r3
+        a_c2 = amin * c2
+        W[1, :, 0] = (g.inv - a_c2) * r3
+        W[1, :, 1] = (-g.inv - a_c2) * r3
+        self._ub("C3a", -2.0 * amax * k_ax)
+        self._lb("C3b", -2.0 * amin * k_ax)
 
-    def _rows_heading(self, d: QPData, h: np.ndarray, zm: np.ndarray, k_hd: float,
+    def _rows_heading(self, d: QPData, g: GridTerms, zm: np.ndarray, k_hd: float,
                       lim) -> None:
         """C4 heading |p| <= tan(alpha)(1 + vL zm) and C5 lateral speed |p| <= vy_max zm, as
         one row per interval with zm frozen at zbar (the tighter of the two; the exact check
         re-evaluates both at the solution), in heading units."""
-        inv = 1.0 / h
-        bound = np.minimum(lim.tan_heading * (1.0 + d.vL * zm), lim.vy_max * zm)
-        r4 = k_hd / (1.0 + d.vL * zm)
-        self._put("C45", -inv * r4, inv * r4)
-        self._lu("C45", -bound * r4, bound * r4)
+        one_vz = 1.0 + d.vL * zm
+        bound = np.minimum(lim.tan_heading * one_vz, lim.vy_max * zm)
+        r4 = k_hd / one_vz
+        c = g.inv * r4                               # -x * r == -(x * r): one product
+        W = self._blk["C45"]
+        W[:, 0] = -c
+        W[:, 1] = c
+        b = bound * r4
+        self._lb("C45", -b)
+        self._ub("C45", b)
 
-    def _rows_lateral(self, h: np.ndarray, zbar: np.ndarray, k_ay: float, k_jy: float, cfg,
+    def _rows_lateral(self, g: GridTerms, zbar: np.ndarray, k_ay: float, k_jy: float, cfg,
                       tight: dict) -> np.ndarray:
         """C6 lateral acceleration at the inner nodes, ay = d(p/z)/dt = p'/z^2 + p ax, with
         p = dY/ds at the node (the mean of its intervals) and ax = -z'/z^3 frozen at zbar;
@@ -246,28 +254,31 @@ class LethargyQP:
         C7 lateral jerk, jy ~ p''/z^3 <= jy_max with the tangent of z^3 (as C3).
         Rows divided by zbar^2 (m/s^2) and zbar_m^3 (m/s^3); checked exactly (check.py).
         Returns the (tightened) lateral-acceleration limit (m/s^2)."""
-        A, J = lateral_operators(h)
+        A, h = g.A, g.h
         zi = zbar[1:-1]
-        ax_bar = -(zbar[2:] - zbar[:-2]) / (h[:-1] + h[1:]) / zi ** 3
+        ax_bar = -(zbar[2:] - zbar[:-2]) / g.hsum / zi ** 3
         pa0, pa1 = -0.5 * ax_bar / h[:-1], 0.5 * ax_bar / h[1:]
         r6 = k_ay / zi ** 2
         ay_lim = cfg.limits.ay_max * cfg.solve.lat_tighten * tight.get("ay", 1.0)
-        cY = (A[:, 0] * r6 + pa0 * k_ay, A[:, 1] * r6 - (pa0 + pa1) * k_ay,
-              A[:, 2] * r6 + pa1 * k_ay)
+        W = self._pair["C6"]
+        W[:, :, 0] = A[:, 0] * r6 + pa0 * k_ay
+        W[:, :, 1] = A[:, 1] * r6 - (pa0 + pa1) * k_ay
+        W[:, :, 2] = A[:, 2] * r6 + pa1 * k_ay
         cz = 2.0 * ay_lim * zi * r6                  #  ay_row <= ay_lim (2 zbar z - zbar^2)/zbar^2
-        self._put("C6a", *cY, -cz)
-        self._put("C6b", *cY, cz)
-        self._lu("C6a", -INF, -ay_lim * k_ay)
-        self._lu("C6b", ay_lim * k_ay, INF)
+        W[0, :, 3] = -cz
+        W[1, :, 3] = cz
+        self._ub("C6a", -ay_lim * k_ay)
+        self._lb("C6b", ay_lim * k_ay)
         zj = 0.5 * (zbar[1:-2] + zbar[2:-1])
         r7 = k_jy / zj ** 3
         jy_lim = cfg.limits.jy_max * cfg.solve.lat_tighten * tight.get("jy", 1.0)
-        cJ = tuple(J[:, i] * r7 for i in range(4))
+        W = self._pair["C7"]
+        W[:, :, :4] = g.J * r7[:, None]
         cz7 = 1.5 * jy_lim * zj ** 2 * r7            # tangent 3 zbar^2 zm - 2 zbar^3, zm = (z1+z2)/2
-        self._put("C7a", *cJ, -cz7, -cz7)
-        self._put("C7b", *cJ, cz7, cz7)
-        self._lu("C7a", -INF, -2.0 * jy_lim * k_jy)
-        self._lu("C7b", 2.0 * jy_lim * k_jy, INF)
+        W[0, :, 4:] = -cz7[:, None]
+        W[1, :, 4:] = cz7[:, None]
+        self._ub("C7a", -2.0 * jy_lim * k_jy)
+        self._lb("C7b", 2.0 * jy_lim * k_jy)
         return ay_lim
 
     def _rows_first_interval(self, d: QPData, h: np.ndarray, zbar: np.ndarray, k_ay: float,
@@ -294,12 +305,13 @@ class LethargyQP:
     def _rows_ramps(self, d: QPData) -> None:
         """R_r: Y_k + c_r t_k <= d_r,k, scaled to unit norm: eps_abs is then a distance to the
         row's half-space (m)."""
-        N = self.N
         for r in range(self.R):
             c = d.ramp_c[r]
             rn = 1.0 / np.sqrt(1.0 + c * c)
-            self._put(f"R{r}", np.full(N, rn), np.full(N, c * rn if c != 0.0 else 1e-12))
-            self._lu(f"R{r}", -INF, d.ramp_d[r] * rn)
+            W = self._blk[f"R{r}"]
+            W[:, 0] = rn
+            W[:, 1] = c * rn if c != 0.0 else 1e-12
+            self._ub(f"R{r}", d.ramp_d[r] * rn)
 
     def _rows_occupancy(self, d: QPData, h: np.ndarray) -> None:
         """Occ: the travel time over the left-lane window is at most T (s), scaled by T."""
@@ -310,73 +322,77 @@ class LethargyQP:
         w[ka:kb] += 0.5 * hk
         w[ka + 1:kb + 1] += 0.5 * hk
         self._V[self.vals_of["Occ"]] = w / max(T, 1.0)
-        self._lu("Occ", -INF, T / max(T, 1.0))
+        self._ub("Occ", T / max(T, 1.0))
 
     def _rows_boxes(self, d: QPData, h: np.ndarray, zbar: np.ndarray) -> None:
         """BY, Bz, Bt: the corridor, the speed band and the time bounds, with the fixed initial
         and terminal samples; Y in lane widths (Y_end = w/2), z relative to zbar."""
-        N, V = self.N, self._V
+        V, l, u = self._V, self._l, self._u
         sy = 0.5 / d.Y_end
         sz = 1.0 / zbar
         V[self.vals_of["BY"]] = sy
         V[self.vals_of["Bz"]] = sz
-        V[self.vals_of["Bt"]] = 1.0
-        ymin, ymax = d.ymin.copy(), d.ymax.copy()
+        # each bound times its row scale, with the fixed samples in place (elementwise the
+        # same products as scaling the fixed bound arrays)
+        lo, hi = l[self.rows_of["BY"]], u[self.rows_of["BY"]]
+        np.multiply(d.ymin, sy, out=lo)
+        np.multiply(d.ymax, sy, out=hi)
         Y1 = d.Y0 + h[0] * d.p0
-        ymin[0] = ymax[0] = d.Y0
-        ymin[1] = ymax[1] = Y1
-        ymin[-2:] = ymax[-2:] = d.Y_end
-        self._lu("BY", ymin * sy, ymax * sy)
-        zl = np.array(d.z_lo, float, copy=True)
-        zh = np.full(N, d.z_hi)
-        z1 = min(max(d.z0 + h[0] * d.q0, zl[1]), d.z_hi)
-        zl[0] = zh[0] = d.z0
-        zl[1] = zh[1] = z1
-        self._lu("Bz", zl * sz, zh * sz)
+        lo[0] = hi[0] = d.Y0 * sy
+        lo[1] = hi[1] = Y1 * sy
+        lo[-2:] = hi[-2:] = d.Y_end * sy
+        lo, hi = l[self.rows_of["Bz"]], u[self.rows_of["Bz"]]
+        np.multiply(np.asarray(d.z_lo, float), sz, out=lo)
+        np.multiply(d.z_hi, sz, out=hi)
+        z1 = min(max(d.z0 + h[0] * d.q0, np.asarray(d.z_lo, float)[1]), d.z_hi)
+        lo[0] = hi[0] = d.z0 * sz[0]
+        lo[1] = hi[1] = z1 * sz[1]
+        rt = self.rows_of["Bt"]
         if self.has_tb:
-            tl, th = d.t_lo.copy(), d.t_hi.copy()
-            tl[0] = th[0] = 0.0
-            self._lu("Bt", tl, th)
+            l[rt] = d.t_lo
+            u[rt] = d.t_hi
+            l[rt.start] = u[rt.start] = 0.0
         else:
-            self._lu("Bt", 0.0, 0.0)
+            l[rt] = u[rt] = 0.0
 
-    def _cost(self, d: QPData, h: np.ndarray, zbar: np.ndarray, zm: np.ndarray,
+    def _cost(self, d: QPData, g: GridTerms, zbar: np.ndarray, zm: np.ndarray,
               wt) -> tuple[np.ndarray, np.ndarray]:
         """(P values, q): the authors' terms integrated over s (trapezoid node weights), scaled
-        by 1/Scost; speed terms mapped to z with vbar = 1/zbar (docs/planner.md "Cost")."""
-        N = self.N
+        by 1/Scost; speed terms mapped to z with vbar = 1/zbar (docs/planner.md "Cost"). The Y
+        and z blocks are one banded_hessian over both weight rows."""
+        N, h, wn, hm = self.N, g.h, g.wn, g.hm
         f = 1.0 / d.s_cost
-        wn = np.zeros(N)
-        wn[:-1] += 0.5 * h
-        wn[1:] += 0.5 * h
-        hm = 0.5 * (h[:-1] + h[1:])
-        pY = self._PY
-        if pY is None or not (np.array_equal(pY[0], d.s) and np.array_equal(pY[1], d.wy)
-                              and pY[3] == d.s_cost):
-            vals = 2 * f * banded_hessian(wn * d.wy, h, wt.w_dy * h, wt.w_ddy * hm)
-            self._PY = pY = (d.s.copy(), d.wy.copy(), vals, d.s_cost)
         vb4 = zbar ** -4
         Wz = wt.w_v * vb4
-        pZ = banded_hessian(wn * Wz, h, wt.w_dv * zm ** -4 * h, wt.w_ddv * vb4[1:-1] * hm)
+        w0 = np.empty((2, N))
+        np.multiply(wn, d.wy, out=w0[0])
+        np.multiply(wn, Wz, out=w0[1])
+        w1 = np.empty((2, N - 1))
+        np.multiply(wt.w_dy, h, out=w1[0])
+        np.multiply(wt.w_dv * zm ** -4, h, out=w1[1])
+        w2 = np.empty((2, N - 2))
+        np.multiply(wt.w_ddy, hm, out=w2[0])
+        np.multiply(wt.w_ddv * vb4[1:-1], hm, out=w2[1])
         Pv = self._Pv
-        nY = len(pY[2])
-        Pv[:nY] = pY[2]
-        Pv[nY:] = 2 * f * pZ
-        qv = np.concatenate([-2 * f * wn * d.wy * d.yref, -2 * f * wn * Wz * d.zref, np.zeros(N)])
+        np.multiply(2 * f, banded_hessian(w0, h, w1, w2, g), out=Pv.reshape(2, -1))
+        fw = -2 * f * wn
+        qv = np.zeros(3 * N)
+        np.multiply(fw * d.wy, d.yref, out=qv[:N])
+        np.multiply(fw * Wz, d.zref, out=qv[N:2 * N])
         return Pv, qv
 
-    def _shifted(self, Pv: np.ndarray, qv: np.ndarray, d: QPData, h: np.ndarray,
+    def _shifted(self, Pv: np.ndarray, qv: np.ndarray, d: QPData, g: GridTerms,
                  zbar: np.ndarray, cfg):
         """(Px, q, Ax, l, u) in the solver's variables, with every inequality tightened."""
         N, l, u = self.N, self._l, self._u
         Px, Ax = Pv[self.P_perm], self._V[self.A_perm]
-        lo, hi = l.copy(), u.copy()
         # every inequality row is tightened by the solver's tolerance in its own units, so that
-        # a solution within tolerance honours the constraint itself (docs/planner.md "Solving")
+        # a solution within tolerance honours the constraint itself (docs/planner.md "Solving");
+        # an infinite side stays as it is (inf -+ eps = inf)
         eps = solver_slack(cfg)
-        ineq = lo < hi
-        lo = np.where(ineq & np.isfinite(lo), lo + eps, lo)
-        hi = np.where(ineq & np.isfinite(hi), hi - eps, hi)
+        ineq = l < u
+        lo = np.where(ineq, l + eps, l)
+        hi = np.where(ineq, u - eps, u)
         bad = lo > hi                                # a band narrower than 2 eps: its middle
         if bad.any():
             mid = 0.5 * (l[bad] + u[bad])
@@ -385,13 +401,16 @@ class LethargyQP:
         # own-lane centre, the linearisation point and its travel time): an exact change of
         # variables that keeps the row values A(x - o) of order one, so that OSQP's relative
         # tolerance (eps_rel times the largest row value) stays within solver_slack
-        tbar = np.concatenate([[0.0], np.cumsum(0.5 * h * (zbar[:-1] + zbar[1:]))])
-        o = np.concatenate([np.full(N, d.Y_end), zbar, tbar])
+        o = self._o
+        o[:N] = d.Y_end
+        o[N:2 * N] = zbar
+        o[2 * N] = 0.0
+        np.cumsum(g.half * (zbar[:-1] + zbar[1:]), out=o[2 * N + 1:])
         self.shift = o
-        A = sp.csc_matrix((Ax, self.A.indices, self.A.indptr), shape=self.A.shape)
-        Pu = sp.csc_matrix((Px, self.P.indices, self.P.indptr), shape=self.P.shape)
-        Ao = A @ o
-        Po = Pu @ o + Pu.T @ o - Pu.diagonal() * o
+        Ao = _matvec(self.A, Ax, o)
+        dg = self._dg                                # P.diagonal()
+        dg[:2 * N] = Px[self._P_diag]
+        Po = _matvec(self.P, Px, o) + _matvec(self.P, Px, o, transposed=True) - dg * o
         return Px, qv + Po, Ax, lo - Ao, hi - Ao
 
     def unpack(self, x: np.ndarray):
@@ -424,6 +443,23 @@ def _csc_with_perm(rows: np.ndarray, cols: np.ndarray, shape) -> tuple[sp.csc_ma
     if M.nnz != len(rows):
         raise ValueError("duplicate entries in the QP pattern")
     return M, M.data.astype(np.int64) - 1
+
+
+def _matvec(M: sp.csc_matrix, data: np.ndarray, x: np.ndarray, transposed: bool = False) -> np.ndarray:
+    """(M with the values `data`) @ x, or its transpose @ x: the kernels that
+    `csc_matrix((data, M.indices, M.indptr)) @ x` and `... .T @ x` run, without building the
+    matrices (the same sums in the same order)."""
+    m, n = M.shape
+    if _sparsetools is None:                         # pragma: no cover
+        Md = sp.csc_matrix((data, M.indices, M.indptr), shape=M.shape)
+        return (Md.T if transposed else Md) @ x
+    if transposed:
+        y = np.zeros(n)
+        _sparsetools.csr_matvec(n, m, M.indptr, M.indices, data, x, y)
+    else:
+        y = np.zeros(m)
+        _sparsetools.csc_matvec(m, n, M.indptr, M.indices, data, x, y)
+    return y
 
 
 def objective(P: sp.csc_matrix, q: np.ndarray, x: np.ndarray) -> float:

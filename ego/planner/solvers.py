@@ -19,13 +19,19 @@ class OsqpBackend:
     """One osqp.OSQP object per QP structure (LethargyQP key: the same sparsity), set up once
     (1.8 ms at N = 161) and shared by every candidate order of that structure: their numbers
     are swapped in with update() (the matrices only when they changed: a numeric
-    refactorisation, 0.14 ms) and each solve starts from its own warm start."""
+    refactorisation, 0.14 ms) and each solve starts from its own warm start.
+
+    After the set-up, the compiled solver object (OSQP's `_solver`) is driven directly: the
+    Python wrapper's update(), update_settings() and solve() re-validate their arguments and
+    copy the solver's whole info record on every call, which cost as much as the arithmetic
+    around them. The calls made, and their order, are the wrapper's (the infinite bounds are
+    clipped to OSQP_INFTY as it does), so every solve is the same."""
 
     name = "osqp"
 
     def __init__(self, cfg) -> None:
         self.cfg = cfg
-        self._cache: OrderedDict = OrderedDict()   # QP key -> (OSQP, Px, Ax, max_iter)
+        self._cache: OrderedDict = OrderedDict()   # QP key -> _Slot
 
     def solve(self, qp: LethargyQP, Px, q, Ax, l, u, x0=None,
               max_iter: int | None = None, precise: bool = False) -> Solution:
@@ -35,57 +41,89 @@ class OsqpBackend:
         cfg = self.cfg
         cap = int(max_iter if max_iter is not None else cfg.solve.osqp_max_iter)
         key = qp.key
-        entry = self._cache.get(key)
-        if entry is None:
-            prob = osqp.OSQP()
-            P = qp.P.copy()
-            P.data = Px
-            A = qp.A.copy()
-            A.data = Ax
-            prob.setup(P, q, A, l, u, verbose=False, max_iter=cap,
-                       eps_abs=cfg.solve.osqp_eps_abs, eps_rel=cfg.solve.osqp_eps_rel,
-                       polishing=cfg.solve.osqp_polish, warm_starting=True,
-                       check_termination=cfg.solve.osqp_check_termination,
-                       adaptive_rho_interval=cfg.solve.osqp_adaptive_rho_interval,
-                       scaling=cfg.solve.osqp_scaling, rho=OSQP_RHO)
+        slot = self._cache.pop(key, None)
+        if slot is None:
+            slot = _Slot(self._setup(qp, Px, q, Ax, l, u, cap), Px, Ax, cap)
         else:
-            prob, Px_old, Ax_old, cap_old = entry
-            kw = {}
-            if not np.array_equal(Px, Px_old):
-                kw["Px"] = Px
-            if not np.array_equal(Ax, Ax_old):
-                kw["Ax"] = Ax
-            prob.update(q=q, l=l, u=u, **kw)
-            if cap != cap_old:
-                prob.update_settings(max_iter=cap)
-            # every solve starts from OSQP's default step size, whatever the last solve of this
-            # structure (another candidate's, maybe one that hit its cap) adapted it to: a
-            # call's result depends on its own problem and warm start only
-            prob.update_settings(rho=OSQP_RHO)
-        self._cache.pop(key, None)
-        self._cache[key] = (prob, Px.copy(), Ax.copy(), cap)
+            slot.update(Px, q, Ax, l, u, cap)
+        self._cache[key] = slot
         while len(self._cache) > cfg.solve.max_slots:          # least recently used structure out
             self._cache.popitem(last=False)
         # no start given: from zero, as a fresh set-up (not from the last iterate, which may
         # be another candidate's)
         x_start = np.zeros(qp.n) if x0 is None else qp.internal(x0)
-        prob.warm_start(x=x_start, y=np.zeros(qp.m))
+        solver, settings = slot.solver, slot.prob.settings
+        solver.warm_start(x_start, np.zeros(qp.m))
         if precise:
-            prob.update_settings(eps_rel=0.0)
-        res = prob.solve(raise_error=False)
+            settings.eps_rel = 0.0
+            solver.update_settings(settings)
+        solver.solve()
         if precise:
-            prob.update_settings(eps_rel=cfg.solve.osqp_eps_rel)
+            settings.eps_rel = cfg.solve.osqp_eps_rel
+            solver.update_settings(settings)
+        info = solver.info
         # "solved inaccurate" (status 2: the iteration cap came first) is a candidate too: the
         # exact check of every constraint (check.py) decides whether it is usable
-        status = "solved" if res.info.status_val in (1, 2) else str(res.info.status)
-        x = np.asarray(res.x, float) if res.x is not None else np.full(qp.n, np.nan)
+        status = "solved" if info.status_val in (1, 2) else str(info.status)
+        x = solver.solution.x
+        x = np.asarray(x, float) if x is not None else np.full(qp.n, np.nan)
         if status == "solved" and not np.all(np.isfinite(x)):
             raise FloatingPointError("non-finite solver output")
-        return _solution(qp, x, float(res.info.obj_val), int(res.info.iter), status)
+        obj = np.nan if info.status_val == _NON_CVX else float(info.obj_val)
+        return _solution(qp, x, obj, int(info.iter), status)
+
+    def _setup(self, qp: LethargyQP, Px, q, Ax, l, u, cap: int) -> osqp.OSQP:
+        cfg = self.cfg
+        prob = osqp.OSQP()
+        P = qp.P.copy()
+        P.data = Px
+        A = qp.A.copy()
+        A.data = Ax
+        prob.setup(P, q, A, l, u, verbose=False, max_iter=cap,
+                   eps_abs=cfg.solve.osqp_eps_abs, eps_rel=cfg.solve.osqp_eps_rel,
+                   polishing=cfg.solve.osqp_polish, warm_starting=True,
+                   check_termination=cfg.solve.osqp_check_termination,
+                   adaptive_rho_interval=cfg.solve.osqp_adaptive_rho_interval,
+                   scaling=cfg.solve.osqp_scaling, rho=OSQP_RHO)
+        return prob
 
     def problem(self, key: tuple) -> osqp.OSQP:
         """The osqp object of a QP structure (benchmarks re-solve it)."""
-        return self._cache[key][0]
+        return self._cache[key].prob
+
+
+_NON_CVX = int(osqp.SolverStatus.OSQP_NON_CVX)
+_INFTY = float(osqp.constant("OSQP_INFTY"))    # the wrapper clips the bounds to it
+
+
+class _Slot:
+    """The solver of one QP structure and the matrix values and iteration cap it holds."""
+
+    __slots__ = ("prob", "solver", "Px", "Ax", "cap")
+
+    def __init__(self, prob: osqp.OSQP, Px, Ax, cap: int) -> None:
+        self.prob = prob
+        self.solver = prob._solver
+        self.Px, self.Ax, self.cap = Px.copy(), Ax.copy(), cap
+
+    def update(self, Px, q, Ax, l, u, cap: int) -> None:
+        """What OSQP.update(q, l, u[, Px][, Ax]), update_settings(max_iter) and
+        update_settings(rho) do, in that order."""
+        s = self.solver
+        s.update_data_vec(q=q, l=np.maximum(l, -_INFTY), u=np.minimum(u, _INFTY))
+        new_P = not np.array_equal(Px, self.Px)
+        new_A = not np.array_equal(Ax, self.Ax)
+        if new_P or new_A:
+            s.update_data_mat(P_x=Px if new_P else None, P_i=None,
+                              A_x=Ax if new_A else None, A_i=None)
+        if cap != self.cap:
+            self.prob.settings.max_iter = cap
+            s.update_settings(self.prob.settings)
+        # every solve starts from OSQP's default step size, whatever the last solve of this
+        # structure (another candidate's, maybe one that hit its cap) adapted it to: a
+        # call's result depends on its own problem and warm start only
+        s.update_rho(OSQP_RHO)
+        self.Px, self.Ax, self.cap = Px.copy(), Ax.copy(), cap
 
 
 class QpsolversBackend:

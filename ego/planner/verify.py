@@ -44,8 +44,15 @@ def longest_run(mask: np.ndarray, dt: np.ndarray) -> float:
     """Longest continuous duration (s) of True samples (each sample lasts its dt)."""
     if not mask.any():
         return 0.0
-    c = np.concatenate([[0.0], np.cumsum(np.where(mask, dt, 0.0))])
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+    n = len(mask)
+    c = np.empty(n + 1)                   # time at the start of each sample, and at the end
+    c[0] = 0.0
+    np.cumsum(np.where(mask, dt, 0.0), out=c[1:])
+    edges = np.flatnonzero(mask[1:] != mask[:-1]) + 1       # where a run starts or ends
+    if mask[0]:
+        edges = np.concatenate(([0], edges))
+    if mask[-1]:
+        edges = np.concatenate((edges, [n]))
     starts, ends = edges[0::2], edges[1::2]
     return float(np.max(c[ends] - c[starts]))
 
@@ -60,19 +67,13 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     have their own); `emergency`: the time-to-collision bound is not required (an ego already
     closing on a braking leader from beside it cannot keep it; docs/planner.md "Emergencies"),
     every other check is. The checks come in the order of the module docstring."""
-    t = tr.t
-    sel = np.ones(len(t), bool)
-    if t_from is not None:
-        sel &= t >= t_from - 1e-9
-    if t_to is not None:
-        sel &= t <= t_to + 1e-9
-    t, x, y, vx, vy = t[sel], tr.x[sel], tr.y[sel], tr.vx[sel], tr.vy[sel]
+    t, x, y, vx, vy = _part(tr, t_from, t_to)
     if len(t) < 3:
         return _fail("limits", "trajectory too short", -np.inf)
-    if not all(np.all(np.isfinite(a)) for a in (x, y, vx, vy)):
+    if not all(np.isfinite(a).all() for a in (x, y, vx, vy)):
         return _fail("limits", "non-finite trajectory", -np.inf)
-    dt = np.diff(t)
-    if np.any(dt <= 0):
+    dt = t[1:] - t[:-1]
+    if (dt <= 0).any():
         return _fail("limits", "time not strictly increasing", -np.inf)
     gam = np.arctan2(vy, np.maximum(vx, 1e-3))
     bad = _kinematics(dt, vx, vy, gam, v_max, ay_max, cfg)
@@ -80,8 +81,9 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
         return bad
     # ego footprint, enlarged for the course angle (small, straight road)
     g = np.abs(gam)
-    hx = 0.5 * (ego_len * np.cos(g) + ego_wid * np.sin(g))
-    hy = 0.5 * (ego_len * np.sin(g) + ego_wid * np.cos(g))
+    cg, sg = np.cos(g), np.sin(g)
+    hx = 0.5 * (ego_len * cg + ego_wid * sg)
+    hy = 0.5 * (ego_len * sg + ego_wid * cg)
     w = lane_width
     edge = np.minimum(w - (y + hy), (y - hy) + w)
     if edge.min() < -cfg.verify.tol_pos:
@@ -96,15 +98,33 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     return _traffic(t, x, y, vx, hx, hy, in_left, pred, overtaken, emergency, cfg)
 
 
+def _part(tr: Trajectory, t_from: float | None, t_to: float | None):
+    """(t, x, y, vx, vy) of the samples in [t_from, t_to]: views when they are one run of
+    samples (a time-ordered trajectory), else copies."""
+    if t_from is None and t_to is None:
+        return tr.t, tr.x, tr.y, tr.vx, tr.vy
+    t = tr.t
+    sel = np.ones(len(t), bool)
+    if t_from is not None:
+        sel &= t >= t_from - 1e-9
+    if t_to is not None:
+        sel &= t <= t_to + 1e-9
+    idx = np.flatnonzero(sel)
+    if len(idx) and idx[-1] - idx[0] + 1 == len(idx):
+        part = slice(int(idx[0]), int(idx[-1]) + 1)
+        return t[part], tr.x[part], tr.y[part], tr.vx[part], tr.vy[part]
+    return t[sel], tr.x[sel], tr.y[sel], tr.vx[sel], tr.vy[sel]
+
+
 def _kinematics(dt: np.ndarray, vx: np.ndarray, vy: np.ndarray, gam: np.ndarray, v_max: float,
                 ay_max: float | None, cfg) -> Verdict | None:
     """ax, |ay|, |vy|, heading and speed within their limits and the tolerances."""
     ta, tr_ = cfg.verify.tol_accel, cfg.verify.tol_rel
     lim = cfg.limits
-    ax = np.diff(vx) / dt
+    ax = (vx[1:] - vx[:-1]) / dt
     if ax.max() > lim.ax_max + ta or ax.min() < lim.ax_min - ta:
         return _fail("limits", f"ax out of limits ({ax.min():.2f}..{ax.max():.2f} m/s2)")
-    ay = np.diff(vy) / dt
+    ay = (vy[1:] - vy[:-1]) / dt
     ay_lim = lim.ay_max if ay_max is None else ay_max
     if np.abs(ay).max() > ay_lim + ta:
         return _fail("limits", f"|ay| {np.abs(ay).max():.2f} m/s2 over {ay_lim:.2f}")
@@ -128,36 +148,39 @@ def _traffic(t: np.ndarray, x: np.ndarray, y: np.ndarray, vx: np.ndarray, hx: np
     gap_y = lateral_gap(y[:, None], hy[:, None], pred.y[None, :], pred.half_y[None, :])
     vf = cfg.verify
     clear = np.maximum(gap_x - vf.verify_lon_margin, gap_y - vf.verify_lat_margin)
-    i, j = np.unravel_index(np.argmin(clear), clear.shape)
+    i, j = divmod(int(np.argmin(clear)), clear.shape[1])
     cmin = float(clear[i, j])
     if cmin < 0:
         return _fail("clearance", f"clearance to {pred.ids[j]} {cmin:.2f} m at t={t[i]:.2f} s", cmin)
     shared = gap_y < 0.0
-    closing = np.where(dxc > 0, vx[:, None] - ovx, ovx - vx[:, None])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ttc = np.where(shared & (closing > 0) & (gap_x > 0), gap_x / closing, np.inf)
-    i, j = np.unravel_index(np.argmin(ttc), ttc.shape)
+    ahead = dxc > 0
+    closing = np.where(ahead, vx[:, None] - ovx, ovx - vx[:, None])
+    # the time to collision where the ego shares a lane with a vehicle it closes on (no
+    # division elsewhere: inf there)
+    ttc = np.divide(gap_x, closing, out=np.full(gap_x.shape, np.inf),
+                    where=shared & (closing > 0) & (gap_x > 0))
+    i, j = divmod(int(np.argmin(ttc)), ttc.shape[1])
     if ttc[i, j] < cfg.margins.ttc_min - 1e-6 and not emergency:
         return _fail("ttc", f"time to collision {ttc[i, j]:.2f} s with {pred.ids[j]} at "
                      f"t={t[i]:.2f} s", cmin)
-    onc = (ovx < 0.0) & (dxc > 0.0) & in_left[:, None]
+    onc = (ovx < 0.0) & ahead & in_left[:, None]
     if onc.any():
         with np.errstate(divide="ignore", invalid="ignore"):
             ttm = np.where(onc, gap_x / (vx[:, None] - ovx), np.inf)
-        i, j = np.unravel_index(np.argmin(ttm), ttm.shape)
+        i, j = divmod(int(np.argmin(ttm)), ttm.shape[1])
         if ttm[i, j] < cfg.margins.tau_onc - 0.05:
             return _fail("return_margin", f"{ttm[i, j]:.2f} s from meeting {pred.ids[j]} in "
                          f"the left lane at t={t[i]:.2f} s", cmin)
     if overtaken:
-        cols = [k for k, vid in enumerate(pred.ids) if vid in set(overtaken)]
-        for k in cols:
+        ids = set(overtaken)
+        for k in [k for k, vid in enumerate(pred.ids) if vid in ids]:
             behind = shared[:, k] & (dxc[:, k] < 0) & (ovx[:, k] > 0)
             if not behind.any():
                 continue
-            idx = np.flatnonzero(behind)
-            need = np.array([return_gap(float(ovx[m, k]), float(vx[m]), cfg) for m in idx[:1]])
-            have = gap_x[idx[0], k]
-            if have < need[0] * 0.98 - vf.tol_pos:
+            m = int(np.argmax(behind))                # the first sample behind it
+            need = return_gap(float(ovx[m, k]), float(vx[m]), cfg)
+            have = gap_x[m, k]
+            if have < need * 0.98 - vf.tol_pos:
                 return _fail("cut_in", f"returns {have:.1f} m in front of {pred.ids[k]} "
-                             f"(needs {need[0]:.1f} m) at t={t[idx[0]]:.2f} s", cmin)
+                             f"(needs {need:.1f} m) at t={t[m]:.2f} s", cmin)
     return Verdict(True, "", "", cmin)
