@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .extract import Nodes
+from .operators import grid_terms
 from .qp import INF, QPData
 
 
@@ -29,9 +30,9 @@ class CheckResult:
 
 
 def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max: float) -> CheckResult:
-    h = np.diff(d.s)
-    dt = np.diff(n.t)
-    if not (np.all(np.isfinite(Y)) and np.all(np.isfinite(z)) and np.all(z > 0) and np.all(dt > 0)):
+    h = grid_terms(d.s).h
+    dt = n.t[1:] - n.t[:-1]
+    if not (np.isfinite(Y).all() and np.isfinite(z).all() and (z > 0).all() and (dt > 0).all()):
         return CheckResult(False, "non-finite or non-positive lethargy", "speed")
     ta, tr = cfg.verify.tol_accel, cfg.verify.tol_rel
     bad: list[tuple[float, str, str]] = []        # (relative excess, description, kind)
@@ -39,24 +40,24 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
     def over(values: np.ndarray, limit: float, tol: float, what: str, unit: str, kind: str):
         if len(values) == 0:
             return
-        i = int(np.argmax(values))
+        i = int(values.argmax())
         if values[i] > limit + tol:
             bad.append(((values[i] - limit) / max(abs(limit), 1e-9),
                         f"{what} {values[i]:.3f} {unit} > {limit:.3f}", kind))
 
     lim = cfg.limits
-    ax = np.diff(n.vx) / dt                       # exact mean acceleration of each interval
+    ax = (n.vx[1:] - n.vx[:-1]) / dt                      # exact mean acceleration of each interval
     over(ax[1:], lim.ax_max, ta, "ax", "m/s2", "accel")
     over(-ax[1:], -lim.ax_min, ta, "-ax", "m/s2", "accel")
     over(n.vx, v_max, tr * v_max, "vx", "m/s", "speed")
-    p = np.abs(np.diff(Y) / h)
+    p = np.abs((Y[1:] - Y[:-1]) / h)
     zmin = np.minimum(z[:-1], z[1:])
     over((p / zmin)[1:], lim.vy_max, tr * lim.vy_max, "|vy|", "m/s", "lateral")
     over((p / (1.0 + d.vL * zmin))[1:], lim.tan_heading, tr * lim.tan_heading, "|dY/dX|", "",
          "lateral")
-    ay = np.diff(n.vy) / dt
+    ay = (n.vy[1:] - n.vy[:-1]) / dt
     over(np.abs(ay[1:]), cfg.limits.ay_max, ta, "|ay|", "m/s2", "lateral")
-    jy = np.diff(ay) / (0.5 * (dt[:-1] + dt[1:]))
+    jy = (ay[1:] - ay[:-1]) / (0.5 * (dt[:-1] + dt[1:]))
     over(np.abs(jy[1:]), cfg.limits.jy_max, cfg.solve.row_tol[4], "|jy|", "m/s3", "lateral")
     # corridor and ramps with the exact travel time (fixed nodes as the QP fixes them)
     ymin, ymax = d.ymin.copy(), d.ymax.copy()
@@ -101,7 +102,11 @@ def left_stay(t: np.ndarray, Y: np.ndarray, y_left: float) -> float:
     above = Y > y_left
     if not above.any():
         return 0.0
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], above.astype(np.int8), [0]])))
+    edges = np.flatnonzero(above[1:] != above[:-1]) + 1       # where a run starts or ends
+    if above[0]:
+        edges = np.concatenate(([0], edges))
+    if above[-1]:
+        edges = np.concatenate((edges, [len(above)]))
     best = 0.0
     for i, j in zip(edges[0::2], edges[1::2] - 1, strict=True):      # runs of nodes i..j above
         start = t[i] if i == 0 else np.interp(y_left, [Y[i - 1], Y[i]], [t[i - 1], t[i]])

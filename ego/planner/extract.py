@@ -18,6 +18,8 @@ import numpy as np
 
 from ego.types import Trajectory
 
+from .operators import grid_terms
+
 
 @dataclass(frozen=True, slots=True)
 class Nodes:
@@ -30,28 +32,38 @@ class Nodes:
 
 
 def travel_time(s: np.ndarray, z: np.ndarray) -> np.ndarray:
-    h = np.diff(s)
-    return np.concatenate([[0.0], np.cumsum(0.5 * h * (z[:-1] + z[1:]))])
+    out = np.empty(len(z))
+    out[0] = 0.0
+    np.cumsum(grid_terms(s).half * (z[:-1] + z[1:]), out=out[1:])
+    return out
 
 
-def node_slope(per_interval: np.ndarray, h: np.ndarray) -> np.ndarray:
+def node_slope(per_interval: np.ndarray, h: np.ndarray, hsum: np.ndarray | None = None) -> np.ndarray:
     """Slope at the nodes from the slopes of the intervals around them: the derivative of the
     quadratic through three nodes, (h_k m_{k-1} + h_{k-1} m_k) / (h_{k-1} + h_k), which is the
-    plain mean on a uniform grid and stays smooth where the grid coarsens."""
-    out = np.empty(len(per_interval) + 1)
-    out[0], out[-1] = per_interval[0], per_interval[-1]
+    plain mean on a uniform grid and stays smooth where the grid coarsens. Several rows of
+    slopes at once along the last axis; hsum: h_{k-1} + h_k if at hand."""
+    m = per_interval
+    out = np.empty(m.shape[:-1] + (m.shape[-1] + 1,))
+    out[..., 0], out[..., -1] = m[..., 0], m[..., -1]
     h0, h1 = h[:-1], h[1:]
-    out[1:-1] = (h1 * per_interval[:-1] + h0 * per_interval[1:]) / (h0 + h1)
+    out[..., 1:-1] = (h1 * m[..., :-1] + h0 * m[..., 1:]) / (h0 + h1 if hsum is None else hsum)
     return out
 
 
 def nodes(s: np.ndarray, Y: np.ndarray, z: np.ndarray, x0: float, vL: float,
           lane_width: float) -> Nodes:
-    h = np.diff(s)
+    g = grid_terms(s)
     t = travel_time(s, z)
-    p = node_slope(np.diff(Y) / h, h)
-    q = node_slope(np.diff(z) / h, h)
+    Yz = np.stack([Y, z])                         # both slopes at once
+    p, q = node_slope((Yz[:, 1:] - Yz[:, :-1]) / g.h, g.h, g.hsum)
     return Nodes(t, x0 + s + vL * t, Y - lane_width, vL + 1.0 / z, p / z, -q / z ** 3)
+
+
+def moved(n: Nodes, s: np.ndarray, x0: float, vL: float) -> Nodes:
+    """The nodes `n` of a plan starting at X_E(0) = x0 instead (only x depends on it): what
+    nodes(s, Y, z, x0, vL, w) gives for the Y and z `n` was made of."""
+    return Nodes(n.t, x0 + s + vL * n.t, n.y, n.vx, n.vy, n.ax)
 
 
 def trajectory(n: Nodes, t_abs: float, lane_width: float, dt: float, tail_time: float) -> Trajectory:

@@ -10,6 +10,7 @@ number of nodes is the same for every plan (one QP size, one solver set-up).
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -46,6 +47,11 @@ def nominal_speed(s: float | np.ndarray, dv0: float, dv_ref: float, cfg):
     lim = cfg.limits
     dv0 = max(dv0, lim.eps_speed)
     dv1 = max(dv_ref, lim.eps_speed)
+    if isinstance(s, float) and s >= 0.0:
+        # one distance (the orders ask for many): the same operations on floats
+        if dv1 >= dv0:
+            return min(math.sqrt(dv0 ** 2 + lim.ax_max * s), dv1)
+        return max(math.sqrt(max(dv0 ** 2 + lim.ax_min * s, 0.0)), dv1)
     if dv1 >= dv0:
         return np.minimum(np.sqrt(dv0 ** 2 + lim.ax_max * np.asarray(s, float)), dv1)
     return np.maximum(np.sqrt(np.maximum(dv0 ** 2 + lim.ax_min * np.asarray(s, float), 0.0)), dv1)
@@ -59,15 +65,32 @@ def s_grid(S: float, dv0: float, dv_ref: float, cfg) -> np.ndarray:
     a = 0.5 * (cfg.limits.ax_max if dv1 > dv0 else -cfg.limits.ax_min)
     n_f, n = cfg.grid.fine_intervals, cfg.grid.intervals
     T = max(_nominal_time(S, dv0, dv1, a), cfg.grid.fine_time * (n + 1) / n_f)
-    tau = np.concatenate([np.linspace(0.0, cfg.grid.fine_time, n_f + 1),
-                          np.linspace(cfg.grid.fine_time, T, n - n_f + 1)[1:]])
+    fine, floor = _fixed_parts(cfg.grid.fine_time, n_f, n)
+    tau = np.empty(n + 1)
+    tau[:n_f + 1] = fine
+    tau[n_f + 1:] = np.linspace(cfg.grid.fine_time, T, n - n_f + 1)[1:]
     s = _nominal_s(tau, dv0, dv1, a)
-    s = np.maximum.accumulate(np.maximum(s, MIN_STEP * np.arange(n + 1)))
-    h = np.maximum(np.diff(s), MIN_STEP)
-    s = np.concatenate([[0.0], np.cumsum(h)])
-    return s * (S / s[-1]) if s[-1] > S else np.concatenate([s[:-1], [max(S, s[-2] + MIN_STEP)]])
+    s = np.maximum.accumulate(np.maximum(s, floor))
+    h = np.maximum(s[1:] - s[:-1], MIN_STEP)
+    s = np.empty(n + 1)
+    s[0] = 0.0
+    np.cumsum(h, out=s[1:])
+    if s[-1] > S:
+        return s * (S / s[-1])
+    s[-1] = max(S, s[-2] + MIN_STEP)
+    return s
+
+
+@functools.lru_cache(maxsize=8)
+def _fixed_parts(fine_time: float, n_f: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """What s_grid's nodes take from the settings alone: the times of the fine part and the
+    smallest node positions (read-only, shared)."""
+    fine = np.linspace(0.0, fine_time, n_f + 1)
+    floor = MIN_STEP * np.arange(n + 1)
+    fine.flags.writeable = floor.flags.writeable = False
+    return fine, floor
 
 
 def node_index(s: np.ndarray, x: float) -> int:
     """Index of the first node at or after x (clipped to the grid)."""
-    return int(np.clip(np.searchsorted(s, x - 1e-9), 0, len(s) - 1))
+    return min(max(int(np.searchsorted(s, x - 1e-9)), 0), len(s) - 1)

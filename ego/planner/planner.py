@@ -19,7 +19,7 @@ from ego.lanes import half_extents, uses_left_lane
 from ego.types import EgoState, PlanResult, RoadGeometry, TrafficSnapshot, Trajectory
 
 from .config import PlannerConfig
-from .extract import nodes, trajectory
+from .extract import moved, trajectory
 from .fallback import abort_plan
 from .orders import Frame, Rejection, candidate_orders
 from .situation import Situation, read_situation
@@ -113,7 +113,8 @@ class OvertakePlanner:
                 continue
             assert out.sol is not None          # an outcome without code has its solution
             tv = time.perf_counter()
-            nd = nodes(cand.data.s, out.sol.Y, out.sol.z, ego.x, vL, self.road.lane_width)
+            assert out.nodes is not None        # the checked nodes (x from 0): moved to ego.x
+            nd = moved(out.nodes, cand.data.s, ego.x, vL)
             tr = trajectory(nd, t, self.road.lane_width, cfg.output.output_dt, cfg.output.tail_time)
             t_hor = t + float(nd.t[-1])
             ver = verify(tr, sit.prediction, self.lE, self.wE, self.road.lane_width, self.v_max,

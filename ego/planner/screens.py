@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .corridor import Corridor, Ramp
+from .operators import grid_terms
 
 
 def kinematic_bounds(s: np.ndarray, z0: float, vL: float, v_max: float, cfg):
@@ -27,10 +28,13 @@ def kinematic_bounds(s: np.ndarray, z0: float, vL: float, v_max: float, cfg):
     lim = cfg.limits
     dvf = np.minimum(np.sqrt(dv0 ** 2 + 2.0 * lim.ax_max * sl * s), dv_top)
     dvs = np.maximum(np.sqrt(np.maximum(dv0 ** 2 + 2.0 * lim.ax_min * sl * s, 0.0)), lim.eps_speed)
-    h = np.diff(s)
+    half = grid_terms(s).half                        # h/2
 
-    def cum(iz):
-        return np.concatenate([[0.0], np.cumsum(0.5 * h * (iz[:-1] + iz[1:]))])
+    def cum(iz):                                     # trapezoid travel times
+        out = np.empty(len(iz))
+        out[0] = 0.0
+        np.cumsum(half * (iz[:-1] + iz[1:]), out=out[1:])
+        return out
 
     lo = cum(1.0 / dvf) / sl - cfg.orders.screen_slack_t
     hi = cum(1.0 / dvs) * sl + cfg.orders.screen_slack_t

@@ -62,6 +62,7 @@ class OsqpBackend:
             settings.eps_rel = cfg.solve.osqp_eps_rel
             solver.update_settings(settings)
         info = solver.info
+        slot.rho_default = info.rho_updates == 0
         # "solved inaccurate" (status 2: the iteration cap came first) is a candidate too: the
         # exact check of every constraint (check.py) decides whether it is usable
         status = "solved" if info.status_val in (1, 2) else str(info.status)
@@ -99,12 +100,13 @@ _INFTY = float(osqp.constant("OSQP_INFTY"))    # the wrapper clips the bounds to
 class _Slot:
     """The solver of one QP structure and the matrix values and iteration cap it holds."""
 
-    __slots__ = ("prob", "solver", "Px", "Ax", "cap")
+    __slots__ = ("prob", "solver", "Px", "Ax", "cap", "rho_default")
 
     def __init__(self, prob: osqp.OSQP, Px, Ax, cap: int) -> None:
         self.prob = prob
         self.solver = prob._solver
         self.Px, self.Ax, self.cap = Px.copy(), Ax.copy(), cap
+        self.rho_default = True         # the step size is OSQP_RHO (set up with it)
 
     def update(self, Px, q, Ax, l, u, cap: int) -> None:
         """What OSQP.update(q, l, u[, Px][, Ax]), update_settings(max_iter) and
@@ -121,8 +123,12 @@ class _Slot:
             s.update_settings(self.prob.settings)
         # every solve starts from OSQP's default step size, whatever the last solve of this
         # structure (another candidate's, maybe one that hit its cap) adapted it to: a
-        # call's result depends on its own problem and warm start only
-        s.update_rho(OSQP_RHO)
+        # call's result depends on its own problem and warm start only. When the last solve
+        # did not adapt it, the solver already holds OSQP_RHO and the factorisation of these
+        # matrices with it (update_data_vec/update_data_mat refactorise with the step size
+        # held): setting it again would only repeat that factorisation
+        if not self.rho_default:
+            s.update_rho(OSQP_RHO)
         self.Px, self.Ax, self.cap = Px.copy(), Ax.copy(), cap
 
 
