@@ -38,8 +38,9 @@ def banded_hessian(w0, h, w1, w2, terms: GridTerms | None = None):
     if terms is None:
         A, _ = lateral_operators(h)
         A2, h2 = A ** 2, h ** 2
+        Ac, A2c = (A[:, 0], A[:, 1], A[:, 2]), (A2[:, 0], A2[:, 1], A2[:, 2])
     else:
-        A, A2, h2 = terms.A, terms.A2, terms.h2
+        Ac, A2c, h2 = terms.Ac, terms.A2c, terms.h2
     d0 = w0.copy()
     g = w1 / h2
     d0[..., :-1] += g
@@ -47,10 +48,10 @@ def banded_hessian(w0, h, w1, w2, terms: GridTerms | None = None):
     d1 = -g
     d2 = np.zeros(w0.shape[:-1] + (N - 2,))
     for i in range(3):
-        d0[..., i:N - 2 + i] += w2 * A2[:, i]
+        d0[..., i:N - 2 + i] += w2 * A2c[i]
     for i, j in ((0, 1), (1, 2)):
-        d1[..., i:N - 2 + i] += w2 * A[:, i] * A[:, j]
-    d2 += w2 * A[:, 0] * A[:, 2]
+        d1[..., i:N - 2 + i] += w2 * Ac[i] * Ac[j]
+    d2 += w2 * Ac[0] * Ac[2]
     return np.concatenate([d0, d1, d2], axis=-1)
 
 
@@ -69,6 +70,8 @@ class GridTerms:
     A: np.ndarray        # lateral_operators
     J: np.ndarray
     A2: np.ndarray       # A^2 (the Hessian's diagonal terms)
+    Ac: tuple            # the columns of A, and of A2, as contiguous arrays
+    A2c: tuple
 
 
 def _terms(s: np.ndarray) -> GridTerms:
@@ -80,8 +83,10 @@ def _terms(s: np.ndarray) -> GridTerms:
     wn[:-1] += half
     wn[1:] += half
     hsum = h[:-1] + h[1:]
-    gt = GridTerms(s, h, 1.0 / h, half, h ** 2, hsum, 0.5 * hsum, wn, A, J, A ** 2)
-    for a in (s, h, gt.inv, half, gt.h2, hsum, gt.hm, wn, A, J, gt.A2):
+    A2 = A ** 2
+    gt = GridTerms(s, h, 1.0 / h, half, h ** 2, hsum, 0.5 * hsum, wn, A, J, A2,
+                   tuple(A[:, i].copy() for i in range(3)), tuple(A2[:, i].copy() for i in range(3)))
+    for a in (s, h, gt.inv, half, gt.h2, hsum, gt.hm, wn, A, J, A2) + gt.Ac + gt.A2c:
         a.flags.writeable = False          # shared by every user of the grid
     return gt
 

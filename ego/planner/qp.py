@@ -254,16 +254,16 @@ class LethargyQP:
         C7 lateral jerk, jy ~ p''/z^3 <= jy_max with the tangent of z^3 (as C3).
         Rows divided by zbar^2 (m/s^2) and zbar_m^3 (m/s^3); checked exactly (check.py).
         Returns the (tightened) lateral-acceleration limit (m/s^2)."""
-        A, h = g.A, g.h
+        A, h = g.Ac, g.h
         zi = zbar[1:-1]
         ax_bar = -(zbar[2:] - zbar[:-2]) / g.hsum / zi ** 3
         pa0, pa1 = -0.5 * ax_bar / h[:-1], 0.5 * ax_bar / h[1:]
         r6 = k_ay / zi ** 2
         ay_lim = cfg.limits.ay_max * cfg.solve.lat_tighten * tight.get("ay", 1.0)
         W = self._pair["C6"]
-        W[:, :, 0] = A[:, 0] * r6 + pa0 * k_ay
-        W[:, :, 1] = A[:, 1] * r6 - (pa0 + pa1) * k_ay
-        W[:, :, 2] = A[:, 2] * r6 + pa1 * k_ay
+        W[:, :, 0] = A[0] * r6 + pa0 * k_ay
+        W[:, :, 1] = A[1] * r6 - (pa0 + pa1) * k_ay
+        W[:, :, 2] = A[2] * r6 + pa1 * k_ay
         cz = 2.0 * ay_lim * zi * r6                  #  ay_row <= ay_lim (2 zbar z - zbar^2)/zbar^2
         W[0, :, 3] = -cz
         W[1, :, 3] = cz
@@ -293,7 +293,7 @@ class LethargyQP:
             v0 = self.vals_of[name].start          # no coefficients either: a free row still
             V[v0:v0 + self.width[name]] = 0.0      # counts in OSQP's largest row value
         step = cfg.limits.jy_max * cfg.solve.lat_tighten * h[0] * zbar[0]
-        a1 = float(np.atleast_1d(ay_lim)[0])
+        a1 = ay_lim if isinstance(ay_lim, float) else float(np.atleast_1d(ay_lim)[0])
         lo6, hi6 = max(-a1, d.ay0 - step), min(a1, d.ay0 + step)
         lo6, hi6 = min(lo6, hi6), max(lo6, hi6)
         # node 1: the row without the tangent terms is the plain estimate; bound it directly

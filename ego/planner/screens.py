@@ -101,9 +101,10 @@ def screen_times(cor: Corridor, bounds, cfg):
         return code, (lo, hi)
     base = lo - K
     L = K + np.maximum.accumulate(base)
-    bad = np.flatnonzero(L > hi)
-    if len(bad) == 0:
+    late = L > hi
+    if not late.any():
         return "", (lo, hi)
+    bad = np.flatnonzero(late)
     k = bad[0]
     return src_hi[k] or src_lo[int(np.argmax(base[:k + 1]))] or "qp_infeasible", (lo, hi)
 
