@@ -28,11 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .operators import GridTerms, banded_hessian, grid_terms, lateral_operators
-
-try:                     # scipy's own sparse matrix-vector kernels, without building matrices
-    from scipy.sparse import _sparsetools
-except ImportError:      # pragma: no cover - a scipy without them: through the matrix classes
-    _sparsetools = None
+from .sparse import csc_with_perm, matvec
 
 INF = np.inf
 __all__ = ["INF", "QPData", "Solution", "LethargyQP", "banded_hessian", "lateral_operators",
@@ -115,14 +111,14 @@ class LethargyQP:
             r0 += nr
             v0 += nr * ne
         self.m = r0
-        self.A, self.A_perm = _csc_with_perm(np.concatenate(rows), np.concatenate(cols),
+        self.A, self.A_perm = csc_with_perm(np.concatenate(rows), np.concatenate(cols),
                                              (self.m, self.n))
         self._V = np.empty(v0)
         # P (upper triangle): pentadiagonal Y and z blocks, diagonals 0, +1, +2
         k0, kb, kc = np.arange(N), np.arange(N - 1), np.arange(N - 2)
         prow = np.concatenate([k0, kb, kc, N + k0, N + kb, N + kc])
         pcol = np.concatenate([k0, kb + 1, kc + 2, N + k0, N + kb + 1, N + kc + 2])
-        self.P, self.P_perm = _csc_with_perm(prow, pcol, (self.n, self.n))
+        self.P, self.P_perm = csc_with_perm(prow, pcol, (self.n, self.n))
         # the diagonal of P: the last entry of each Y and z column (t has no cost)
         self._P_diag = self.P.indptr[1:2 * N + 1] - 1
         assert np.array_equal(self.P.indices[self._P_diag], np.arange(2 * N))
@@ -407,10 +403,10 @@ class LethargyQP:
         o[2 * N] = 0.0
         np.cumsum(g.half * (zbar[:-1] + zbar[1:]), out=o[2 * N + 1:])
         self.shift = o
-        Ao = _matvec(self.A, Ax, o)
+        Ao = matvec(self.A, Ax, o)
         dg = self._dg                                # P.diagonal()
         dg[:2 * N] = Px[self._P_diag]
-        Po = _matvec(self.P, Px, o) + _matvec(self.P, Px, o, transposed=True) - dg * o
+        Po = matvec(self.P, Px, o) + matvec(self.P, Px, o, transposed=True) - dg * o
         return Px, qv + Po, Ax, lo - Ao, hi - Ao
 
     def unpack(self, x: np.ndarray):
@@ -434,32 +430,6 @@ A_NORM = 4.0   # bound on max |A(x - o)| at a solution (row units); tests/ego/pl
 def solver_slack(cfg) -> float:
     """How far (row units) OSQP may leave a row at "solved": eps_abs + eps_rel * |Ax|."""
     return cfg.solve.osqp_eps_abs + cfg.solve.osqp_eps_rel * A_NORM
-
-
-def _csc_with_perm(rows: np.ndarray, cols: np.ndarray, shape) -> tuple[sp.csc_matrix, np.ndarray]:
-    """CSC matrix of the pattern and the permutation from entry order to CSC data order."""
-    M = sp.coo_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)), shape=shape).tocsc()
-    M.sort_indices()
-    if M.nnz != len(rows):
-        raise ValueError("duplicate entries in the QP pattern")
-    return M, M.data.astype(np.int64) - 1
-
-
-def _matvec(M: sp.csc_matrix, data: np.ndarray, x: np.ndarray, transposed: bool = False) -> np.ndarray:
-    """(M with the values `data`) @ x, or its transpose @ x: the kernels that
-    `csc_matrix((data, M.indices, M.indptr)) @ x` and `... .T @ x` run, without building the
-    matrices (the same sums in the same order)."""
-    m, n = M.shape
-    if _sparsetools is None:                         # pragma: no cover
-        Md = sp.csc_matrix((data, M.indices, M.indptr), shape=M.shape)
-        return (Md.T if transposed else Md) @ x
-    if transposed:
-        y = np.zeros(n)
-        _sparsetools.csr_matvec(n, m, M.indptr, M.indices, data, x, y)
-    else:
-        y = np.zeros(m)
-        _sparsetools.csc_matvec(m, n, M.indptr, M.indices, data, x, y)
-    return y
 
 
 def objective(P: sp.csc_matrix, q: np.ndarray, x: np.ndarray) -> float:
