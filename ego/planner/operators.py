@@ -67,26 +67,28 @@ class GridTerms:
     hsum: np.ndarray     # h_{k-1} + h_k at the inner nodes
     hm: np.ndarray       # (h_{k-1} + h_k)/2
     wn: np.ndarray       # trapezoid node weights: sum of the halves of the intervals around
-    A: np.ndarray        # lateral_operators
-    J: np.ndarray
-    A2: np.ndarray       # A^2 (the Hessian's diagonal terms)
-    Ac: tuple            # the columns of A, and of A2, as contiguous arrays
-    A2c: tuple
+    Ac: tuple            # the three columns of lateral_operators' A (contiguous)
+    A2c: tuple           # their squares (the Hessian's diagonal terms)
+    J: np.ndarray        # lateral_operators' J
 
 
 def _terms(s: np.ndarray) -> GridTerms:
-    h = np.diff(s)
-    A, J = lateral_operators(h)
-    N = len(s)
+    """The terms, each with lateral_operators' own operations (1/h_{k-1}, 1/h_k and the inner
+    1/h_k taken from 1/h, the same quotients)."""
+    h = s[1:] - s[:-1]
+    inv = 1.0 / h
     half = 0.5 * h
-    wn = np.zeros(N)
+    wn = np.zeros(len(s))
     wn[:-1] += half
     wn[1:] += half
-    hsum = h[:-1] + h[1:]
-    A2 = A ** 2
-    gt = GridTerms(s, h, 1.0 / h, half, h ** 2, hsum, 0.5 * hsum, wn, A, J, A2,
-                   tuple(A[:, i].copy() for i in range(3)), tuple(A2[:, i].copy() for i in range(3)))
-    for a in (s, h, gt.inv, half, gt.h2, hsum, gt.hm, wn, A, J, A2) + gt.Ac + gt.A2c:
+    h0, h1 = h[:-1], h[1:]
+    hsum = h0 + h1
+    hm = 0.5 * hsum
+    a0, a1, a2 = 1.0 / (h0 * hm), -(inv[:-1] + inv[1:]) / hm, 1.0 / (h1 * hm)
+    J = np.stack([-a0[:-1], a0[1:] - a1[:-1], a1[1:] - a2[:-1], a2[1:]], 1) * inv[1:-1, None]
+    gt = GridTerms(s, h, inv, half, h ** 2, hsum, hm, wn, (a0, a1, a2),
+                   (a0 ** 2, a1 ** 2, a2 ** 2), J)
+    for a in (s, h, inv, half, gt.h2, hsum, hm, wn, J) + gt.Ac + gt.A2c:
         a.flags.writeable = False          # shared by every user of the grid
     return gt
 

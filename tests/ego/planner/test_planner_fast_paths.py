@@ -38,6 +38,18 @@ def test_assembly_is_the_same_with_cached_and_fresh_grid_terms():
             assert np.array_equal(x, y) and np.array_equal(x, z)
 
 
+def test_grid_terms_are_the_operators_bit_for_bit():
+    rng = np.random.default_rng(6)
+    s = np.concatenate([[0.0], np.cumsum(rng.uniform(0.05, 20.0, 100))])
+    h = np.diff(s)
+    A, J = operators.lateral_operators(h)
+    g = operators.grid_terms(s)
+    assert np.array_equal(g.h, h) and np.array_equal(g.J, J)
+    for i in range(3):
+        assert np.array_equal(g.Ac[i], A[:, i]) and np.array_equal(g.A2c[i], A[:, i] ** 2)
+    assert np.array_equal(g.hm, 0.5 * (h[:-1] + h[1:])) and np.array_equal(g.inv, 1.0 / h)
+
+
 def test_stacked_hessians_and_slopes_equal_one_at_a_time():
     rng = np.random.default_rng(5)
     N = 30
