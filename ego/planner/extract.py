@@ -69,20 +69,17 @@ def moved(n: Nodes, s: np.ndarray, x0: float, vL: float) -> Nodes:
 def trajectory(n: Nodes, t_abs: float, lane_width: float, dt: float, tail_time: float) -> Trajectory:
     T = n.t[-1]
     m = int(np.floor(T / dt + 1e-9)) + 1
-    tg = np.arange(m) * dt
-    xg = np.interp(tg, n.t, n.x)
-    yg = np.interp(tg, n.t, n.y)
-    vxg = np.interp(tg, n.t, n.vx)
-    vyg = np.interp(tg, n.t, n.vy)
-    axg = np.interp(tg, n.t, n.ax)
     nt = max(1, int(round(tail_time / dt)))
+    out = np.empty((6, m + nt))          # t, x, y, vx, vy, ax: the grid, then the tail
+    tg = np.arange(m) * dt
     tt = tg[-1] + dt * np.arange(1, nt + 1)
-    v_end = vxg[-1]
-    return Trajectory(
-        t=t_abs + np.concatenate([tg, tt]),
-        x=np.concatenate([xg, xg[-1] + v_end * (tt - tg[-1])]),
-        y=np.concatenate([yg, np.full(nt, -0.5 * lane_width)]),
-        vx=np.concatenate([vxg, np.full(nt, v_end)]),
-        vy=np.concatenate([vyg, np.zeros(nt)]),
-        ax=np.concatenate([axg, np.zeros(nt)]),
-    )
+    np.add(t_abs, tg, out=out[0, :m])
+    np.add(t_abs, tt, out=out[0, m:])
+    for row, values in enumerate((n.x, n.y, n.vx, n.vy, n.ax), 1):
+        out[row, :m] = np.interp(tg, n.t, values)
+    v_end = out[3, m - 1]
+    np.add(out[1, m - 1], v_end * (tt - tg[-1]), out=out[1, m:])
+    out[2, m:] = -0.5 * lane_width
+    out[3, m:] = v_end
+    out[4:, m:] = 0.0
+    return Trajectory(*out)
