@@ -102,7 +102,7 @@ def left_stay(t: np.ndarray, Y: np.ndarray, y_left: float) -> float:
     above = Y > y_left
     if not above.any():
         return 0.0
-    edges = np.flatnonzero(above[1:] != above[:-1]) + 1       # where a run starts or ends
+    edges = (above[1:] != above[:-1]).nonzero()[0] + 1       # where a run starts or ends
     if above[0]:
         edges = np.concatenate(([0], edges))
     if above[-1]:

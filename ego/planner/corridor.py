@@ -205,7 +205,7 @@ def build_corridor(s: np.ndarray, wl: float, zones: Zones, Y0: float, ego_wid: f
     w_r = 0.5 * ego_wid + cfg.margins.m_road                 # m, ego half width + road margin
     ymax_own = wl - w_r
     k_lo = node_index(s, zones.win_lo)
-    k_hi = max(int(np.searchsorted(s, zones.win_hi + 1e-9)) - 1, k_lo)
+    k_hi = max(int(s.searchsorted(zones.win_hi + 1e-9)) - 1, k_lo)
     win = np.zeros(len(s), bool)
     win[k_lo:k_hi + 1] = (s[k_lo:k_hi + 1] >= zones.win_lo - 1e-9) & (s[k_lo:k_hi + 1] <= zones.win_hi + 1e-9)
     if not win.any():

@@ -34,7 +34,7 @@ class Nodes:
 def travel_time(s: np.ndarray, z: np.ndarray) -> np.ndarray:
     out = np.empty(len(z))
     out[0] = 0.0
-    np.cumsum(grid_terms(s).half * (z[:-1] + z[1:]), out=out[1:])
+    (grid_terms(s).half * (z[:-1] + z[1:])).cumsum(out=out[1:])
     return out
 
 

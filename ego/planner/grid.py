@@ -74,7 +74,7 @@ def s_grid(S: float, dv0: float, dv_ref: float, cfg) -> np.ndarray:
     h = np.maximum(s[1:] - s[:-1], MIN_STEP)
     s = np.empty(n + 1)
     s[0] = 0.0
-    np.cumsum(h, out=s[1:])
+    h.cumsum(out=s[1:])
     if s[-1] > S:
         return s * (S / s[-1])
     s[-1] = max(S, s[-2] + MIN_STEP)
@@ -93,4 +93,4 @@ def _fixed_parts(fine_time: float, n_f: int, n: int) -> tuple[np.ndarray, np.nda
 
 def node_index(s: np.ndarray, x: float) -> int:
     """Index of the first node at or after x (clipped to the grid)."""
-    return min(max(int(np.searchsorted(s, x - 1e-9)), 0), len(s) - 1)
+    return min(max(int(s.searchsorted(x - 1e-9)), 0), len(s) - 1)

@@ -401,7 +401,7 @@ class LethargyQP:
         o[:N] = d.Y_end
         o[N:2 * N] = zbar
         o[2 * N] = 0.0
-        np.cumsum(g.half * (zbar[:-1] + zbar[1:]), out=o[2 * N + 1:])
+        (g.half * (zbar[:-1] + zbar[1:])).cumsum(out=o[2 * N + 1:])
         self.shift = o
         Ao = matvec(self.A, Ax, o)
         dg = self._dg                                # P.diagonal()

@@ -33,7 +33,7 @@ def kinematic_bounds(s: np.ndarray, z0: float, vL: float, v_max: float, cfg):
     def cum(iz):                                     # trapezoid travel times
         out = np.empty(len(iz))
         out[0] = 0.0
-        np.cumsum(half * (iz[:-1] + iz[1:]), out=out[1:])
+        (half * (iz[:-1] + iz[1:])).cumsum(out=out[1:])
         return out
 
     lo = cum(1.0 / dvf) / sl - cfg.orders.screen_slack_t

@@ -95,5 +95,5 @@ def read_situation(t: float, ego: EgoState, traffic: TrafficSnapshot, previous: 
 
 
 def _sorted(mask: np.ndarray, key: np.ndarray) -> np.ndarray:
-    idx = np.flatnonzero(mask)
+    idx = mask.nonzero()[0]
     return idx[np.argsort(key[idx], kind="stable")]

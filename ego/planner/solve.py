@@ -100,8 +100,8 @@ class SolveStrategy:
             return Outcome(None, None, "qp_infeasible", f"QP {sol.status}")
         nd, chk = self._check(d, sol)
         for _ in range(cfg.solve.relin_passes):
-            znew = np.clip(sol.z, d.z_lo, d.z_hi)
-            if chk.ok and np.max(np.abs(znew - zbar) / zbar) <= cfg.solve.relin_tol:
+            znew = sol.z.clip(d.z_lo, d.z_hi)
+            if chk.ok and (np.abs(znew - zbar) / zbar).max() <= cfg.solve.relin_tol:
                 break
             sol2 = self._call(qp, d, znew, sol.x, budget)
             if sol2 is None or sol2.status != "solved":
@@ -125,7 +125,7 @@ class SolveStrategy:
                 ka, kb, T = d.occ
                 d.occ = (ka, kb, max(T - 1.1 * chk.stay_excess, 0.1))
             d.tight = tightened(d.tight, chk.ratios, len(d.s))
-            sol2 = self._call(qp, d, np.clip(sol.z, d.z_lo, d.z_hi), sol.x, budget)
+            sol2 = self._call(qp, d, sol.z.clip(d.z_lo, d.z_hi), sol.x, budget)
             if sol2 is None or sol2.status != "solved":
                 break
             sol = sol2
@@ -184,14 +184,14 @@ class SolveStrategy:
             so = s + (ego_x - mem.x0) - mem.vL * (t - mem.t)
             inside = so <= mem.s[-1]
             vx_old = np.interp(so, mem.s, mem.vL + 1.0 / mem.z)
-            dv_old = np.clip(vx_old - d.vL, cfg.limits.eps_speed, self.v_max - d.vL)
+            dv_old = (vx_old - d.vL).clip(cfg.limits.eps_speed, self.v_max - d.vL)
             zbar = np.where(inside, 1.0 / dv_old, zbar)
             Y = np.interp(so, mem.s, mem.Y)
             z = np.where(inside, np.interp(so, mem.s, mem.z), d.zref)
             Y[0], z[0] = d.Y0, d.z0
             x0 = np.concatenate([Y, z, travel_time(s, z)])
         zbar[0] = d.z0
-        return np.clip(zbar, d.z_lo, d.z_hi), x0
+        return zbar.clip(d.z_lo, d.z_hi), x0
 
     def _fast_profile(self, d: QPData) -> np.ndarray:
         """zbar of a constant-acceleration (0.8 ax_max) profile up to 0.98 (v_max - vL)."""
@@ -199,7 +199,7 @@ class SolveStrategy:
         dv = np.sqrt((1.0 / d.z0) ** 2 + 2.0 * 0.8 * self.cfg.limits.ax_max * d.s)
         zbar = 1.0 / np.minimum(dv, max(dv_top, 1.0 / d.z0))
         zbar[0] = d.z0
-        return np.clip(zbar, d.z_lo, d.z_hi)
+        return zbar.clip(d.z_lo, d.z_hi)
 
     def _remember(self, name: str, mem: _Memory) -> None:
         self._memory.pop(name, None)

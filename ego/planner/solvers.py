@@ -68,7 +68,7 @@ class OsqpBackend:
         status = "solved" if info.status_val in (1, 2) else str(info.status)
         x = solver.solution.x
         x = np.asarray(x, float) if x is not None else np.full(qp.n, np.nan)
-        if status == "solved" and not np.all(np.isfinite(x)):
+        if status == "solved" and not np.isfinite(x).all():
             raise FloatingPointError("non-finite solver output")
         obj = np.nan if info.status_val == _NON_CVX else float(info.obj_val)
         return _solution(qp, x, obj, int(info.iter), status)

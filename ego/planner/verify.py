@@ -47,14 +47,14 @@ def longest_run(mask: np.ndarray, dt: np.ndarray) -> float:
     n = len(mask)
     c = np.empty(n + 1)                   # time at the start of each sample, and at the end
     c[0] = 0.0
-    np.cumsum(np.where(mask, dt, 0.0), out=c[1:])
-    edges = np.flatnonzero(mask[1:] != mask[:-1]) + 1       # where a run starts or ends
+    np.where(mask, dt, 0.0).cumsum(out=c[1:])
+    edges = (mask[1:] != mask[:-1]).nonzero()[0] + 1       # where a run starts or ends
     if mask[0]:
         edges = np.concatenate(([0], edges))
     if mask[-1]:
         edges = np.concatenate((edges, [n]))
     starts, ends = edges[0::2], edges[1::2]
-    return float(np.max(c[ends] - c[starts]))
+    return float((c[ends] - c[starts]).max())
 
 
 def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lane_width: float,
@@ -109,7 +109,7 @@ def _part(tr: Trajectory, t_from: float | None, t_to: float | None):
         sel &= t >= t_from - 1e-9
     if t_to is not None:
         sel &= t <= t_to + 1e-9
-    idx = np.flatnonzero(sel)
+    idx = sel.nonzero()[0]
     if len(idx) and idx[-1] - idx[0] + 1 == len(idx):
         part = slice(int(idx[0]), int(idx[-1]) + 1)
         return t[part], tr.x[part], tr.y[part], tr.vx[part], tr.vy[part]
@@ -148,7 +148,7 @@ def _traffic(t: np.ndarray, x: np.ndarray, y: np.ndarray, vx: np.ndarray, hx: np
     gap_y = lateral_gap(y[:, None], hy[:, None], pred.y[None, :], pred.half_y[None, :])
     vf = cfg.verify
     clear = np.maximum(gap_x - vf.verify_lon_margin, gap_y - vf.verify_lat_margin)
-    i, j = divmod(int(np.argmin(clear)), clear.shape[1])
+    i, j = divmod(int(clear.argmin()), clear.shape[1])
     cmin = float(clear[i, j])
     if cmin < 0:
         return _fail("clearance", f"clearance to {pred.ids[j]} {cmin:.2f} m at t={t[i]:.2f} s", cmin)
@@ -159,7 +159,7 @@ def _traffic(t: np.ndarray, x: np.ndarray, y: np.ndarray, vx: np.ndarray, hx: np
     # division elsewhere: inf there)
     ttc = np.divide(gap_x, closing, out=np.full(gap_x.shape, np.inf),
                     where=shared & (closing > 0) & (gap_x > 0))
-    i, j = divmod(int(np.argmin(ttc)), ttc.shape[1])
+    i, j = divmod(int(ttc.argmin()), ttc.shape[1])
     if ttc[i, j] < cfg.margins.ttc_min - 1e-6 and not emergency:
         return _fail("ttc", f"time to collision {ttc[i, j]:.2f} s with {pred.ids[j]} at "
                      f"t={t[i]:.2f} s", cmin)
@@ -167,7 +167,7 @@ def _traffic(t: np.ndarray, x: np.ndarray, y: np.ndarray, vx: np.ndarray, hx: np
     if onc.any():
         with np.errstate(divide="ignore", invalid="ignore"):
             ttm = np.where(onc, gap_x / (vx[:, None] - ovx), np.inf)
-        i, j = divmod(int(np.argmin(ttm)), ttm.shape[1])
+        i, j = divmod(int(ttm.argmin()), ttm.shape[1])
         if ttm[i, j] < cfg.margins.tau_onc - 0.05:
             return _fail("return_margin", f"{ttm[i, j]:.2f} s from meeting {pred.ids[j]} in "
                          f"the left lane at t={t[i]:.2f} s", cmin)
@@ -177,7 +177,7 @@ def _traffic(t: np.ndarray, x: np.ndarray, y: np.ndarray, vx: np.ndarray, hx: np
             behind = shared[:, k] & (dxc[:, k] < 0) & (ovx[:, k] > 0)
             if not behind.any():
                 continue
-            m = int(np.argmax(behind))                # the first sample behind it
+            m = int(behind.argmax())                # the first sample behind it
             need = return_gap(float(ovx[m, k]), float(vx[m]), cfg)
             have = gap_x[m, k]
             if have < need * 0.98 - vf.tol_pos:
