@@ -75,12 +75,11 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     dt = t[1:] - t[:-1]
     if (dt <= 0).any():
         return _fail("limits", "time not strictly increasing", -np.inf)
-    gam = np.arctan2(vy, np.maximum(vx, 1e-3))
-    bad = _kinematics(dt, vx, vy, gam, v_max, ay_max, cfg)
+    g = np.abs(np.arctan2(vy, np.maximum(vx, 1e-3)))    # |course angle|
+    bad = _kinematics(dt, vx, vy, g, v_max, ay_max, cfg)
     if bad is not None:
         return bad
     # ego footprint, enlarged for the course angle (small, straight road)
-    g = np.abs(gam)
     cg, sg = np.cos(g), np.sin(g)
     hx = 0.5 * (ego_len * cg + ego_wid * sg)
     hy = 0.5 * (ego_len * sg + ego_wid * cg)
@@ -116,9 +115,10 @@ def _part(tr: Trajectory, t_from: float | None, t_to: float | None):
     return t[sel], tr.x[sel], tr.y[sel], tr.vx[sel], tr.vy[sel]
 
 
-def _kinematics(dt: np.ndarray, vx: np.ndarray, vy: np.ndarray, gam: np.ndarray, v_max: float,
+def _kinematics(dt: np.ndarray, vx: np.ndarray, vy: np.ndarray, g: np.ndarray, v_max: float,
                 ay_max: float | None, cfg) -> Verdict | None:
-    """ax, |ay|, |vy|, heading and speed within their limits and the tolerances."""
+    """ax, |ay|, |vy|, heading (g: |course angle|) and speed within their limits and the
+    tolerances."""
     ta, tr_ = cfg.verify.tol_accel, cfg.verify.tol_rel
     lim = cfg.limits
     ax = (vx[1:] - vx[:-1]) / dt
@@ -131,8 +131,8 @@ def _kinematics(dt: np.ndarray, vx: np.ndarray, vy: np.ndarray, gam: np.ndarray,
     if np.abs(vy).max() > lim.vy_max * (1 + tr_):
         return _fail("limits", f"|vy| {np.abs(vy).max():.2f} m/s over limit")
     amax = np.radians(lim.heading_max_deg) * (1 + tr_)
-    if np.abs(gam).max() > amax:
-        return _fail("limits", f"heading {np.degrees(np.abs(gam).max()):.1f} deg over limit")
+    if g.max() > amax:
+        return _fail("limits", f"heading {np.degrees(g.max()):.1f} deg over limit")
     if vx.max() > v_max * (1 + tr_) or vx.min() < -1e-6:
         return _fail("limits", f"speed {vx.min():.2f}..{vx.max():.2f} m/s out of range")
     return None
