@@ -6,6 +6,7 @@ Exit status: 0 the command did its job (whatever the runs' outcomes), 2 invalid 
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import sys
 import traceback
@@ -32,7 +33,7 @@ def _engine_options(p: argparse.ArgumentParser, workers: str, scheduler: str, re
 
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="cosim", description="Autonomous-overtaking co-simulation with SUMO.")
-    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    p.add_argument("--version", action=_VersionAction, nargs=0, help="show the version and exit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("run", help="one closed-loop run of a scenario file")
@@ -123,6 +124,15 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+class _VersionAction(argparse.Action):
+    """--version, with the installed version looked up only when asked for (importlib.metadata
+    costs tens of ms of every command's start-up otherwise, bench/bench_startup.py)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"{parser.prog} {_version()}")
+        parser.exit()
+
+
 def _version() -> str:
     try:
         from importlib.metadata import version
@@ -185,7 +195,17 @@ def cmd_validate(args) -> int:
     return 2 if problems else 0
 
 
+def _start_local_workers_early(args) -> None:
+    """A command that runs on local workers starts their fork server before importing its own
+    modules (pandas, the batch file's checks): the server's imports overlap them
+    (docs/cosim.md "Batch engine and start-up")."""
+    if not getattr(args, "scheduler", None):
+        from .batch.local_engine import start_fork_server
+        start_fork_server()
+
+
 def cmd_batch(args) -> int:
+    _start_local_workers_early(args)
     from .batch.command import batch_command
 
     return batch_command(args)
@@ -198,12 +218,14 @@ def cmd_report(args) -> int:
 
 
 def cmd_search(args) -> int:
+    _start_local_workers_early(args)
     from .search.command import search_command
 
     return search_command(args)
 
 
 def cmd_estimate(args) -> int:
+    _start_local_workers_early(args)
     from .search.command import estimate_command
 
     return estimate_command(args)
@@ -245,5 +267,16 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
+def entry() -> int:
+    """The `cosim` command's process (`python -m cosim` and the console script): main, then an
+    exit without the interpreter's final garbage collections over every object of the loaded
+    libraries (gc.freeze: they cost about 0.2 s at the end of each `cosim run`,
+    bench/bench_startup.py). Every file the commands write is closed by then, and what is still
+    alive is freed by reference counting as usual."""
+    code = main()
+    gc.freeze()
+    return code
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry())
