@@ -70,11 +70,15 @@ def seed_cases(runs: int) -> None:
     rec = LastQP()
     print("A. Seed cases: replans every 2 s for 16 s, the ego on the previous plan; ms per call,")
     print("   median / p95 over the warm calls (the first, cold call apart); bare = the accepted QP")
-    print("   re-solved by a separate warm-started osqp object (update + solve)")
+    print("   re-solved by a separate warm-started osqp object (update + solve); best = median over")
+    print("   the replans of the fastest of the runs of each (steadier than the median on a loaded")
+    print("   machine)")
     print(f"{'case':42s} {'calls':>5} {'plan()':>13} {'situation':>9} {'orders':>7} {'solve':>7} "
-          f"{'verify':>7} {'iters':>6} {'bare':>6} {'plan/bare':>9} {'first':>7}")
+          f"{'verify':>7} {'iters':>6} {'bare':>6} {'plan/bare':>9} {'first':>7} {'best':>6} "
+          f"{'bare':>6} {'plan/bare':>9}")
     for name, (layout, cars) in SEED_CASES.items():
         rows, first, bare = [], [], []
+        best: dict[int, list[float]] = {}       # replan k -> [fastest plan(), fastest bare]
         for _ in range(runs):
             cfg = PlannerConfig()
             pl = C.planner(cfg, layout=layout)
@@ -93,13 +97,17 @@ def seed_cases(runs: int) -> None:
                     b = _bare(rec, cfg, cache)
                     if k > 0:
                         bare.append(b)
+                        bk = best.setdefault(k, [np.inf, np.inf])
+                        bk[0], bk[1] = min(bk[0], r.solve_ms), min(bk[1], b)
                 if r.accepted:
                     prev = r.trajectory
         a = np.array(rows)
         med, p95 = np.median(a, axis=0), np.percentile(a, 95, axis=0)
+        bp, bb = np.median(np.array(list(best.values())), axis=0)
         print(f"{name:42s} {len(a):5d} {med[0]:6.2f} / {p95[0]:5.2f} {med[1]:9.2f} {med[2]:7.2f} "
               f"{med[3]:7.2f} {med[4]:7.2f} {med[5]:6.0f} {np.median(bare):6.2f} "
-              f"{med[0] / np.median(bare):9.1f} {np.median([f[0] for f in first]):7.1f}")
+              f"{med[0] / np.median(bare):9.1f} {np.median([f[0] for f in first]):7.1f} "
+              f"{bp:6.2f} {bb:6.2f} {bp / bb:9.2f}")
 
 
 def _family(name: str, seeds: int, rng: np.random.Generator) -> list[dict]:
