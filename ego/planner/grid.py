@@ -24,7 +24,8 @@ def _nominal_s(tau: np.ndarray, dv0: float, dv1: float, a: float) -> np.ndarray:
         return dv0 * tau
     sgn = 1.0 if dv1 > dv0 else -1.0
     ta = abs(dv1 - dv0) / a
-    ramp = dv0 * np.minimum(tau, ta) + 0.5 * sgn * a * np.minimum(tau, ta) ** 2
+    tr = np.minimum(tau, ta)
+    ramp = dv0 * tr + 0.5 * sgn * a * tr ** 2
     return ramp + dv1 * np.maximum(tau - ta, 0.0)
 
 
