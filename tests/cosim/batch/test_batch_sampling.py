@@ -69,7 +69,11 @@ def test_lhs_draws_are_scipys(n, d, seed):
     from scipy.stats import qmc
 
     from cosim.batch.sampling import _KEY_LHS, _rng
-    ref = qmc.LatinHypercube(d=d, rng=_rng(seed, _KEY_LHS)).random(n)
+    try:
+        engine = qmc.LatinHypercube(d=d, rng=_rng(seed, _KEY_LHS))
+    except TypeError:
+        pytest.skip("scipy < 1.15 (no rng=): its LHS draws from the generator itself")
+    ref = engine.random(n)
     assert np.array_equal(lhs_unit(n, d, seed), ref)
     assert not np.array_equal(lhs_unit(n, d, seed + 1), ref)
 
