@@ -237,9 +237,10 @@ def lhs_unit(n: int, d: int, batch_seed: int) -> np.ndarray:
 
     The draws are those of scipy.stats.qmc.LatinHypercube(d, rng=<the batch's generator>)
     .random(n) of scipy >= 1.15 (scramble on, no optimisation; tests/cosim/batch/
-    test_batch_sampling.py checks they are equal), whatever scipy is installed, computed here because importing scipy.stats takes over a second of every
-    LHS batch's start: the generator scipy spawns from the one it is given, an n x d uniform
-    jitter, then one shuffle of the strata 1..n per dimension, (stratum - jitter) / n."""
+    test_batch_sampling.py checks they are equal), whatever scipy is installed; computed here
+    because importing scipy.stats takes over a second of every LHS batch's start. The
+    generator scipy spawns from the one it is given, an n x d uniform jitter, then one shuffle
+    of the strata 1..n per dimension, (stratum - jitter) / n."""
     import numpy as np
 
     parent = _rng(batch_seed, _KEY_LHS).bit_generator
