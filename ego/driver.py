@@ -31,9 +31,9 @@ import numpy as np
 
 from .control_config import ControlConfig
 from .controllers import CruiseControl, LateralController, SpacingControl, course_reference
-from .lanes import half_extents, same_direction, uses_ego_lane, uses_left_lane
+from .lanes import half_extents, uses_left_lane
 from .planner_protocol import Planner
-from .safety import SafetyMonitor, reference_clear_time
+from .safety import ReferenceClearance, SafetyMonitor
 from .types import Command, EgoState, PlanResult, RoadGeometry, TrafficSnapshot, Trajectory
 from .vehicle import VehicleParams
 
@@ -42,9 +42,6 @@ __all__ = ["EgoDriver", "Leader", "find_leader"]
 log = logging.getLogger(__name__)
 
 _T_EPS = 1e-9  # s, tolerance on the replanning clock
-# vehicles in range up to which every one is looked at: below that the numpy filter costs
-# more than the loop it saves (measured break-even 150-300 vehicles, bench/RESULTS.md)
-SMALL_TRAFFIC = 150
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,27 +53,33 @@ class Leader:
 
 
 def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
-                p: VehicleParams, detect_range: float, lane: str = "ego") -> Leader | None:
+                p: VehicleParams, detect_range: float, lane: str = "ego",
+                ego_hx: float | None = None) -> Leader | None:
     """The nearest vehicle ahead in the ego's lane (`lane`: "ego", or "left" for an ego that
     keeps the left lane), or None.
 
     A vehicle qualifies if its footprint overlaps that lane, y in (-w, 0) or (0, w), laterally
     (ego.lanes); it heads along +x and does not move backwards (stopped cars count: they are
     obstacles to stop behind); its centre is ahead of the ego CoG; and the bumper-to-bumper gap
-    is <= detect_range."""
+    is <= detect_range. `ego_hx`: the ego footprint's half extent along x, if the caller has
+    it (lanes.half_extents)."""
     if len(traffic.ids) == 0:
         return None
     w = road.lane_width
-    ego_hx, _ = half_extents(state.psi, p.length, p.width)
+    if ego_hx is None:
+        ego_hx, _ = half_extents(state.psi, p.length, p.width)
     ego_front = state.x + ego_hx
     xs, ys, vxs, psis, lns, wds, _ = traffic.columns()
     best_i, best_gap, best_v = -1, math.inf, 0.0
-    for i in ahead_candidates(traffic, state.x, ego_front + detect_range):
-        x, y, vx, psi, ln, wd = xs[i], ys[i], vxs[i], psis[i], lns[i], wds[i]
-        if x <= state.x or vx < 0.0 or not same_direction(psi):
+    x_ego, own_lane, cos = state.x, lane == "ego", math.cos
+    for i, x in enumerate(xs):
+        vx, psi = vxs[i], psis[i]
+        if x <= x_ego or vx < 0.0 or not cos(psi) > 0.0:        # lanes.same_direction
             continue
-        hx, hy = half_extents(psi, ln, wd)
-        if not (uses_ego_lane(y, hy, w) if lane == "ego" else uses_left_lane(y, hy)):
+        y, ln, wd = ys[i], lns[i], wds[i]
+        hx, hy = (0.5 * ln, 0.5 * wd) if psi == 0.0 else half_extents(psi, ln, wd)
+        # lanes.uses_ego_lane, uses_left_lane
+        if not ((y - hy < 0.0 and y + hy > -w) if own_lane else y + hy > 0.0):
             continue
         gap = x - hx - ego_front
         if gap < best_gap:
@@ -86,75 +89,86 @@ def find_leader(state: EgoState, traffic: TrafficSnapshot, road: RoadGeometry,
     return Leader(best_i, traffic.ids[best_i], best_gap, best_v)
 
 
-def ahead_candidates(traffic: TrafficSnapshot, x0: float, x_rear_max: float) -> list[int]:
-    """Indexes, in order, of the vehicles whose centre is ahead of x0 (m), that do not move
-    backwards and whose rear bumper can be at or before x_rear_max (m): all up to SMALL_TRAFFIC
-    vehicles, else a numpy filter. Conservative: a footprint's half length along x is at most (length +
-    width) / 2, so a vehicle left out has its rear beyond x_rear_max (find_leader: beyond the
-    detection range, and a nearer vehicle wins anyway)."""
-    n = len(traffic)
-    if n <= SMALL_TRAFFIC:
-        return list(range(n))
-    x, _, vx, _, length, width = traffic.arrays()
-    keep = (x > x0) & (vx >= 0.0) & (x - 0.5 * (length + width) <= x_rear_max + 1e-6)
-    return np.flatnonzero(keep).tolist()
-
-
 class _Reference:
-    """A Trajectory cached as Python lists for cheap scalar interpolation every step."""
+    """A Trajectory cached as Python lists for cheap scalar interpolation every step, and its
+    footprint clearance for the guard (ego/safety.py ReferenceClearance), made once per plan.
 
-    __slots__ = ("traj", "t", "x", "y", "vx", "vy", "ax", "t_end", "left_until")
+    The times are converted at once (the search needs them); the values as far as a step asks
+    for them (`_grow`): a plan is tracked for a replan period, a small part of its horizon."""
 
-    def __init__(self, traj: Trajectory, ego_half_width: float) -> None:
+    __slots__ = ("traj", "t", "x", "y", "vx", "vy", "ax", "t_end", "left_until", "clearance",
+                 "_arrays", "_n")
+
+    def __init__(self, traj: Trajectory, ego_length: float, ego_width: float) -> None:
+        ego_half_width = 0.5 * ego_width
         self.traj = traj
         self.t = np.asarray(traj.t, float).tolist()     # floats, fast to index one by one
-        self.x = np.asarray(traj.x, float).tolist()
-        self.y = np.asarray(traj.y, float).tolist()
-        self.vx = np.asarray(traj.vx, float).tolist()
-        self.vy = np.asarray(traj.vy, float).tolist()
-        self.ax = np.asarray(traj.ax, float).tolist()
+        self._arrays = [np.asarray(a, float) for a in (traj.x, traj.y, traj.vx, traj.vy, traj.ax)]
         n = len(self.t)
-        if n == 0 or not all(len(a) == n for a in (self.x, self.y, self.vx, self.vy, self.ax)):
+        if n == 0 or not all(len(a) == n for a in self._arrays):
             raise ValueError("trajectory arrays must be non-empty and of equal length")
+        self._n = 0                             # samples of x, y, vx, vy, ax converted so far
+        self.x: list[float] = []
+        self.y: list[float] = []
+        self.vx: list[float] = []
+        self.vy: list[float] = []
+        self.ax: list[float] = []
+        self._grow(64)
         self.t_end = self.t[-1]
+        self.clearance = ReferenceClearance(traj, ego_length, ego_width, times=self.t)
         # the reference "enters the left lane from t on" iff t < left_until: the end of the
         # last sample interval with some part of the footprint in the left lane
-        left = np.flatnonzero(uses_left_lane(np.asarray(traj.y, float), ego_half_width))
+        left = np.flatnonzero(uses_left_lane(self._arrays[1], ego_half_width))
         if len(left) == 0:
             self.left_until = -math.inf
         else:
             last = int(left[-1])
             self.left_until = self.t[last + 1] if last + 1 < n else self.t[last]
 
+    def _grow(self, upto: int) -> None:
+        """Convert the values up to sample `upto` (at least twice as many as so far)."""
+        a, b = self._n, min(len(self.t), max(upto, 2 * self._n))
+        for col, arr in zip((self.x, self.y, self.vx, self.vy, self.ax), self._arrays, strict=True):
+            col.extend(arr[a:b].tolist())
+        self._n = b
+
     def _locate(self, t: float) -> tuple[int, float]:
-        """(i, w): the value at t is a[i] + w*(a[i+1]-a[i]) (held at the ends: w in [0, 1])."""
+        """(i, w): the value at t is a[i] + w*(a[i+1]-a[i]) (held at the ends: w in [0, 1]);
+        the values up to i + 1 are converted."""
         ts = self.t
         if t <= ts[0] or len(ts) == 1:
             return 0, 0.0
         if t >= ts[-1]:
-            return len(ts) - 2, 1.0
-        i = bisect.bisect_right(ts, t) - 1
-        return i, (t - ts[i]) / (ts[i + 1] - ts[i])
-
-    @staticmethod
-    def _lerp(a: list[float], i: int, w: float) -> float:
-        if w == 0.0:
-            return a[i]
-        return a[i] + w * (a[i + 1] - a[i])
+            i, w = len(ts) - 2, 1.0
+        else:
+            i = bisect.bisect_right(ts, t) - 1
+            w = (t - ts[i]) / (ts[i + 1] - ts[i])
+        if i + 1 >= self._n:
+            self._grow(i + 2)
+        return i, w
 
     def at(self, t: float) -> tuple[float, float, float, float, float]:
-        """(x, y, vx, vy, ax) at t, linear interpolation as Trajectory.at, held at the ends."""
+        """(x, y, vx, vy, ax) at t, linear interpolation as Trajectory.at, held at the ends:
+        a[i] + w (a[i+1] - a[i]) (a[i] itself for w = 0)."""
         i, w = self._locate(t)
-        lp = self._lerp
-        return lp(self.x, i, w), lp(self.y, i, w), lp(self.vx, i, w), lp(self.vy, i, w), lp(self.ax, i, w)
+        x, y, vx, vy, ax = self.x, self.y, self.vx, self.vy, self.ax
+        if w == 0.0:
+            return x[i], y[i], vx[i], vy[i], ax[i]
+        j = i + 1
+        return (x[i] + w * (x[j] - x[i]), y[i] + w * (y[j] - y[i]), vx[i] + w * (vx[j] - vx[i]),
+                vy[i] + w * (vy[j] - vy[i]), ax[i] + w * (ax[j] - ax[i]))
 
     def y_at(self, t: float) -> float:
         i, w = self._locate(t)
-        return self._lerp(self.y, i, w)
+        y = self.y
+        return y[i] if w == 0.0 else y[i] + w * (y[i + 1] - y[i])
 
     def velocity_at(self, t: float) -> tuple[float, float]:
         i, w = self._locate(t)
-        return self._lerp(self.vx, i, w), self._lerp(self.vy, i, w)
+        vx, vy = self.vx, self.vy
+        if w == 0.0:
+            return vx[i], vy[i]
+        return vx[i] + w * (vx[i + 1] - vx[i]), vy[i] + w * (vy[i + 1] - vy[i])
 
 
 class EgoDriver:
@@ -250,7 +264,7 @@ class EgoDriver:
             if res.trajectory is None:
                 log.warning("planner accepted a plan without trajectory at t=%.3f; ignored", t)
             else:
-                self._ref = _Reference(res.trajectory, 0.5 * self.params.width)
+                self._ref = _Reference(res.trajectory, self.params.length, self.params.width)
                 self._prediction = res.prediction
         elif res.drop_previous:
             # the planner re-checked the reference being tracked and found it unsafe now:
@@ -284,6 +298,7 @@ class EgoDriver:
 
         ref = self._active_reference(t)
         overtake = ref is not None and t < ref.left_until
+        ego_box = half_extents(state.psi, self.params.length, self.params.width)  # the ego's, once
 
         # ---- lateral (report §3.2) ----
         if ref is not None:
@@ -314,7 +329,7 @@ class EgoDriver:
             accel = self.cruise.update(v_des, state.vx, dt, ax_r)
         else:
             leader = find_leader(state, traffic, self.road, self.params, cfg.acc.detect_range,
-                                 self.lane)
+                                 self.lane, ego_box[0])
             self.leader = leader
             if leader is not None:
                 mode = "follow"
@@ -326,9 +341,9 @@ class EgoDriver:
 
         # ---- safety layer: guard and speed governor (ego/safety.py) ----
         y_ahead = ref.y_at(t + safe.guard_look) if ref is not None else None
-        clear = (reference_clear_time(ref.traj, t, self.params.length, self.params.width)
-                 if ref is not None else None)
-        verdict = self.safety.guard(t, state.x, state.y, state.psi, state.vx, traffic, y_ahead, clear)
+        clear = ref.clearance.at(t) if ref is not None else None
+        verdict = self.safety.guard(t, state.x, state.y, state.psi, state.vx, traffic, y_ahead, clear,
+                                    ego_box)
         accel = self.safety.limit(accel, verdict)
         self.guard = self.safety.engaged
         v_lim = self.road.speed_limit - safe.speed_limit_margin

@@ -20,31 +20,18 @@ Every step, on the measured states (not on a prediction made at the last replan)
 """
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .control_config import SafetyConfig
-from .lanes import bands_overlap, half_extents, in_ego_lane, same_direction
+from .lanes import bands_overlap, half_extents, in_ego_lane
 
 NEW_ONCOMING_RANGE = 800.0   # m, an oncoming vehicle the plan did not know within this range
 NEW_LEADER_RANGE = 150.0     # m, a vehicle that cut in ahead within this range
 GUARD_RANGE = 300.0          # m, the guard looks at vehicles whose centre is this close ahead
-# vehicles in range up to which every one is looked at: below that the numpy filter costs
-# more than the loop it saves (measured break-even 150-300 vehicles, bench/RESULTS.md)
-SMALL_TRAFFIC = 150
-
-
-def _window(traffic, x0: float, length: float) -> list[int]:
-    """Indexes, in order, of the vehicles with a centre in (x0, x0 + length] m: all up to
-    SMALL_TRAFFIC vehicles (numpy's per-call cost would exceed the loop's), else a numpy filter with the same
-    float comparisons as the loops that use it."""
-    n = len(traffic)
-    if n <= SMALL_TRAFFIC:
-        return list(range(n))
-    x = traffic.arrays()[0]
-    return np.flatnonzero((x > x0) & (x - x0 <= length)).tolist()
 
 
 def required_decel(gap: float, v: float, v_lead: float, a_lead: float) -> float:
@@ -85,32 +72,38 @@ class SafetyMonitor:
 
     # ------------------------------------------------------------------ guard
     def guard(self, t: float, x: float, y: float, psi: float, v: float, traffic,
-              ref_y_ahead: float | None, ref_clear_time) -> GuardVerdict:
+              ref_y_ahead: float | None, ref_clear_time,
+              ego_box: tuple[float, float] | None = None) -> GuardVerdict:
         """The most critical vehicle in the ego's path and the braking it needs.
 
         ref_y_ahead: the reference's lateral position guard_look s ahead (None: lane keeping);
         ref_clear_time(y_lo, y_hi): seconds until the tracked reference has taken the ego's
-        footprint out of the lateral band [y_lo, y_hi] (inf if it does not)."""
+        footprint out of the lateral band [y_lo, y_hi] (inf if it does not); ego_box: the
+        ego footprint's half extents at psi (lanes.half_extents), if the caller has them."""
         cfg = self.cfg
-        hx, hy = half_extents(psi, 2 * self.hx, 2 * self.hy)
+        hx, hy = ego_box if ego_box is not None else half_extents(psi, 2 * self.hx, 2 * self.hy)
         m = cfg.guard_lat_margin
         lo, hi = y - hy, y + hy
         if ref_y_ahead is not None:
             lo, hi = min(lo, ref_y_ahead - hy), max(hi, ref_y_ahead + hy)
         front = x + hx
         xs, ys, vxs, psis, ls, ws, ax_all = traffic.columns()
+        cos, dt, gap_keep = math.cos, self.dt, cfg.guard_gap
         best, best_id = 0.0, ""
-        for i in _window(traffic, x, GUARD_RANGE):
-            vid, xj, yj, vxj, psij, lj, wj = (traffic.ids[i], xs[i], ys[i], vxs[i], psis[i],
-                                              ls[i], ws[i])
-            if xj <= x or xj - x > GUARD_RANGE or not same_direction(psij):
+        for i, xj in enumerate(xs):
+            if xj <= x or xj - x > GUARD_RANGE:
                 continue
+            psij = psis[i]
+            c = cos(psij)
+            if not c > 0.0:                          # lanes.same_direction
+                continue
+            yj, vxj, lj, wj = ys[i], vxs[i], ls[i], ws[i]
             jhx, jhy = (0.5 * lj, 0.5 * wj) if psij == 0.0 else half_extents(psij, lj, wj)
             if not bands_overlap(yj - jhy - m, yj + jhy + m, lo, hi):
                 continue
             gap = xj - jhx - front
-            a_j = 0.0 if ax_all is None else ax_all[i] * math.cos(psij)
-            usable = gap - cfg.guard_gap - max(v - vxj, 0.0) * self.dt
+            a_j = 0.0 if ax_all is None else ax_all[i] * c
+            usable = gap - gap_keep - max(v - vxj, 0.0) * dt
             b = required_decel(usable, v, vxj, a_j)
             if b <= best:
                 continue
@@ -124,7 +117,7 @@ class SafetyMonitor:
                     t_contact = min(t_contact, _time_to_close(usable, closing, b_l_of(a_j)))
                 if t_clear + 0.3 < t_contact:
                     continue
-            best, best_id = b, vid
+            best, best_id = b, traffic.ids[i]
         return GuardVerdict(best, best_id)
 
     def limit(self, accel: float, verdict: GuardVerdict) -> float:
@@ -159,29 +152,28 @@ class SafetyMonitor:
 
     def _deviation(self, t, traffic, pred, uses_left, ego_x, w) -> str:
         cfg = self.cfg
-        xs, _, vxs, psis, _, _, axs = traffic.columns()
+        xs, ys, vxs, psis, _, _, axs = traffic.columns()
+        ids = traffic.ids
+        cos = math.cos
         if len(pred):
-            pos = {vid: i for i, vid in enumerate(traffic.ids)}
-            px, pv = pred.state_at(t)
+            px, pv, pa = pred.floats_at(t)
             accel_now = t - pred.t0 < pred.accel_time       # the predicted acceleration acts
             for k, vid in enumerate(pred.ids):
-                i = pos.get(vid)
-                if i is None:
+                if vid not in ids:
                     continue
-                a_meas = 0.0 if axs is None else axs[i] * math.cos(psis[i])
-                a_pred = pred.ax[k] if accel_now else 0.0
+                i = ids.index(vid)
+                a_meas = 0.0 if axs is None else axs[i] * cos(psis[i])
+                a_pred = pa[k] if accel_now else 0.0
                 if (abs(vxs[i] - pv[k]) > cfg.replan_dev_speed
                         or abs(xs[i] - px[k]) > cfg.replan_dev_pos
                         or abs(a_meas - a_pred) > cfg.replan_dev_accel):
                     return "prediction"
-        known = set(pred.ids)
-        ys = traffic.columns()[1]
-        for i in _window(traffic, ego_x, max(NEW_LEADER_RANGE, NEW_ONCOMING_RANGE)):
-            vid, xj, yj, psij = traffic.ids[i], xs[i], ys[i], psis[i]
-            if vid in known or xj <= ego_x:
+        known = pred.known()
+        for i, xj in enumerate(xs):
+            if xj <= ego_x or ids[i] in known:
                 continue
-            fwd = same_direction(psij)
-            if fwd and in_ego_lane(yj, w) and xj - ego_x < NEW_LEADER_RANGE:
+            fwd = cos(psis[i]) > 0.0                        # lanes.same_direction
+            if fwd and in_ego_lane(ys[i], w) and xj - ego_x < NEW_LEADER_RANGE:
                 return "new_vehicle"
             if not fwd and uses_left and xj - ego_x < NEW_ONCOMING_RANGE:
                 return "new_vehicle"
@@ -202,18 +194,84 @@ def _time_to_close(gap: float, closing: float, b_lead: float) -> float:
     return (-closing + math.sqrt(disc)) / b_lead if b_lead > 0 else gap / closing
 
 
+class ReferenceClearance:
+    """When a reference trajectory takes the ego's footprint (length x width m, turned by the
+    reference's course angle gamma = atan2(Ydot, Xdot), report eq. 17) wholly out of a lateral
+    band. The footprint's lateral extent at every sample is computed once per reference (it
+    is the same at every step that tracks it); `at(t)` gives the guard's function of a step.
+
+    The first sample k of the window [t, t + horizon) with lo[k] >= y_hi or hi[k] <= y_lo is
+    found with range maxima of lo and minima of hi over blocks of 2^j samples (a sparse table):
+    a window that holds no such sample is ruled out with two look-ups, otherwise the first one
+    is found in log2(window) steps. The comparisons are those of a scan of the samples, so the
+    answer is the same. The table covers a stretch of samples from the first window asked for
+    (SPAN or twice the window), and is rebuilt from the window that leaves it: a step costs a
+    few look-ups, a plan a table over the stretch it is tracked along, not over its whole
+    horizon."""
+
+    SPAN = 256      # samples of a table (12.8 s at 0.05 s)
+    __slots__ = ("traj", "length", "width", "t", "horizon", "base", "end", "top", "bottom")
+
+    def __init__(self, traj, length: float, width: float, horizon: float = 6.0,
+                 times: list[float] | None = None) -> None:
+        self.traj, self.length, self.width = traj, length, width
+        self.t = times if times is not None else np.asarray(traj.t, float).tolist()
+        self.horizon = horizon
+        self.base = self.end = 0            # the samples [base, end) of the table
+        self.top: list[list[float]] = []    # top[j][i - base] = max(lo[i : i + 2^j])
+        self.bottom: list[list[float]] = []  # bottom[j][i - base] = min(hi[i : i + 2^j])
+
+    def _table(self, i0: int, i1: int) -> None:
+        """The table over a stretch that holds the samples [i0, i1): the footprint's edges
+        there (elementwise, so the same numbers as over the whole reference), then the
+        maxima and minima over blocks of 2^j."""
+        end = min(len(self.t), i0 + max(self.SPAN, 2 * (i1 - i0)))
+        tr = self.traj
+        vx = np.asarray(tr.vx, float)[i0:end]
+        g = np.abs(np.arctan2(np.asarray(tr.vy, float)[i0:end], np.maximum(vx, 1e-3)))
+        hy = 0.5 * (self.length * np.sin(g) + self.width * np.cos(g))
+        y = np.asarray(tr.y, float)[i0:end]
+        lo, hi = y - hy, y + hy             # m, the footprint's right and left edges
+        # a NaN edge compares False, as -inf (lo) and +inf (hi) do against a finite band
+        lo, hi = np.where(np.isnan(lo), -np.inf, lo), np.where(np.isnan(hi), np.inf, hi)
+        self.top, self.bottom = [lo.tolist()], [hi.tolist()]
+        h = 1
+        while 2 * h <= i1 - i0:
+            lo, hi = np.maximum(lo[:-h], lo[h:]), np.minimum(hi[:-h], hi[h:])
+            self.top.append(lo.tolist())
+            self.bottom.append(hi.tolist())
+            h *= 2
+        self.base, self.end = i0, end
+
+    def at(self, t: float):
+        """A function (y_lo, y_hi) -> seconds from t until the footprint is wholly outside
+        [y_lo, y_hi]; inf if not within `horizon` s."""
+        ts = self.t
+        i0, i1 = bisect.bisect_left(ts, t), bisect.bisect_left(ts, t + self.horizon)
+        n = i1 - i0
+        jmax = n.bit_length() - 1
+        tb = self
+
+        def clear(y_lo: float, y_hi: float) -> float:
+            if n <= 0:
+                return math.inf
+            if i0 < tb.base or i1 > tb.end or jmax >= len(tb.top):
+                tb._table(i0, i1)
+            top, bottom, b = tb.top, tb.bottom, tb.base
+            # no sample in the window clears the band
+            tj, bj, p0, k = top[jmax], bottom[jmax], i0 - b, i1 - b - (1 << jmax)
+            if tj[p0] < y_hi and tj[k] < y_hi and bj[p0] > y_lo and bj[k] > y_lo:
+                return math.inf
+            pos = p0            # the samples before pos do not clear it
+            for j in range(jmax, -1, -1):
+                if pos + (1 << j) <= i1 - b and top[j][pos] < y_hi and bottom[j][pos] > y_lo:
+                    pos += 1 << j
+            return ts[pos + b] - t
+
+        return clear
+
+
 def reference_clear_time(traj, t: float, length: float, width: float, horizon: float = 6.0):
-    """A function (y_lo, y_hi) -> seconds until the reference trajectory `traj` has the ego's
-    footprint (length x width m, turned by the reference's course angle) wholly outside
-    [y_lo, y_hi]; inf if not within `horizon` s. The arrays are only looked at when the
-    function is called."""
-
-    def clear(y_lo: float, y_hi: float) -> float:
-        i0, i1 = np.searchsorted(traj.t, [t, t + horizon])
-        yy = traj.y[i0:i1]
-        g = np.abs(np.arctan2(traj.vy[i0:i1], np.maximum(traj.vx[i0:i1], 1e-3)))
-        hy = 0.5 * (length * np.sin(g) + width * np.cos(g))
-        k = np.flatnonzero((yy - hy >= y_hi) | (yy + hy <= y_lo))
-        return float(traj.t[i0 + k[0]] - t) if len(k) else math.inf
-
-    return clear
+    """The function (y_lo, y_hi) -> seconds until `traj` has the ego's footprint wholly outside
+    [y_lo, y_hi] (ReferenceClearance, made for this one time t)."""
+    return ReferenceClearance(traj, length, width, horizon).at(t)
