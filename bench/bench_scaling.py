@@ -30,10 +30,11 @@ from ego.planner import OvertakePlanner, PlannerConfig  # noqa: E402
 from ego.planner.qp import LethargyQP, objective  # noqa: E402
 from ego.planner.solvers import OsqpBackend  # noqa: E402
 
-# grid intervals (N = intervals + 1 nodes; the first 40 cover the next 3 s of nominal travel)
-GRID = [60, 80, 120, 160, 240, 320, 480]
-GRID_QUICK = [60, 120, 160, 320]
-BASE = 160                  # the default configuration: baseline of the ratios in (a)
+# grid intervals (N = intervals + 1 nodes; the first fine_intervals cover the next fine_time s
+# of nominal travel, ego/planner/grid.py)
+BASE = PlannerConfig().grid.intervals      # the default configuration: baseline of the ratios in (a)
+GRID = sorted({60, 80, BASE, 120, 160, 240, 320, 480})
+GRID_QUICK = sorted({60, BASE, 160, 320})
 
 QP_CASES = {
     # name: (layout, cars, config overrides)
