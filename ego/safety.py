@@ -159,9 +159,10 @@ class SafetyMonitor:
             px, pv, pa = pred.floats_at(t)
             accel_now = t - pred.t0 < pred.accel_time       # the predicted acceleration acts
             for k, vid in enumerate(pred.ids):
-                if vid not in ids:
+                try:
+                    i = ids.index(vid)              # one scan (a vehicle gone is rare)
+                except ValueError:
                     continue
-                i = ids.index(vid)
                 a_meas = 0.0 if axs is None else axs[i] * cos(psis[i])
                 a_pred = pa[k] if accel_now else 0.0
                 if (abs(vxs[i] - pv[k]) > cfg.replan_dev_speed
