@@ -17,7 +17,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from cosim.runner import run_scenario  # noqa: E402
+from cosim.runner import Run, run_scenario  # noqa: E402
 from cosim.scenario import load_scenario  # noqa: E402
 
 DEFAULT = ["seed_single_reoptimisation", "seed_multiple_reoptimisation", "seed_infinite_time",
@@ -53,16 +53,26 @@ def main() -> None:
 def against_sumo(name: str, reps: int) -> None:
     s = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
     walls: dict[str, list[float]] = {"planner": [], "sumo": []}
+    plan_s: list[float] = []              # the planner's own calls, per run with the planner
     for driver in walls:
         run_scenario(s, driver=driver)        # warm up
     for _ in range(reps):
         for driver, w in walls.items():
-            w.append(run_scenario(s, driver=driver)["wall_time_s"])
+            summary, _, plans = Run(s, None if driver == "planner" else driver,
+                                    keep_plan_trajectories=False).execute()
+            w.append(summary["wall_time_s"])
+            if driver == "planner":
+                plan_s.append(sum(p.solve_ms for p in plans if p.solve_ms == p.solve_ms) / 1e3)
     med = {d: statistics.median(w) for d, w in walls.items()}
+    planner = statistics.median(plan_s)
     print(f"\nB. {name}: run wall time (network, SUMO start, the loop), median of {reps} interleaved")
     print(f"  our stack (planner) {med['planner']:.3f} s, --driver sumo {med['sumo']:.3f} s: "
           f"{med['planner'] / med['sumo']:.2f}x   (target <= 2.0)")
-
+    # the replans alone (every 2 s, report section 2.4) against the whole SUMO-driven run: when
+    # they exceed it, the target cannot be met by the rest of the stack
+    print(f"  of which the planner's calls {planner:.3f} s = {planner / med['sumo']:.2f}x the whole "
+          f"--driver sumo run; the rest of our run {med['planner'] - planner:.3f} s = "
+          f"{(med['planner'] - planner) / med['sumo']:.2f}x")
 
 if __name__ == "__main__":
     main()

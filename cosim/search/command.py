@@ -10,7 +10,6 @@ import time
 from pathlib import Path
 
 from ..batch.engine import DEFAULT_RUN_TIMEOUT
-from ..batch.tables import to_markdown
 from ..errors import InputError
 
 
@@ -34,14 +33,16 @@ def engine_options(args: argparse.Namespace) -> dict:
 def search_command(args: argparse.Namespace) -> int:
     """Run the search of `args`; 0 done, 1 the results could not be written, 130 interrupted.
     InputError propagates (the CLI exits 2)."""
-    from .runner import run_search
-    from .search_dir import TRIALS
     from .search_file import load_search
 
     path = Path(args.search)
-    search = load_search(path)
+    search = load_search(path)        # a bad file is reported before the run modules load
     out = Path(args.out) if getattr(args, "out", None) else Path("runs") / path.stem
     opts = engine_options(args)
+    from ..batch.tables import to_markdown
+    from .runner import run_search
+    from .search_dir import TRIALS
+
     t0 = time.monotonic()
     try:
         res = run_search(search, out, **opts)
@@ -66,8 +67,6 @@ def search_command(args: argparse.Namespace) -> int:
 def estimate_command(args: argparse.Namespace) -> int:
     """Estimate the failure probability of the family of a search directory; 0 done, 130
     interrupted. InputError propagates (the CLI exits 2)."""
-    from .estimate import run_estimate
-
     opts = engine_options(args)
     d = Path(args.dir)
     out = Path(args.out) if getattr(args, "out", None) else d / "estimate"
@@ -75,6 +74,7 @@ def estimate_command(args: argparse.Namespace) -> int:
     for flag, x in (("--below", below), ("--above", above)):
         if x is not None and not math.isfinite(x):
             raise InputError(f"{flag}: must be a finite number (got {x})")
+    from .estimate import run_estimate
     meta = run_estimate(d, int(args.runs), out, below=below, above=above, **opts)
     e = meta.get("estimate")
     print(f"{meta['runs_done']} of {meta['runs']} runs ({meta['errors']} errors) around the "

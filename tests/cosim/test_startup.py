@@ -50,6 +50,21 @@ def test_validate_of_a_bad_file_imports_nothing_heavy_either(tmp_path):
     assert "bad.yaml" in done.stderr and "Traceback" not in done.stderr
 
 
+
+def test_search_reports_a_bad_file_before_loading_runs_or_tables(tmp_path):
+    # `cosim search` with a broken file says so at once (it used to import pandas and the run
+    # modules, about a second, before reading the file); --scheduler keeps the local fork
+    # server, which imports the run modules in its own process, out of the probe
+    bad = tmp_path / "bad_search.yaml"
+    bad.write_text("runs: -1\n")
+    watched = HEAVY + ("libsumo", "osqp")
+    done = subprocess.run([sys.executable, "-c", _PROBE, ",".join(watched), "search", str(bad),
+                           "--out", str(tmp_path / "out"), "--scheduler", "tcp://127.0.0.1:9"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert json.loads(done.stdout.strip().splitlines()[-1]) == {"code": 2, "loaded": []}
+    assert "bad_search.yaml: runs: must be >= 1 (got -1)" in done.stderr
+    assert "Traceback" not in done.stderr and not (tmp_path / "out").exists()
+
 def _short(tmp_path: Path, name: str = "seed_oncoming_car.yaml") -> Path:
     data = yaml.safe_load((ROOT / "scenarios" / name).read_text())
     data["simulation"]["duration"] = 2.0
