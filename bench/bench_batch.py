@@ -55,8 +55,13 @@ def bench(batch_path: Path, runs: int, config: str, root: Path):
     cluster = None
     kw: dict = {}
     if config.startswith("dask"):
+        import dask
         from distributed import LocalCluster
-        n = int(config[4:] or 2)
+        # daskN: workers as docs/cosim.md "Dask workers" recommends (one thread, the statistical
+        # profiler off); daskNprof: Dask's defaults (its profiler samples every 10 ms)
+        profiled = config.endswith("prof")
+        n = int(config[4:].removesuffix("prof") or 2)
+        dask.config.set({"distributed.worker.profile.enabled": profiled})
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                                dashboard_address=":0", silence_logs=40)
         kw["scheduler"] = cluster.scheduler_address
@@ -80,7 +85,7 @@ def bench(batch_path: Path, runs: int, config: str, root: Path):
             cluster.close()
     t = res.table
     mean_run = float(t["wall_time_s"].mean())
-    workers = int(config.removeprefix("local").removeprefix("dask") or 1)
+    workers = int(config.removeprefix("local").removeprefix("dask").removesuffix("prof") or 1)
     # steady state: between the first and the last result each worker runs back to back, so
     # (last - first) x workers / (results - 1) is the time per run; less the run's own wall time,
     # what the engine adds to each run once it is going (start and end apart)
@@ -120,7 +125,8 @@ def main(argv=None) -> int:
                     help="batch file (repeatable; default the seed family and the oncoming-flow comparison)")
     ap.add_argument("--runs", type=int, default=60)
     ap.add_argument("--configs", default="local1,local2,dask2",
-                    help="comma-separated: localN (N worker processes), daskN (LocalCluster of N)")
+                    help="comma-separated: localN (N worker processes), daskN (LocalCluster of N, "
+                         "profiler off), daskNprof (the same with Dask's profiler on)")
     ap.add_argument("--repeat", type=int, default=1,
                     help="run the configurations this many times (interleaved) and keep each one's fastest")
     ap.add_argument("--write", action="store_true", help="replace the ## Batch section of bench/RESULTS.md")
