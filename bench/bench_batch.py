@@ -57,7 +57,7 @@ def bench(batch_path: Path, runs: int, config: str, root: Path):
     if config.startswith("dask"):
         import dask
         from distributed import LocalCluster
-        # daskN: workers as docs/cosim.md "Dask workers" recommends (one thread, the statistical
+        # daskN: workers as docs/cosim.md "Batch engine and start-up" recommends (one thread, the statistical
         # profiler off); daskNprof: Dask's defaults (its profiler samples every 10 ms)
         profiled = config.endswith("prof")
         n = int(config[4:].removesuffix("prof") or 2)
