@@ -72,16 +72,16 @@ class Prediction:
 
     def state_at(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """(x, vx) of every vehicle at time(s) t; shape (len(t), n) for an array t."""
-        tau = np.maximum(np.asarray(t, float) - self.t0, 0.0)
+        tau = np.asarray(t, float) - self.t0
         scalar = tau.ndim == 0
-        tau = np.atleast_1d(tau)[:, None]
-        v0, a = self.vx[None, :], self.ax[None, :]
-        # the acceleration acts until accel_time, or until the vehicle stops (no reversing)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t_stop = np.where(v0 * a < 0.0, -v0 / a, np.inf)
+        tau = np.maximum(tau.reshape(-1, 1), 0.0)
+        v0, a = self.vx, self.ax
+        # the acceleration acts until accel_time, or until the vehicle stops (no reversing):
+        # -v0/a where the two have opposite signs, no division elsewhere
+        t_stop = np.divide(-v0, a, out=np.full(len(v0), np.inf), where=v0 * a < 0.0)
         ta = np.minimum(np.minimum(tau, self.accel_time), t_stop)
         v_end = v0 + a * ta
-        x = self.x[None, :] + v0 * ta + 0.5 * a * ta ** 2 + v_end * (tau - ta)
+        x = self.x + v0 * ta + 0.5 * a * ta ** 2 + v_end * (tau - ta)
         if scalar:
             return x[0], v_end[0]
         return x, v_end

@@ -12,6 +12,8 @@ y = -w/2 and the final speed.
 """
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,10 +54,12 @@ def node_slope(per_interval: np.ndarray, h: np.ndarray, hsum: np.ndarray | None 
 
 
 def nodes(s: np.ndarray, Y: np.ndarray, z: np.ndarray, x0: float, vL: float,
-          lane_width: float) -> Nodes:
+          lane_width: float, Yz: np.ndarray | None = None) -> Nodes:
+    """Yz: [Y, z] as one (2, N) array if at hand (a solution's leading part)."""
     g = grid_terms(s)
     t = travel_time(s, z)
-    Yz = np.stack([Y, z])                         # both slopes at once
+    if Yz is None:
+        Yz = np.stack([Y, z])                     # both slopes at once
     p, q = node_slope((Yz[:, 1:] - Yz[:, :-1]) / g.h, g.h, g.hsum)
     return Nodes(t, x0 + s + vL * t, Y - lane_width, vL + 1.0 / z, p / z, -q / z ** 3)
 
@@ -67,19 +71,30 @@ def moved(n: Nodes, s: np.ndarray, x0: float, vL: float) -> Nodes:
 
 
 def trajectory(n: Nodes, t_abs: float, lane_width: float, dt: float, tail_time: float) -> Trajectory:
-    T = n.t[-1]
-    m = int(np.floor(T / dt + 1e-9)) + 1
+    T = float(n.t[-1])
+    m = int(math.floor(T / dt + 1e-9)) + 1
     nt = max(1, int(round(tail_time / dt)))
     out = np.empty((6, m + nt))          # t, x, y, vx, vy, ax: the grid, then the tail
-    tg = np.arange(m) * dt
-    tt = tg[-1] + dt * np.arange(1, nt + 1)
+    tg, tt, tg_tt = _sample_times(m, nt, dt)
     np.add(t_abs, tg, out=out[0, :m])
     np.add(t_abs, tt, out=out[0, m:])
     for row, values in enumerate((n.x, n.y, n.vx, n.vy, n.ax), 1):
         out[row, :m] = np.interp(tg, n.t, values)
     v_end = out[3, m - 1]
-    np.add(out[1, m - 1], v_end * (tt - tg[-1]), out=out[1, m:])
+    np.add(out[1, m - 1], v_end * tg_tt, out=out[1, m:])
     out[2, m:] = -0.5 * lane_width
     out[3, m:] = v_end
     out[4:, m:] = 0.0
     return Trajectory(*out)
+
+
+@functools.lru_cache(maxsize=64)
+def _sample_times(m: int, nt: int, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The relative sample times of a trajectory of m grid and nt tail samples, and the tail's
+    times from the last grid sample (read-only, shared: a plan's length repeats)."""
+    tg = np.arange(m) * dt
+    tt = tg[-1] + dt * np.arange(1, nt + 1)
+    tg_tt = tt - tg[-1]
+    for a in (tg, tt, tg_tt):
+        a.flags.writeable = False
+    return tg, tt, tg_tt

@@ -163,7 +163,8 @@ class SolveStrategy:
         return sol
 
     def _check(self, d: QPData, sol: Solution):
-        nd = nodes(d.s, sol.Y, sol.z, 0.0, d.vL, self.w)
+        N = len(sol.Y)                  # Y and z lead the solution vector: one (2, N) view
+        nd = nodes(d.s, sol.Y, sol.z, 0.0, d.vL, self.w, sol.x[:2 * N].reshape(2, N))
         return nd, check_solution(d, sol.Y, sol.z, nd, self.cfg, self.v_max)
 
     def _warm(self, name: str, d: QPData, t: float, ego_x: float, leader: str):

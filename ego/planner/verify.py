@@ -70,7 +70,8 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     t, x, y, vx, vy = _part(tr, t_from, t_to)
     if len(t) < 3:
         return _fail("limits", "trajectory too short", -np.inf)
-    if not all(np.isfinite(a).all() for a in (x, y, vx, vy)):
+    if not (np.isfinite(x).all() and np.isfinite(y).all() and np.isfinite(vx).all()
+            and np.isfinite(vy).all()):
         return _fail("limits", "non-finite trajectory", -np.inf)
     dt = t[1:] - t[:-1]
     if (dt <= 0).any():
@@ -103,11 +104,12 @@ def _part(tr: Trajectory, t_from: float | None, t_to: float | None):
     if t_from is None and t_to is None:
         return tr.t, tr.x, tr.y, tr.vx, tr.vy
     t = tr.t
-    sel = np.ones(len(t), bool)
-    if t_from is not None:
-        sel &= t >= t_from - 1e-9
-    if t_to is not None:
-        sel &= t <= t_to + 1e-9
+    if t_from is None:
+        sel = t <= t_to + 1e-9
+    elif t_to is None:
+        sel = t >= t_from - 1e-9
+    else:
+        sel = (t >= t_from - 1e-9) & (t <= t_to + 1e-9)
     idx = sel.nonzero()[0]
     if len(idx) and idx[-1] - idx[0] + 1 == len(idx):
         part = slice(int(idx[0]), int(idx[-1]) + 1)
