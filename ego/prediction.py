@@ -91,18 +91,18 @@ def predict(traffic: TrafficSnapshot, idx, accel_time: float, t0: float | None =
     """The prediction of the snapshot's vehicles `idx` (indices), starting at the snapshot time
     (or at t0, each vehicle moved there at its current speed)."""
     idx = np.asarray(idx, dtype=int)
-    psi = np.asarray(traffic.psi, float)[idx]
-    L = np.asarray(traffic.length, float)[idx]
-    W = np.asarray(traffic.width, float)[idx]
+    xa, ya, vxa, psia, La, Wa = traffic.arrays()     # the snapshot's columns, made once
+    psi, L = psia[idx], La[idx]
     hx, hy = np.empty(len(idx)), np.empty(len(idx))
-    for k, (p, ln, wd) in enumerate(zip(psi, L, W, strict=True)):
-        hx[k], hy[k] = half_extents(float(p), float(ln), float(wd))
-    vx = np.asarray(traffic.vx, float)[idx]
+    for k, (p, ln, wd) in enumerate(zip(psi.tolist(), L.tolist(), Wa[idx].tolist(), strict=True)):
+        hx[k], hy[k] = half_extents(p, ln, wd)
+    vx = vxa[idx]
     acc = np.zeros(len(idx)) if traffic.ax is None else np.asarray(traffic.ax, float)[idx] * np.cos(psi)
-    x = np.asarray(traffic.x, float)[idx]
+    x = xa[idx]
     t_snap = float(traffic.t)
     if t0 is not None and t0 != t_snap:
         x = x + vx * (t0 - t_snap)
         t_snap = float(t0)
-    return Prediction(t_snap, tuple(traffic.ids[i] for i in idx), x,
-                      np.asarray(traffic.y, float)[idx], vx, acc, hx, hy, L, float(accel_time))
+    ids = traffic.ids
+    return Prediction(t_snap, tuple(ids[i] for i in idx.tolist()), x, ya[idx], vx, acc, hx, hy,
+                      L, float(accel_time))

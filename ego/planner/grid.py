@@ -66,10 +66,10 @@ def s_grid(S: float, dv0: float, dv_ref: float, cfg) -> np.ndarray:
     a = 0.5 * (cfg.limits.ax_max if dv1 > dv0 else -cfg.limits.ax_min)
     n_f, n = cfg.grid.fine_intervals, cfg.grid.intervals
     T = max(_nominal_time(S, dv0, dv1, a), cfg.grid.fine_time * (n + 1) / n_f)
-    fine, floor = _fixed_parts(cfg.grid.fine_time, n_f, n)
+    fine, floor, steps = _fixed_parts(cfg.grid.fine_time, n_f, n)
     tau = np.empty(n + 1)
     tau[:n_f + 1] = fine
-    tau[n_f + 1:] = np.linspace(cfg.grid.fine_time, T, n - n_f + 1)[1:]
+    _linspace_tail(cfg.grid.fine_time, T, steps, tau[n_f + 1:])
     s = _nominal_s(tau, dv0, dv1, a)
     s = np.maximum.accumulate(np.maximum(s, floor))
     h = np.maximum(s[1:] - s[:-1], MIN_STEP)
@@ -83,13 +83,28 @@ def s_grid(S: float, dv0: float, dv_ref: float, cfg) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=8)
-def _fixed_parts(fine_time: float, n_f: int, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """What s_grid's nodes take from the settings alone: the times of the fine part and the
-    smallest node positions (read-only, shared)."""
+def _fixed_parts(fine_time: float, n_f: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What s_grid's nodes take from the settings alone: the times of the fine part, the
+    smallest node positions and the step numbers 1 .. n - n_f of the coarse part (read-only,
+    shared)."""
     fine = np.linspace(0.0, fine_time, n_f + 1)
     floor = MIN_STEP * np.arange(n + 1)
-    fine.flags.writeable = floor.flags.writeable = False
-    return fine, floor
+    steps = np.arange(0, n - n_f + 1, dtype=float)[1:]
+    fine.flags.writeable = floor.flags.writeable = steps.flags.writeable = False
+    return fine, floor, steps
+
+
+def _linspace_tail(start: float, stop: float, steps: np.ndarray, out: np.ndarray) -> None:
+    """np.linspace(start, stop, len(steps) + 1)[1:] into `out`, with linspace's own operations
+    (the step numbers times (stop - start) / intervals, plus start, the end point set to stop)
+    without its argument handling."""
+    step = (stop - start) / len(steps)
+    if step == 0:                         # linspace's special case for a zero step
+        out[:] = np.linspace(start, stop, len(steps) + 1)[1:]
+        return
+    np.multiply(steps, step, out=out)
+    out += start
+    out[-1] = stop
 
 
 def node_index(s: np.ndarray, x: float) -> int:

@@ -85,7 +85,12 @@ def _terms(s: np.ndarray) -> GridTerms:
     hsum = h0 + h1
     hm = 0.5 * hsum
     a0, a1, a2 = 1.0 / (h0 * hm), -(inv[:-1] + inv[1:]) / hm, 1.0 / (h1 * hm)
-    J = np.stack([-a0[:-1], a0[1:] - a1[:-1], a1[1:] - a2[:-1], a2[1:]], 1) * inv[1:-1, None]
+    J = np.empty((len(h) - 2, 4))                # the columns in place of a stack, then scaled
+    np.negative(a0[:-1], out=J[:, 0])
+    np.subtract(a0[1:], a1[:-1], out=J[:, 1])
+    np.subtract(a1[1:], a2[:-1], out=J[:, 2])
+    J[:, 3] = a2[1:]
+    J *= inv[1:-1, None]
     gt = GridTerms(s, h, inv, half, h ** 2, hsum, hm, wn, (a0, a1, a2),
                    (a0 ** 2, a1 ** 2, a2 ** 2), J)
     for a in (s, h, inv, half, gt.h2, hsum, hm, wn, J) + gt.Ac + gt.A2c:

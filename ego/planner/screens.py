@@ -41,22 +41,23 @@ def kinematic_bounds(s: np.ndarray, z0: float, vL: float, v_max: float, cfg):
     return lo, hi, 1.0 / dv_top / sl
 
 
-def time_windows(cor: Corridor, bounds, cfg):
+def time_windows(cor: Corridor, bounds, cfg, sources: bool = True):
     """(lo, hi, src_lo, src_hi, K, code): bounds on t_k, what set each (a reason code), the
     full-acceleration arrival times K, and a code if a ramp already forbids a node outright.
-    bounds: kinematic_bounds of the corridor's grid (computed once per platoon)."""
+    bounds: kinematic_bounds of the corridor's grid (computed once per platoon). sources:
+    False leaves src_lo and src_hi None (the same bounds, without their reason codes)."""
     s = cor.s
     sl = 1.0 + cfg.orders.screen_slack
     st = cfg.orders.screen_slack_t
     lo, hi, _ = bounds
-    K = lo.copy()
-    src_lo = np.full(len(s), "", dtype=object)
-    src_hi = np.full(len(s), "", dtype=object)
+    K = lo
+    src_lo = src_hi = None
     tl, th = cor.t_lo - st, cor.t_hi + st
-    m = tl > lo
-    lo, src_lo = np.where(m, tl, lo), np.where(m, "next_leader", src_lo)
-    m = th < hi
-    hi, src_hi = np.where(m, th, hi), np.where(m, "next_leader", src_hi)
+    m_lo, m_hi = tl > lo, th < hi
+    lo, hi = np.where(m_lo, tl, lo), np.where(m_hi, th, hi)
+    if sources:
+        src_lo = np.where(m_lo, "next_leader", np.full(len(s), "", dtype=object))
+        src_hi = np.where(m_hi, "next_leader", np.full(len(s), "", dtype=object))
     if not cor.ramps:
         return lo, hi, src_lo, src_hi, K, ""
     # all ramps at once: (R, N) rooms c_r t_k <= d_rk - ymin_k
@@ -76,14 +77,18 @@ def time_windows(cor: Corridor, bounds, cfg):
             i = np.argmin(b, axis=0)
             bmin = b[i, np.arange(len(s))]
             m = bmin < hi
-            hi, src_hi = np.where(m, bmin, hi), np.where(m, codes[up][i], src_hi)
+            hi = np.where(m, bmin, hi)
+            if sources:
+                src_hi = np.where(m, codes[up][i], src_hi)
         dn = c < -1e-12
         if dn.any():
             b = np.where(fin[dn], room[dn] / c[dn, None] / sl - st, -np.inf)
             i = np.argmax(b, axis=0)
             bmax = b[i, np.arange(len(s))]
             m = bmax > lo
-            lo, src_lo = np.where(m, bmax, lo), np.where(m, codes[dn][i], src_lo)
+            lo = np.where(m, bmax, lo)
+            if sources:
+                src_lo = np.where(m, codes[dn][i], src_lo)
     return lo, hi, src_lo, src_hi, K, ""
 
 
@@ -96,7 +101,7 @@ def screen_times(cor: Corridor, bounds, cfg):
     with K the full-acceleration arrival times; the order is impossible if L_k > hi_k somewhere.
     Returns (code, (lo, hi)): code "" if it passes, else the reason code of the bound that
     closed the window."""
-    lo, hi, src_lo, src_hi, K, code = time_windows(cor, bounds, cfg)
+    lo, hi, _, _, K, code = time_windows(cor, bounds, cfg, sources=False)
     if code:
         return code, (lo, hi)
     base = lo - K
@@ -104,8 +109,8 @@ def screen_times(cor: Corridor, bounds, cfg):
     late = L > hi
     if not late.any():
         return "", (lo, hi)
-    bad = np.flatnonzero(late)
-    k = bad[0]
+    _, _, src_lo, src_hi, _, _ = time_windows(cor, bounds, cfg)    # what closed the window
+    k = int(late.argmax())
     return src_hi[k] or src_lo[int(np.argmax(base[:k + 1]))] or "qp_infeasible", (lo, hi)
 
 

@@ -50,13 +50,8 @@ def read_situation(t: float, ego: EgoState, traffic: TrafficSnapshot, previous: 
     if previous is not None and len(previous.t) and previous.t[0] <= t <= previous.t[-1]:
         ax0 = float(np.interp(t, previous.t, previous.ax))
 
-    n = len(traffic)
-    x = np.asarray(traffic.x, float) + np.asarray(traffic.vx, float) * (t - traffic.t)
-    y = np.asarray(traffic.y, float)
-    vxs = np.asarray(traffic.vx, float)
-    psi = np.asarray(traffic.psi, float)
-    L = np.asarray(traffic.length, float)
-    W = np.asarray(traffic.width, float)
+    xa, y, vxs, psi, L, W = traffic.arrays()
+    x = xa + vxs * (t - traffic.t)
     dx = x - ego.x
     fwd = same_direction(psi)
     seen = np.abs(dx) <= cfg.scope.detection_range
@@ -77,23 +72,28 @@ def read_situation(t: float, ego: EgoState, traffic: TrafficSnapshot, previous: 
     s_lc = cfg.margins.lane_change_time * np.maximum(vref - vxs, 0.0)
     m = cfg.margins
     cleared = dx + half + m.m_lon + m.return_time_gap * np.maximum(vxs, 0.0) + s_lc <= 0
-    lead_idx = _sorted(cand & ~((dx <= 0) & cleared), dx)
-    onc_idx = _sorted(seen & ~fwd & (dx > -half), dx)
-    adj_idx = _sorted(seen & fwd & left, dx)
+    # the vehicles by dx, ties in snapshot order: each group keeps that order (the same as a
+    # stable sort of the group alone)
+    order = dx.argsort(kind="stable")
+    lead_idx = _sorted(cand & ~((dx <= 0) & cleared), order)
+    onc_idx = _sorted(seen & ~fwd & (dx > -half), order)
+    adj_idx = _sorted(seen & fwd & left, order)
 
-    acc = np.zeros(n) if traffic.ax is None else np.asarray(traffic.ax, float) * np.cos(psi)
-
-    def veh(i: int) -> Vehicle:
-        return Vehicle(str(traffic.ids[i]), float(dx[i]), float(vxs[i]), float(y[i] + w),
-                       float(L[i]), float(W[i]), float(acc[i]))
-
-    idx = np.concatenate([lead_idx, onc_idx, adj_idx]).astype(int)
+    idx = lead_idx + onc_idx + adj_idx
     pred = predict(traffic, idx, cfg.verify.accel_prediction_time, t0=t)
+    if idx:
+        acc = (np.zeros(len(y)) if traffic.ax is None
+               else np.asarray(traffic.ax, float) * np.cos(psi)).tolist()
+        ids, dxl, vl, yl, Ll, Wl = traffic.ids, dx.tolist(), vxs.tolist(), y.tolist(), L.tolist(), W.tolist()
+
+    def vehicles(group: list) -> tuple:
+        return tuple(Vehicle(str(ids[i]), dxl[i], vl[i], yl[i] + w, Ll[i], Wl[i], acc[i])
+                     for i in group)
+
     return Situation(t, ego, vx, vy, ax0, ego.vx * ego.yaw_rate, bool(in_left), ego.y + w,
-                     tuple(veh(i) for i in lead_idx), tuple(veh(i) for i in onc_idx),
-                     tuple(veh(i) for i in adj_idx), pred, previous)
+                     vehicles(lead_idx), vehicles(onc_idx), vehicles(adj_idx), pred, previous)
 
 
-def _sorted(mask: np.ndarray, key: np.ndarray) -> np.ndarray:
-    idx = mask.nonzero()[0]
-    return idx[np.argsort(key[idx], kind="stable")]
+def _sorted(mask: np.ndarray, order: np.ndarray) -> list:
+    """The indices where mask holds, in the given order."""
+    return order[mask[order]].tolist()
