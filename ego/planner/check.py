@@ -29,8 +29,12 @@ class CheckResult:
     stay_excess: float = 0.0     # s, the true stay in the left lane beyond its limit
 
 
-def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max: float) -> CheckResult:
+def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max: float,
+                   has_tb: bool | None = None) -> CheckResult:
+    """has_tb: whether t_lo or t_hi has a finite bound (the QP key's third entry) if known."""
     h = grid_terms(d.s).h
+    if has_tb is None:
+        has_tb = bool(np.isfinite(d.t_lo).any() or np.isfinite(d.t_hi).any())
     dt = n.t[1:] - n.t[:-1]
     if not (np.isfinite(Y).all() and np.isfinite(z).all() and (z > 0).all() and (dt > 0).all()):
         return CheckResult(False, "non-finite or non-positive lethargy", "speed")
@@ -47,8 +51,13 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
 
     lim = cfg.limits
     ax = (n.vx[1:] - n.vx[:-1]) / dt                      # exact mean acceleration of each interval
-    over(ax[1:], lim.ax_max, ta, "ax", "m/s2", "accel")
-    over(-ax[1:], -lim.ax_min, ta, "-ax", "m/s2", "accel")
+    ax1 = ax[1:]
+    over(ax1, lim.ax_max, ta, "ax", "m/s2", "accel")
+    if len(ax1):                          # over(-ax[1:], -ax_min, ...): the same element
+        a_lo = -ax1[int(ax1.argmin())]
+        if a_lo > -lim.ax_min + ta:
+            bad.append(((a_lo - -lim.ax_min) / max(abs(-lim.ax_min), 1e-9),
+                        f"-ax {a_lo:.3f} m/s2 > {-lim.ax_min:.3f}", "accel"))
     over(n.vx, v_max, tr * v_max, "vx", "m/s", "speed")
     p = np.abs((Y[1:] - Y[:-1]) / h)
     zmin = np.minimum(z[:-1], z[1:])
@@ -71,12 +80,16 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
         fin = np.isfinite(dr)
         if fin.any():
             over((Y + c * n.t - dr)[fin] / np.sqrt(1.0 + c * c), 0.0, tp, "ramp violated by", "m", "ramp")
-    over((d.t_lo - n.t)[np.isfinite(d.t_lo)], 0.0, 0.01, "early by", "s", "time")
-    over((n.t - d.t_hi)[np.isfinite(d.t_hi)], 0.0, 0.01, "late by", "s", "time")
+    if has_tb:                            # else no finite time bound: nothing to compare
+        over((d.t_lo - n.t)[np.isfinite(d.t_lo)], 0.0, 0.01, "early by", "s", "time")
+        over((n.t - d.t_hi)[np.isfinite(d.t_hi)], 0.0, 0.01, "late by", "s", "time")
     stay_excess = 0.0
     if d.occ is not None:
         ka, kb, T = d.occ
-        over(np.array([n.t[kb] - n.t[ka]]), T, 0.01, "time in the left lane", "s", "time")
+        occ_t = float(n.t[kb] - n.t[ka])
+        if occ_t > T + 0.01:
+            bad.append(((occ_t - T) / max(abs(T), 1e-9),
+                        f"time in the left lane {occ_t:.3f} s > {T:.3f}", "time"))
         # the true stay: the footprint crosses the lane line between nodes (linear in time,
         # as the trajectory is)
         stay = left_stay(n.t, Y, d.y_left)

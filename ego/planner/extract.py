@@ -26,7 +26,7 @@ from .operators import grid_terms
 @dataclass(frozen=True, slots=True)
 class Nodes:
     t: np.ndarray     # s, relative to the plan time
-    x: np.ndarray     # m, road frame
+    x: np.ndarray | None   # m, road frame (None: not made, see nodes)
     y: np.ndarray
     vx: np.ndarray    # m/s
     vy: np.ndarray
@@ -53,19 +53,23 @@ def node_slope(per_interval: np.ndarray, h: np.ndarray, hsum: np.ndarray | None 
     return out
 
 
-def nodes(s: np.ndarray, Y: np.ndarray, z: np.ndarray, x0: float, vL: float,
+def nodes(s: np.ndarray, Y: np.ndarray, z: np.ndarray, x0: float | None, vL: float,
           lane_width: float, Yz: np.ndarray | None = None) -> Nodes:
-    """Yz: [Y, z] as one (2, N) array if at hand (a solution's leading part)."""
+    """Yz: [Y, z] as one (2, N) array if at hand (a solution's leading part). x0 None: no x
+    (the nodes are checked, then moved to the ego's position: `moved`)."""
     g = grid_terms(s)
-    t = travel_time(s, z)
+    t = np.empty(len(z))                          # travel_time's
+    t[0] = 0.0
+    (g.half * (z[:-1] + z[1:])).cumsum(out=t[1:])
     if Yz is None:
         Yz = np.stack([Y, z])                     # both slopes at once
     p, q = node_slope((Yz[:, 1:] - Yz[:, :-1]) / g.h, g.h, g.hsum)
-    return Nodes(t, x0 + s + vL * t, Y - lane_width, vL + 1.0 / z, p / z, -q / z ** 3)
+    x = None if x0 is None else x0 + s + vL * t
+    return Nodes(t, x, Y - lane_width, vL + 1.0 / z, p / z, -q / z ** 3)
 
 
 def moved(n: Nodes, s: np.ndarray, x0: float, vL: float) -> Nodes:
-    """The nodes `n` of a plan starting at X_E(0) = x0 instead (only x depends on it): what
+    """The nodes `n` of a plan starting at X_E(0) = x0 (only x depends on it): what
     nodes(s, Y, z, x0, vL, w) gives for the Y and z `n` was made of."""
     return Nodes(n.t, x0 + s + vL * n.t, n.y, n.vx, n.vy, n.ax)
 

@@ -113,7 +113,7 @@ class OvertakePlanner:
                 continue
             assert out.sol is not None          # an outcome without code has its solution
             tv = time.perf_counter()
-            assert out.nodes is not None        # the checked nodes (x from 0): moved to ego.x
+            assert out.nodes is not None        # the checked nodes (without x): moved to ego.x
             nd = moved(out.nodes, cand.data.s, ego.x, vL)
             tr = trajectory(nd, t, self.road.lane_width, cfg.output.output_dt, cfg.output.tail_time)
             t_hor = t + float(nd.t[-1])

@@ -20,7 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .check import check_solution, tightened
-from .extract import Nodes, nodes, travel_time
+from .extract import Nodes, nodes
+from .operators import grid_terms
 from .orders import Candidate
 from .qp import LethargyQP, QPData, Solution
 from .solvers import make_backend
@@ -98,7 +99,7 @@ class SolveStrategy:
                 return Outcome(None, None, "budget", "solver budget spent")
         if sol.status != "solved":
             return Outcome(None, None, "qp_infeasible", f"QP {sol.status}")
-        nd, chk = self._check(d, sol)
+        nd, chk = self._check(d, sol, qp.has_tb)
         for _ in range(cfg.solve.relin_passes):
             znew = sol.z.clip(d.z_lo, d.z_hi)
             if chk.ok and (np.abs(znew - zbar) / zbar).max() <= cfg.solve.relin_tol:
@@ -106,7 +107,7 @@ class SolveStrategy:
             sol2 = self._call(qp, d, znew, sol.x, budget)
             if sol2 is None or sol2.status != "solved":
                 break
-            nd2, chk2 = self._check(d, sol2)
+            nd2, chk2 = self._check(d, sol2, qp.has_tb)
             if chk.ok and not chk2.ok:
                 break          # the pass only refines: keep the solution that checked
             zbar, sol, nd, chk = znew, sol2, nd2, chk2
@@ -115,7 +116,7 @@ class SolveStrategy:
             sol2 = self._call(qp, d, zbar, sol.x, budget, precise=True)
             if sol2 is not None and sol2.status == "solved":
                 sol = sol2
-                nd, chk = self._check(d, sol)
+                nd, chk = self._check(d, sol, qp.has_tb)
         for _ in range(cfg.solve.repair_passes):
             if chk.ok or chk.ratios is None:
                 break
@@ -129,7 +130,7 @@ class SolveStrategy:
             if sol2 is None or sol2.status != "solved":
                 break
             sol = sol2
-            nd, chk = self._check(d, sol)
+            nd, chk = self._check(d, sol, qp.has_tb)
         if not chk.ok:
             code = "occupancy" if chk.kind == "occupancy" else "limits"
             return Outcome(None, None, code, f"plan breaks a limit: {chk.worst}")
@@ -162,10 +163,10 @@ class SolveStrategy:
         budget.spend(max(int(sol.iters), 1) + SOLVE_CHARGE)
         return sol
 
-    def _check(self, d: QPData, sol: Solution):
+    def _check(self, d: QPData, sol: Solution, has_tb: bool | None = None):
         N = len(sol.Y)                  # Y and z lead the solution vector: one (2, N) view
-        nd = nodes(d.s, sol.Y, sol.z, 0.0, d.vL, self.w, sol.x[:2 * N].reshape(2, N))
-        return nd, check_solution(d, sol.Y, sol.z, nd, self.cfg, self.v_max)
+        nd = nodes(d.s, sol.Y, sol.z, None, d.vL, self.w, sol.x[:2 * N].reshape(2, N))
+        return nd, check_solution(d, sol.Y, sol.z, nd, self.cfg, self.v_max, has_tb)
 
     def _warm(self, name: str, d: QPData, t: float, ego_x: float, leader: str):
         """Linearisation point and primal warm start (docs/planner.md "Solving" step 1; a dual
@@ -187,10 +188,15 @@ class SolveStrategy:
             vx_old = np.interp(so, mem.s, mem.vL + 1.0 / mem.z)
             dv_old = (vx_old - d.vL).clip(cfg.limits.eps_speed, self.v_max - d.vL)
             zbar = np.where(inside, 1.0 / dv_old, zbar)
-            Y = np.interp(so, mem.s, mem.Y)
-            z = np.where(inside, np.interp(so, mem.s, mem.z), d.zref)
+            N = len(s)
+            x0 = np.empty(3 * N)                     # [Y, z, travel_time(s, z)]
+            Y, z, tz = x0[:N], x0[N:2 * N], x0[2 * N:]
+            Y[:] = np.interp(so, mem.s, mem.Y)
+            np.copyto(z, np.interp(so, mem.s, mem.z))
+            np.copyto(z, d.zref, where=~inside)      # np.where(inside, interp, zref)
             Y[0], z[0] = d.Y0, d.z0
-            x0 = np.concatenate([Y, z, travel_time(s, z)])
+            tz[0] = 0.0
+            (grid_terms(s).half * (z[:-1] + z[1:])).cumsum(out=tz[1:])
         zbar[0] = d.z0
         return zbar.clip(d.z_lo, d.z_hi), x0
 
