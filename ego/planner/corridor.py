@@ -28,6 +28,7 @@ still to come) would otherwise cap Y below the own lane while the ego waits behi
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -95,12 +96,27 @@ def lateral_clear_time(dy: float, vy0: float, ay0: float, ay_max: float, jy_max:
     ay0 (m/s^2): jerk jy_max (m/s^3) until the acceleration reaches ay_max (m/s^2), then held,
     the lateral speed capped at vy_max (m/s); t_max if not reached by then."""
     dt = 0.01
-    t = np.arange(0.0, t_max + dt / 2, dt)
+    t = _clear_times(t_max, dt)
     ay = np.minimum(min(ay0, ay_max) + jy_max * t, ay_max)
-    vy = np.minimum(vy0 + np.concatenate([[0.0], np.cumsum(0.5 * dt * (ay[1:] + ay[:-1]))]), vy_max)
-    y = np.concatenate([[0.0], np.cumsum(0.5 * dt * (vy[1:] + vy[:-1]))])
-    k = int(np.searchsorted(y, dy))
+    # trapezoid integrals from 0 (a leading zero, then the running sums)
+    vy = np.empty(len(t))
+    vy[0] = 0.0
+    np.cumsum(0.5 * dt * (ay[1:] + ay[:-1]), out=vy[1:])
+    vy += vy0
+    np.minimum(vy, vy_max, out=vy)
+    y = np.empty(len(t))
+    y[0] = 0.0
+    np.cumsum(0.5 * dt * (vy[1:] + vy[:-1]), out=y[1:])
+    k = int(y.searchsorted(dy))
     return float(t[min(k, len(t) - 1)])
+
+
+@functools.lru_cache(maxsize=4)
+def _clear_times(t_max: float, dt: float) -> np.ndarray:
+    """lateral_clear_time's time samples (read-only, shared)."""
+    t = np.arange(0.0, t_max + dt / 2, dt)
+    t.flags.writeable = False
+    return t
 
 
 @dataclass(frozen=True, slots=True)
@@ -210,19 +226,32 @@ def build_corridor(s: np.ndarray, wl: float, zones: Zones, Y0: float, ego_wid: f
     win[k_lo:k_hi + 1] = (s[k_lo:k_hi + 1] >= zones.win_lo - 1e-9) & (s[k_lo:k_hi + 1] <= zones.win_hi + 1e-9)
     if not win.any():
         k_hi = k_lo - 1
-    crit = (s >= zones.crit_lo) & (s <= zones.crit_hi)
+    # the critical zone: the nodes in [crit_lo, crit_hi], one run of the increasing grid
+    c0 = int(s.searchsorted(zones.crit_lo))
+    c1 = int(s.searchsorted(zones.crit_hi, "right"))
+    crit = np.zeros(len(s), bool)
+    crit[c0:c1] = True
     ymin = np.full_like(s, w_r)
     ymax = np.where(win, 2.0 * wl - w_r, ymax_own)
-    ymin[crit] = min(zones.ymin_crit, 2.0 * wl - w_r)
-    yref = np.where(crit, 1.5 * wl, 0.5 * wl)
-    wy = np.where(crit, cfg.weights.w_y_crit, cfg.weights.w_y)
+    ymin[c0:c1] = min(zones.ymin_crit, 2.0 * wl - w_r)
+    yref = np.full_like(s, 0.5 * wl)
+    yref[c0:c1] = 1.5 * wl
+    wy = np.full_like(s, cfg.weights.w_y)
+    wy[c0:c1] = cfg.weights.w_y_crit
     if Y0 < ymin[0]:
         ymin = np.minimum(ymin, Y0 + slope * s)
     if Y0 > ymax[0]:
         ymax = np.maximum(ymax, Y0 - slope * s)
-    n = len(s)
-    return Corridor(s, ymin, ymax, yref, wy, crit, k_lo, k_hi, ymax_own, z_lo,
-                    np.full(n, -np.inf), np.full(n, np.inf))
+    t_lo, t_hi = _no_time_bounds(len(s))
+    return Corridor(s, ymin, ymax, yref, wy, crit, k_lo, k_hi, ymax_own, z_lo, t_lo, t_hi)
+
+
+@functools.lru_cache(maxsize=4)
+def _no_time_bounds(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """t_lo = -inf, t_hi = +inf on n nodes (read-only, shared: stay_behind makes new arrays)."""
+    lo, hi = np.full(n, -np.inf), np.full(n, np.inf)
+    lo.flags.writeable = hi.flags.writeable = False
+    return lo, hi
 
 
 def ramp(cor: Corridor, veh: Vehicle, vL: float, wl: float, ego_len: float, kind: str,
