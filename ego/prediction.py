@@ -77,8 +77,9 @@ class Prediction:
         tau = np.maximum(tau.reshape(-1, 1), 0.0)
         v0, a = self.vx, self.ax
         # the acceleration acts until accel_time, or until the vehicle stops (no reversing):
-        # -v0/a where the two have opposite signs, no division elsewhere
-        t_stop = np.divide(-v0, a, out=np.full(len(v0), np.inf), where=v0 * a < 0.0)
+        # -v0/a where the two have opposite signs (the same float division per vehicle)
+        _, vs, accs, _ = self._lists()
+        t_stop = np.array([-v / b if v * b < 0.0 else np.inf for v, b in zip(vs, accs, strict=True)])
         ta = np.minimum(np.minimum(tau, self.accel_time), t_stop)
         v_end = v0 + a * ta
         x = self.x + v0 * ta + 0.5 * a * ta ** 2 + v_end * (tau - ta)

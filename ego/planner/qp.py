@@ -184,7 +184,8 @@ class LethargyQP:
         family built by its own method below (the table of docs/planner.md "The QP"), then the
         cost, then the change of variables to deviations from [Y_end, zbar, tbar]."""
         g = grid_terms(d.s)
-        zm = 0.5 * (zbar[:-1] + zbar[1:])            # interval midpoints of zbar
+        zsum = zbar[:-1] + zbar[1:]
+        zm = 0.5 * zsum                              # interval midpoints of zbar
         ea = cfg.solve.osqp_eps_abs
         # C5's row is C45's, in heading units: its tolerance is C4's
         k_ax, k_hd, _, k_ay, k_jy = (ea / tol for tol in cfg.solve.row_tol)
@@ -199,7 +200,7 @@ class LethargyQP:
             self._rows_occupancy(d, g.h)
         self._rows_boxes(d, g.h, zbar)
         Pv, qv = self._cost(d, g, zbar, zm, cfg.weights)
-        return self._shifted(Pv, qv, d, g, zbar, cfg)
+        return self._shifted(Pv, qv, d, g, zbar, zsum, cfg)
 
     def _ub(self, name: str, hi) -> None:
         self._u[self.rows_of[name]] = hi
@@ -378,7 +379,7 @@ class LethargyQP:
         return Pv, qv
 
     def _shifted(self, Pv: np.ndarray, qv: np.ndarray, d: QPData, g: GridTerms,
-                 zbar: np.ndarray, cfg):
+                 zbar: np.ndarray, zsum: np.ndarray, cfg):
         """(Px, q, Ax, l, u) in the solver's variables, with every inequality tightened."""
         N, l, u = self.N, self._l, self._u
         Px, Ax = Pv[self.P_perm], self._V[self.A_perm]
@@ -401,7 +402,7 @@ class LethargyQP:
         o[:N] = d.Y_end
         o[N:2 * N] = zbar
         o[2 * N] = 0.0
-        (g.half * (zbar[:-1] + zbar[1:])).cumsum(out=o[2 * N + 1:])
+        (g.half * zsum).cumsum(out=o[2 * N + 1:])   # zsum: zbar_k + zbar_{k+1}
         self.shift = o
         Ao = matvec(self.A, Ax, o)
         dg = self._dg                                # P.diagonal()

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ego.lanes import lateral_gap, uses_left_lane
+from ego.lanes import lateral_gap
 from ego.prediction import Prediction
 from ego.types import Trajectory
 
@@ -85,10 +85,11 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     hx = 0.5 * (ego_len * cg + ego_wid * sg)
     hy = 0.5 * (ego_len * sg + ego_wid * cg)
     w = lane_width
-    edge = np.minimum(w - (y + hy), (y - hy) + w)
+    top = y + hy                                    # the footprint's left edge
+    edge = np.minimum(w - top, (y - hy) + w)
     if edge.min() < -cfg.verify.tol_pos:
         return _fail("road", f"off road by {-edge.min():.2f} m")
-    in_left = uses_left_lane(y, hy)
+    in_left = top > 0.0                             # ego.lanes.uses_left_lane(y, hy)
     allowed = cfg.limits.max_time_in_left if left_time_left is None else left_time_left
     occ = longest_run(in_left[1:], dt)
     if occ > allowed + 0.05:
