@@ -3,11 +3,13 @@ any qpsolvers back-end. Anything but "solved" counts as infeasible (docs/planner
 Every solve is capped by an iteration count, never by wall time, so runs stay reproducible."""
 from __future__ import annotations
 
+import functools
 import warnings
 from collections import OrderedDict
 
 import numpy as np
 import osqp
+import osqp.interface as osqp_interface
 import scipy.sparse as sp
 
 from .qp import LethargyQP, Solution, objective
@@ -75,7 +77,7 @@ class OsqpBackend:
 
     def _setup(self, qp: LethargyQP, Px, q, Ax, l, u, cap: int) -> osqp.OSQP:
         cfg = self.cfg
-        prob = osqp.OSQP()
+        prob = osqp.OSQP(algebra=_algebra())
         P = qp.P.copy()
         P.data = Px
         A = qp.A.copy()
@@ -91,6 +93,15 @@ class OsqpBackend:
     def problem(self, key: tuple) -> osqp.OSQP:
         """The osqp object of a QP structure (benchmarks re-solve it)."""
         return self._cache[key].prob
+
+
+@functools.lru_cache(maxsize=1)
+def _algebra() -> str:
+    """OSQP's default linear-algebra back-end, found once: osqp.OSQP() without one tries to
+    import each optional back-end (CUDA, MKL) on every construction, a search of the import
+    path that costs as much as the set-up itself when they are not installed. The same
+    back-end as before, so the same solves."""
+    return osqp_interface.default_algebra()
 
 
 _NON_CVX = int(osqp.SolverStatus.OSQP_NON_CVX)
