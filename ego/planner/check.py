@@ -59,10 +59,11 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
             bad.append(((a_lo - -lim.ax_min) / max(abs(-lim.ax_min), 1e-9),
                         f"-ax {a_lo:.3f} m/s2 > {-lim.ax_min:.3f}", "accel"))
     over(n.vx, v_max, tr * v_max, "vx", "m/s", "speed")
-    p = np.abs((Y[1:] - Y[:-1]) / h)
-    zmin = np.minimum(z[:-1], z[1:])
-    over((p / zmin)[1:], lim.vy_max, tr * lim.vy_max, "|vy|", "m/s", "lateral")
-    over((p / (1.0 + d.vL * zmin))[1:], lim.tan_heading, tr * lim.tan_heading, "|dY/dX|", "",
+    # from the second interval on (the first is the measured state's): the same quotients
+    p = np.abs((Y[2:] - Y[1:-1]) / h[1:])
+    zmin = np.minimum(z[1:-1], z[2:])
+    over(p / zmin, lim.vy_max, tr * lim.vy_max, "|vy|", "m/s", "lateral")
+    over(p / (1.0 + d.vL * zmin), lim.tan_heading, tr * lim.tan_heading, "|dY/dX|", "",
          "lateral")
     ay = (n.vy[1:] - n.vy[:-1]) / dt
     over(np.abs(ay[1:]), cfg.limits.ay_max, ta, "|ay|", "m/s2", "lateral")

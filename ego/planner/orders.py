@@ -178,8 +178,9 @@ def _platoon(j: int, sit: Situation, fr: Frame, cfg, z0: float, dv_at) -> _Plato
     dv0 = 1.0 / z0
     s = s_grid(S, dv0, dv_ref, cfg)
     z_vmax = 1.0 / (fr.v_max - vL)
-    z_lo = np.full(len(s), z_vmax)
-    if not sit.in_left:
+    if sit.in_left:
+        z_lo = np.full(len(s), z_vmax)
+    else:
         z_lo = approach_speed_bound(s, z_vmax, L0.s0 - zones.half_contact, zones.d_front,
                                     cfg.margins.ttc_min, z0, cfg.limits.ax_min,
                                     cfg.limits.eps_speed)

@@ -36,8 +36,12 @@ def kinematic_bounds(s: np.ndarray, z0: float, vL: float, v_max: float, cfg):
         (half * (iz[:-1] + iz[1:])).cumsum(out=out[1:])
         return out
 
-    lo = cum(1.0 / dvf) / sl - cfg.orders.screen_slack_t
-    hi = cum(1.0 / dvs) * sl + cfg.orders.screen_slack_t
+    lo = cum(1.0 / dvf)
+    lo /= sl                                         # cum / sl - slack, in place
+    lo -= cfg.orders.screen_slack_t
+    hi = cum(1.0 / dvs)
+    hi *= sl
+    hi += cfg.orders.screen_slack_t
     return lo, hi, 1.0 / dv_top / sl
 
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ego.lanes import half_extents, in_ego_lane, in_left_lane, same_direction, uses_left_lane
+from ego.lanes import half_extents, in_ego_lane, in_left_lane, uses_left_lane
 from ego.prediction import Prediction, predict
 from ego.types import EgoState, RoadGeometry, TrafficSnapshot, Trajectory
 
@@ -53,7 +53,8 @@ def read_situation(t: float, ego: EgoState, traffic: TrafficSnapshot, previous: 
     xa, y, vxs, psi, L, W = traffic.arrays()
     x = xa + vxs * (t - traffic.t)
     dx = x - ego.x
-    fwd = same_direction(psi)
+    cos_psi = np.cos(psi)
+    fwd = cos_psi > 0.0                              # ego.lanes.same_direction(psi)
     seen = np.abs(dx) <= cfg.scope.detection_range
     own = in_ego_lane(y, w)
     left = in_left_lane(y, w)
@@ -83,7 +84,7 @@ def read_situation(t: float, ego: EgoState, traffic: TrafficSnapshot, previous: 
     pred = predict(traffic, idx, cfg.verify.accel_prediction_time, t0=t)
     if idx:
         acc = (np.zeros(len(y)) if traffic.ax is None
-               else np.asarray(traffic.ax, float) * np.cos(psi)).tolist()
+               else np.asarray(traffic.ax, float) * cos_psi).tolist()
         ids, dxl, vl, yl, Ll, Wl = traffic.ids, dx.tolist(), vxs.tolist(), y.tolist(), L.tolist(), W.tolist()
 
     def vehicles(group: list) -> tuple:
