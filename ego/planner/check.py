@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .extract import Nodes
+from .kernels import interp
 from .operators import grid_terms
 from .qp import INF, QPData
 
@@ -123,8 +124,8 @@ def left_stay(t: np.ndarray, Y: np.ndarray, y_left: float) -> float:
         edges = np.concatenate((edges, [len(above)]))
     best = 0.0
     for i, j in zip(edges[0::2], edges[1::2] - 1, strict=True):      # runs of nodes i..j above
-        start = t[i] if i == 0 else np.interp(y_left, [Y[i - 1], Y[i]], [t[i - 1], t[i]])
-        end = t[j] if j == len(t) - 1 else np.interp(y_left, [Y[j + 1], Y[j]], [t[j + 1], t[j]])
+        start = t[i] if i == 0 else interp(y_left, [Y[i - 1], Y[i]], [t[i - 1], t[i]])
+        end = t[j] if j == len(t) - 1 else interp(y_left, [Y[j + 1], Y[j]], [t[j + 1], t[j]])
         best = max(best, float(end - start))
     return best
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from ego.types import Trajectory
 
+from .kernels import interp
 from .operators import grid_terms
 
 
@@ -83,7 +84,7 @@ def trajectory(n: Nodes, t_abs: float, lane_width: float, dt: float, tail_time: 
     np.add(t_abs, tg, out=out[0, :m])
     np.add(t_abs, tt, out=out[0, m:])
     for row, values in enumerate((n.x, n.y, n.vx, n.vy, n.ax), 1):
-        out[row, :m] = np.interp(tg, n.t, values)
+        out[row, :m] = interp(tg, n.t, values)
     v_end = out[3, m - 1]
     np.add(out[1, m - 1], v_end * tg_tt, out=out[1, m:])
     out[2, m:] = -0.5 * lane_width

@@ -16,6 +16,7 @@ from ego.prediction import Prediction, predict
 from ego.types import EgoState, RoadGeometry, TrafficSnapshot, Trajectory
 
 from .corridor import Vehicle
+from .kernels import interp
 
 
 @dataclass(frozen=True, slots=True)
@@ -48,7 +49,7 @@ def read_situation(t: float, ego: EgoState, traffic: TrafficSnapshot, previous: 
     in_left = uses_left_lane(ego.y, ego_hy)
     ax0 = 0.0
     if previous is not None and len(previous.t) and previous.t[0] <= t <= previous.t[-1]:
-        ax0 = float(np.interp(t, previous.t, previous.ax))
+        ax0 = float(interp(t, previous.t, previous.ax))
 
     xa, y, vxs, psi, L, W = traffic.arrays()
     x = xa + vxs * (t - traffic.t)

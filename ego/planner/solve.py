@@ -21,6 +21,7 @@ import numpy as np
 
 from .check import check_solution, tightened
 from .extract import Nodes, nodes
+from .kernels import interp
 from .operators import grid_terms
 from .orders import Candidate
 from .qp import LethargyQP, QPData, Solution
@@ -185,14 +186,14 @@ class SolveStrategy:
                 and abs(mem.vL - d.vL) < MEMORY_DV):
             so = s + (ego_x - mem.x0) - mem.vL * (t - mem.t)
             inside = so <= mem.s[-1]
-            vx_old = np.interp(so, mem.s, mem.vL + 1.0 / mem.z)
+            vx_old = interp(so, mem.s, mem.vL + 1.0 / mem.z)
             dv_old = (vx_old - d.vL).clip(cfg.limits.eps_speed, self.v_max - d.vL)
             zbar = np.where(inside, 1.0 / dv_old, zbar)
             N = len(s)
             x0 = np.empty(3 * N)                     # [Y, z, travel_time(s, z)]
             Y, z, tz = x0[:N], x0[N:2 * N], x0[2 * N:]
-            Y[:] = np.interp(so, mem.s, mem.Y)
-            np.copyto(z, np.interp(so, mem.s, mem.z))
+            Y[:] = interp(so, mem.s, mem.Y)
+            np.copyto(z, interp(so, mem.s, mem.z))
             np.copyto(z, d.zref, where=~inside)      # np.where(inside, interp, zref)
             Y[0], z[0] = d.Y0, d.z0
             tz[0] = 0.0
