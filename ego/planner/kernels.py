@@ -7,12 +7,15 @@ check, the period branch) cost as much as the interpolation of a planner's ~100 
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
+_compiled_interp: Any = None
 try:                    # numpy >= 2: the compiled kernel np.interp calls for float data
     from numpy._core.multiarray import interp as _compiled_interp
 except ImportError:     # pragma: no cover - another numpy layout: the public wrapper
-    _compiled_interp = None
+    pass
 
 
 def interp(x, xp, fp):

@@ -12,6 +12,8 @@ Also here: pruning ramp rows that cannot bind, and the first node of the left-la
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .corridor import Corridor, Ramp
@@ -55,7 +57,8 @@ def time_windows(cor: Corridor, bounds, cfg, sources: bool = True):
     st = cfg.orders.screen_slack_t
     lo, hi, _ = bounds
     K = lo
-    src_lo = src_hi = None
+    src_lo: Any = None
+    src_hi: Any = None
     tl, th = cor.t_lo - st, cor.t_hi + st
     m_lo, m_hi = tl > lo, th < hi
     lo, hi = np.where(m_lo, tl, lo), np.where(m_hi, th, hi)

@@ -86,10 +86,10 @@ def read_situation(t: float, ego: EgoState, traffic: TrafficSnapshot, previous: 
     if idx:
         acc = (np.zeros(len(y)) if traffic.ax is None
                else np.asarray(traffic.ax, float) * cos_psi).tolist()
-        ids, dxl, vl, yl, Ll, Wl = traffic.ids, dx.tolist(), vxs.tolist(), y.tolist(), L.tolist(), W.tolist()
+        vid, dxl, vl, yl, Ll, Wl = traffic.ids, dx.tolist(), vxs.tolist(), y.tolist(), L.tolist(), W.tolist()
 
     def vehicles(group: list) -> tuple:
-        return tuple(Vehicle(str(ids[i]), dxl[i], vl[i], yl[i] + w, Ll[i], Wl[i], acc[i])
+        return tuple(Vehicle(str(vid[i]), dxl[i], vl[i], yl[i] + w, Ll[i], Wl[i], acc[i])
                      for i in group)
 
     return Situation(t, ego, vx, vy, ax0, ego.vx * ego.yaw_rate, bool(in_left), ego.y + w,

@@ -105,12 +105,13 @@ def _part(tr: Trajectory, t_from: float | None, t_to: float | None):
     if t_from is None and t_to is None:
         return tr.t, tr.x, tr.y, tr.vx, tr.vy
     t = tr.t
-    if t_from is None:
-        sel = t <= t_to + 1e-9
-    elif t_to is None:
-        sel = t >= t_from - 1e-9
-    else:
+    if t_from is not None and t_to is not None:
         sel = (t >= t_from - 1e-9) & (t <= t_to + 1e-9)
+    elif t_to is not None:
+        sel = t <= t_to + 1e-9
+    else:
+        assert t_from is not None
+        sel = t >= t_from - 1e-9
     idx = sel.nonzero()[0]
     if len(idx) and idx[-1] - idx[0] + 1 == len(idx):
         part = slice(int(idx[0]), int(idx[-1]) + 1)
