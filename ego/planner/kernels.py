@@ -1,5 +1,5 @@
 """numpy's compiled kernels called without their Python wrappers, for the planner's hot path
-(docs/planner.md "The QP", "Assembly cost").
+(docs/planner.md "The QP").
 
 `interp(x, xp, fp)` is the function `np.interp` ends in for real data without a period: the
 same kernel on the same arguments, so the same numbers; the wrapper's dispatch (a complex

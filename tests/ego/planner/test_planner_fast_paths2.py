@@ -1,4 +1,4 @@
-"""The second round of the planner's fast paths (docs/planner.md "Assembly cost"): each gives bit
+"""The second round of the planner's fast paths (docs/planner.md "The QP"): each gives bit
 for bit what the plain computation it replaced gives, checked here against that computation
 written out as it was."""
 
