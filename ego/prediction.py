@@ -72,16 +72,17 @@ class Prediction:
 
     def state_at(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """(x, vx) of every vehicle at time(s) t; shape (len(t), n) for an array t."""
-        tau = np.maximum(np.asarray(t, float) - self.t0, 0.0)
+        tau = np.asarray(t, float) - self.t0
         scalar = tau.ndim == 0
-        tau = np.atleast_1d(tau)[:, None]
-        v0, a = self.vx[None, :], self.ax[None, :]
-        # the acceleration acts until accel_time, or until the vehicle stops (no reversing)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t_stop = np.where(v0 * a < 0.0, -v0 / a, np.inf)
+        tau = np.maximum(tau.reshape(-1, 1), 0.0)
+        v0, a = self.vx, self.ax
+        # the acceleration acts until accel_time, or until the vehicle stops (no reversing):
+        # -v0/a where the two have opposite signs (the same float division per vehicle)
+        _, vs, accs, _ = self._lists()
+        t_stop = np.array([-v / b if v * b < 0.0 else np.inf for v, b in zip(vs, accs, strict=True)])
         ta = np.minimum(np.minimum(tau, self.accel_time), t_stop)
         v_end = v0 + a * ta
-        x = self.x[None, :] + v0 * ta + 0.5 * a * ta ** 2 + v_end * (tau - ta)
+        x = self.x + v0 * ta + 0.5 * a * ta ** 2 + v_end * (tau - ta)
         if scalar:
             return x[0], v_end[0]
         return x, v_end
@@ -91,18 +92,18 @@ def predict(traffic: TrafficSnapshot, idx, accel_time: float, t0: float | None =
     """The prediction of the snapshot's vehicles `idx` (indices), starting at the snapshot time
     (or at t0, each vehicle moved there at its current speed)."""
     idx = np.asarray(idx, dtype=int)
-    psi = np.asarray(traffic.psi, float)[idx]
-    L = np.asarray(traffic.length, float)[idx]
-    W = np.asarray(traffic.width, float)[idx]
+    xa, ya, vxa, psia, La, Wa = traffic.arrays()     # the snapshot's columns, made once
+    psi, L = psia[idx], La[idx]
     hx, hy = np.empty(len(idx)), np.empty(len(idx))
-    for k, (p, ln, wd) in enumerate(zip(psi, L, W, strict=True)):
-        hx[k], hy[k] = half_extents(float(p), float(ln), float(wd))
-    vx = np.asarray(traffic.vx, float)[idx]
+    for k, (p, ln, wd) in enumerate(zip(psi.tolist(), L.tolist(), Wa[idx].tolist(), strict=True)):
+        hx[k], hy[k] = half_extents(p, ln, wd)
+    vx = vxa[idx]
     acc = np.zeros(len(idx)) if traffic.ax is None else np.asarray(traffic.ax, float)[idx] * np.cos(psi)
-    x = np.asarray(traffic.x, float)[idx]
+    x = xa[idx]
     t_snap = float(traffic.t)
     if t0 is not None and t0 != t_snap:
         x = x + vx * (t0 - t_snap)
         t_snap = float(t0)
-    return Prediction(t_snap, tuple(traffic.ids[i] for i in idx), x,
-                      np.asarray(traffic.y, float)[idx], vx, acc, hx, hy, L, float(accel_time))
+    ids = traffic.ids
+    return Prediction(t_snap, tuple(ids[i] for i in idx.tolist()), x, ya[idx], vx, acc, hx, hy,
+                      L, float(accel_time))

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .extract import Nodes
+from .kernels import interp
 from .operators import grid_terms
 from .qp import INF, QPData
 
@@ -29,8 +30,12 @@ class CheckResult:
     stay_excess: float = 0.0     # s, the true stay in the left lane beyond its limit
 
 
-def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max: float) -> CheckResult:
+def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max: float,
+                   has_tb: bool | None = None) -> CheckResult:
+    """has_tb: whether t_lo or t_hi has a finite bound (the QP key's third entry) if known."""
     h = grid_terms(d.s).h
+    if has_tb is None:
+        has_tb = bool(np.isfinite(d.t_lo).any() or np.isfinite(d.t_hi).any())
     dt = n.t[1:] - n.t[:-1]
     if not (np.isfinite(Y).all() and np.isfinite(z).all() and (z > 0).all() and (dt > 0).all()):
         return CheckResult(False, "non-finite or non-positive lethargy", "speed")
@@ -47,13 +52,19 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
 
     lim = cfg.limits
     ax = (n.vx[1:] - n.vx[:-1]) / dt                      # exact mean acceleration of each interval
-    over(ax[1:], lim.ax_max, ta, "ax", "m/s2", "accel")
-    over(-ax[1:], -lim.ax_min, ta, "-ax", "m/s2", "accel")
+    ax1 = ax[1:]
+    over(ax1, lim.ax_max, ta, "ax", "m/s2", "accel")
+    if len(ax1):                          # over(-ax[1:], -ax_min, ...): the same element
+        a_lo = -ax1[int(ax1.argmin())]
+        if a_lo > -lim.ax_min + ta:
+            bad.append(((a_lo - -lim.ax_min) / max(abs(-lim.ax_min), 1e-9),
+                        f"-ax {a_lo:.3f} m/s2 > {-lim.ax_min:.3f}", "accel"))
     over(n.vx, v_max, tr * v_max, "vx", "m/s", "speed")
-    p = np.abs((Y[1:] - Y[:-1]) / h)
-    zmin = np.minimum(z[:-1], z[1:])
-    over((p / zmin)[1:], lim.vy_max, tr * lim.vy_max, "|vy|", "m/s", "lateral")
-    over((p / (1.0 + d.vL * zmin))[1:], lim.tan_heading, tr * lim.tan_heading, "|dY/dX|", "",
+    # from the second interval on (the first is the measured state's): the same quotients
+    p = np.abs((Y[2:] - Y[1:-1]) / h[1:])
+    zmin = np.minimum(z[1:-1], z[2:])
+    over(p / zmin, lim.vy_max, tr * lim.vy_max, "|vy|", "m/s", "lateral")
+    over(p / (1.0 + d.vL * zmin), lim.tan_heading, tr * lim.tan_heading, "|dY/dX|", "",
          "lateral")
     ay = (n.vy[1:] - n.vy[:-1]) / dt
     over(np.abs(ay[1:]), cfg.limits.ay_max, ta, "|ay|", "m/s2", "lateral")
@@ -71,12 +82,16 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
         fin = np.isfinite(dr)
         if fin.any():
             over((Y + c * n.t - dr)[fin] / np.sqrt(1.0 + c * c), 0.0, tp, "ramp violated by", "m", "ramp")
-    over((d.t_lo - n.t)[np.isfinite(d.t_lo)], 0.0, 0.01, "early by", "s", "time")
-    over((n.t - d.t_hi)[np.isfinite(d.t_hi)], 0.0, 0.01, "late by", "s", "time")
+    if has_tb:                            # else no finite time bound: nothing to compare
+        over((d.t_lo - n.t)[np.isfinite(d.t_lo)], 0.0, 0.01, "early by", "s", "time")
+        over((n.t - d.t_hi)[np.isfinite(d.t_hi)], 0.0, 0.01, "late by", "s", "time")
     stay_excess = 0.0
     if d.occ is not None:
         ka, kb, T = d.occ
-        over(np.array([n.t[kb] - n.t[ka]]), T, 0.01, "time in the left lane", "s", "time")
+        occ_t = float(n.t[kb] - n.t[ka])
+        if occ_t > T + 0.01:
+            bad.append(((occ_t - T) / max(abs(T), 1e-9),
+                        f"time in the left lane {occ_t:.3f} s > {T:.3f}", "time"))
         # the true stay: the footprint crosses the lane line between nodes (linear in time,
         # as the trajectory is)
         stay = left_stay(n.t, Y, d.y_left)
@@ -109,8 +124,8 @@ def left_stay(t: np.ndarray, Y: np.ndarray, y_left: float) -> float:
         edges = np.concatenate((edges, [len(above)]))
     best = 0.0
     for i, j in zip(edges[0::2], edges[1::2] - 1, strict=True):      # runs of nodes i..j above
-        start = t[i] if i == 0 else np.interp(y_left, [Y[i - 1], Y[i]], [t[i - 1], t[i]])
-        end = t[j] if j == len(t) - 1 else np.interp(y_left, [Y[j + 1], Y[j]], [t[j + 1], t[j]])
+        start = t[i] if i == 0 else interp(y_left, [Y[i - 1], Y[i]], [t[i - 1], t[i]])
+        end = t[j] if j == len(t) - 1 else interp(y_left, [Y[j + 1], Y[j]], [t[j + 1], t[j]])
         best = max(best, float(end - start))
     return best
 

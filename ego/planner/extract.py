@@ -12,19 +12,22 @@ y = -w/2 and the final speed.
 """
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ego.types import Trajectory
 
+from .kernels import interp
 from .operators import grid_terms
 
 
 @dataclass(frozen=True, slots=True)
 class Nodes:
     t: np.ndarray     # s, relative to the plan time
-    x: np.ndarray     # m, road frame
+    x: np.ndarray | None   # m, road frame (None: not made, see nodes)
     y: np.ndarray
     vx: np.ndarray    # m/s
     vy: np.ndarray
@@ -51,35 +54,52 @@ def node_slope(per_interval: np.ndarray, h: np.ndarray, hsum: np.ndarray | None 
     return out
 
 
-def nodes(s: np.ndarray, Y: np.ndarray, z: np.ndarray, x0: float, vL: float,
-          lane_width: float) -> Nodes:
+def nodes(s: np.ndarray, Y: np.ndarray, z: np.ndarray, x0: float | None, vL: float,
+          lane_width: float, Yz: np.ndarray | None = None) -> Nodes:
+    """Yz: [Y, z] as one (2, N) array if at hand (a solution's leading part). x0 None: no x
+    (the nodes are checked, then moved to the ego's position: `moved`)."""
     g = grid_terms(s)
-    t = travel_time(s, z)
-    Yz = np.stack([Y, z])                         # both slopes at once
+    t = np.empty(len(z))                          # travel_time's
+    t[0] = 0.0
+    (g.half * (z[:-1] + z[1:])).cumsum(out=t[1:])
+    if Yz is None:
+        Yz = np.stack([Y, z])                     # both slopes at once
     p, q = node_slope((Yz[:, 1:] - Yz[:, :-1]) / g.h, g.h, g.hsum)
-    return Nodes(t, x0 + s + vL * t, Y - lane_width, vL + 1.0 / z, p / z, -q / z ** 3)
+    x = None if x0 is None else x0 + s + vL * t
+    return Nodes(t, x, Y - lane_width, vL + 1.0 / z, p / z, -q / z ** 3)
 
 
 def moved(n: Nodes, s: np.ndarray, x0: float, vL: float) -> Nodes:
-    """The nodes `n` of a plan starting at X_E(0) = x0 instead (only x depends on it): what
+    """The nodes `n` of a plan starting at X_E(0) = x0 (only x depends on it): what
     nodes(s, Y, z, x0, vL, w) gives for the Y and z `n` was made of."""
     return Nodes(n.t, x0 + s + vL * n.t, n.y, n.vx, n.vy, n.ax)
 
 
 def trajectory(n: Nodes, t_abs: float, lane_width: float, dt: float, tail_time: float) -> Trajectory:
-    T = n.t[-1]
-    m = int(np.floor(T / dt + 1e-9)) + 1
+    T = float(n.t[-1])
+    m = int(math.floor(T / dt + 1e-9)) + 1
     nt = max(1, int(round(tail_time / dt)))
     out = np.empty((6, m + nt))          # t, x, y, vx, vy, ax: the grid, then the tail
-    tg = np.arange(m) * dt
-    tt = tg[-1] + dt * np.arange(1, nt + 1)
+    tg, tt, tg_tt = _sample_times(m, nt, dt)
     np.add(t_abs, tg, out=out[0, :m])
     np.add(t_abs, tt, out=out[0, m:])
     for row, values in enumerate((n.x, n.y, n.vx, n.vy, n.ax), 1):
-        out[row, :m] = np.interp(tg, n.t, values)
+        out[row, :m] = interp(tg, n.t, values)
     v_end = out[3, m - 1]
-    np.add(out[1, m - 1], v_end * (tt - tg[-1]), out=out[1, m:])
+    np.add(out[1, m - 1], v_end * tg_tt, out=out[1, m:])
     out[2, m:] = -0.5 * lane_width
     out[3, m:] = v_end
     out[4:, m:] = 0.0
     return Trajectory(*out)
+
+
+@functools.lru_cache(maxsize=64)
+def _sample_times(m: int, nt: int, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The relative sample times of a trajectory of m grid and nt tail samples, and the tail's
+    times from the last grid sample (read-only, shared: a plan's length repeats)."""
+    tg = np.arange(m) * dt
+    tt = tg[-1] + dt * np.arange(1, nt + 1)
+    tg_tt = tt - tg[-1]
+    for a in (tg, tt, tg_tt):
+        a.flags.writeable = False
+    return tg, tt, tg_tt

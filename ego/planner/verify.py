@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ego.lanes import lateral_gap, uses_left_lane
+from ego.lanes import lateral_gap
 from ego.prediction import Prediction
 from ego.types import Trajectory
 
@@ -70,7 +70,8 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     t, x, y, vx, vy = _part(tr, t_from, t_to)
     if len(t) < 3:
         return _fail("limits", "trajectory too short", -np.inf)
-    if not all(np.isfinite(a).all() for a in (x, y, vx, vy)):
+    if not (np.isfinite(x).all() and np.isfinite(y).all() and np.isfinite(vx).all()
+            and np.isfinite(vy).all()):
         return _fail("limits", "non-finite trajectory", -np.inf)
     dt = t[1:] - t[:-1]
     if (dt <= 0).any():
@@ -84,10 +85,11 @@ def verify(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float, lan
     hx = 0.5 * (ego_len * cg + ego_wid * sg)
     hy = 0.5 * (ego_len * sg + ego_wid * cg)
     w = lane_width
-    edge = np.minimum(w - (y + hy), (y - hy) + w)
+    top = y + hy                                    # the footprint's left edge
+    edge = np.minimum(w - top, (y - hy) + w)
     if edge.min() < -cfg.verify.tol_pos:
         return _fail("road", f"off road by {-edge.min():.2f} m")
-    in_left = uses_left_lane(y, hy)
+    in_left = top > 0.0                             # ego.lanes.uses_left_lane(y, hy)
     allowed = cfg.limits.max_time_in_left if left_time_left is None else left_time_left
     occ = longest_run(in_left[1:], dt)
     if occ > allowed + 0.05:
@@ -103,11 +105,13 @@ def _part(tr: Trajectory, t_from: float | None, t_to: float | None):
     if t_from is None and t_to is None:
         return tr.t, tr.x, tr.y, tr.vx, tr.vy
     t = tr.t
-    sel = np.ones(len(t), bool)
-    if t_from is not None:
-        sel &= t >= t_from - 1e-9
-    if t_to is not None:
-        sel &= t <= t_to + 1e-9
+    if t_from is not None and t_to is not None:
+        sel = (t >= t_from - 1e-9) & (t <= t_to + 1e-9)
+    elif t_to is not None:
+        sel = t <= t_to + 1e-9
+    else:
+        assert t_from is not None
+        sel = t >= t_from - 1e-9
     idx = sel.nonzero()[0]
     if len(idx) and idx[-1] - idx[0] + 1 == len(idx):
         part = slice(int(idx[0]), int(idx[-1]) + 1)
