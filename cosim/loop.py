@@ -43,27 +43,35 @@ class ClosedLoop:
         self.reactions = reactions    # SUMO drivers that react to the ego (None: none do)
 
     def run(self) -> RunEnd:
+        # each stage's bound method looked up once for the run, not once per step
+        read, drive, record, moved_on = self.sim.read, self.agent.drive, self.recorder.step, \
+            self.recorder.moved
+        end_of, move, script, step_sumo = self._end, self.agent.move, self._script_speeds, \
+            self.sim.step
+        react = self.reactions.update if self.reactions is not None else None
+        on_step, dt = self.on_step, self.dt
         k = 0
         while True:
-            t = k * self.dt
-            seen = self.sim.read(t)                           # 1. read
+            t = k * dt
+            seen = read(t)                                    # 1. read
             if seen is None:
                 return self._ego_gone()
-            ego = self.agent.drive(t, seen)                   # 2. drive
-            self.recorder.step(t, seen, ego)                  # 3. record
-            end = self._end(k, t, ego.state.x)                # 4. stop
+            ego = drive(t, seen)                              # 2. drive
+            record(t, seen, ego)                              # 3. record
+            end = end_of(k, t, ego.state.x)                   # 4. stop
             if end is not None:
                 return end
-            moved = self.agent.move(t)                        # 5. move
+            moved = move(t)                                   # 5. move
             if moved.error:
                 return RunEnd("error", moved.error)
-            self.recorder.moved(moved)
-            self._script_speeds(t + self.dt)                  # 6. script, react, step SUMO
-            if self.reactions is not None:
-                self.reactions.update(t, seen.traffic, ego.state)
-            self.sim.step()
-            if self.on_step is not None:
-                self.on_step(k)
+            moved_on(moved)
+            if self.scripts:
+                script(t + dt)                                # 6. script, react, step SUMO
+            if react is not None:
+                react(t, seen.traffic, ego.state)
+            step_sumo()
+            if on_step is not None:
+                on_step(k)
             k += 1
 
     def _ego_gone(self) -> RunEnd:

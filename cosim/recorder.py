@@ -65,10 +65,11 @@ class RunRecorder:
         if self.trace is not None:
             self.trace.add(t, state, cmd, ego.beta)
         self.t_end = t
-        if abs(cmd.accel) > self.accel_peak:
-            self.accel_peak = abs(cmd.accel)
-        if abs(cmd.steer) > self.steer_peak:            # False for NaN (SUMO's ego)
-            self.steer_peak = abs(cmd.steer)
+        a, d = abs(cmd.accel), abs(cmd.steer)
+        if a > self.accel_peak:
+            self.accel_peak = a
+        if d > self.steer_peak:                         # False for NaN (SUMO's ego)
+            self.steer_peak = d
         if cmd.mode == "overtake" and not math.isnan(cmd.y_ref):    # NaN: SUMO's ego, no plan
             err = abs(state.y - cmd.y_ref)
             self.tracking_sq_sum += err * err

@@ -65,9 +65,14 @@ class Referee:
     def update(self, t: float, ego: EgoState, traffic: TrafficSnapshot,
                sumo_hits: list[tuple[str, str]]) -> None:
         """Check one step: the ego's state, the traffic around it, SUMO's collisions of the ego."""
-        hx, hy = half_extents(ego.psi, self.L, self.W)
+        # one cos and sin of the ego's yaw for its footprint's half extents (lanes.half_extents,
+        # written out: the same expressions) and its inertial speed along x (report §1.2)
+        c, s = math.cos(ego.psi), math.sin(ego.psi)
+        ac, as_, L, W = abs(c), abs(s), self.L, self.W
+        hx, hy = 0.5 * (L * ac + W * as_), 0.5 * (L * as_ + W * ac)
+        evx = ego.vx * c - ego.vy * s
         returning, watch_cut_in = self._ego_lanes(t, ego, hx, hy)
-        touching = self._vehicles(t, ego, hx, hy, traffic, returning, watch_cut_in)
+        touching = self._vehicles(t, ego, hx, hy, evx, traffic, returning, watch_cut_in)
         self._collisions(t, touching, sumo_hits)
 
     def _ego_lanes(self, t: float, ego: EgoState, hx: float, hy: float) -> tuple[bool, bool]:
@@ -98,15 +103,14 @@ class Referee:
             self.first_off_road_t = t
         return returning, watch_cut_in
 
-    def _vehicles(self, t: float, ego: EgoState, hx: float, hy: float, traffic: TrafficSnapshot,
-                  returning: bool, watch_cut_in: bool) -> set[str]:
+    def _vehicles(self, t: float, ego: EgoState, hx: float, hy: float, evx: float,
+                  traffic: TrafficSnapshot, returning: bool, watch_cut_in: bool) -> set[str]:
         """Every vehicle against the ego: gaps, TTC, headways, cut-in and return margins,
         overtakes; returns the vehicles that overlap the ego. The exact footprint distance
         (geometry.distance) is only computed where the box distance, a lower bound of it, is
         below the smallest gap so far."""
         w, L, W = self.w, self.L, self.W
         ex, ey, epsi = ego.x, ego.y, ego.psi
-        evx = ego.vx * math.cos(epsi) - ego.vy * math.sin(epsi)     # inertial, report §1.2
         wholly_in_lane = wholly_in_ego_lane(ego.y, hy, w)
         e_rear = ex - hx
         ego_rect = (ex, ey, epsi, L, W)

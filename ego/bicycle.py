@@ -134,8 +134,6 @@ def step(state: EgoState, accel: float, steer: float, dt: float, p: VehicleParam
     b_vy = k.b_vy * d                                # 2Cf/m delta          (m/s^2)
     b_r = k.b_r * d                                  # 2Cf lf/Iz delta      (rad/s^2)
     k_drag = k.b_vy                                  # 2Cf/m of eq. 14
-    tan_d = math.tan(d)
-    tan_beta = k.k_beta * tan_d                      # §1.3.2
 
     n = _substeps(vx, dt, p) if vx >= V_KINEMATIC else 1
     h = dt / n
@@ -156,6 +154,9 @@ def step(state: EgoState, accel: float, steer: float, dt: float, p: VehicleParam
                 vx = 0.0
         else:
             # kinematic bicycle (Rajamani §2.2), no tyre slip and hence no steering drag
+            # (tan delta only here: the dynamic branch, nearly every step, needs none)
+            tan_d = math.tan(d)
+            tan_beta = k.k_beta * tan_d                  # §1.3.2
             vx = vx + accel * h
             if vx < 0.0:
                 vx = 0.0

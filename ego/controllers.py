@@ -80,8 +80,11 @@ class PID:
             d_term = 0.0
         self._prev_meas = measurement
         base = feedforward + self.kp * e + d_term
+        # _clamp written out (the same comparisons; two calls a sample for each loop)
         if -self.i_band < e < self.i_band:
-            i_new = _clamp(self.integral + self.ki * e * dt, self.out_min, self.out_max)
+            i_new = self.integral + self.ki * e * dt
+            i_new = self.out_min if i_new < self.out_min else self.out_max if i_new > self.out_max \
+                else i_new
         else:
             i_new = self.integral
         u = base + i_new
@@ -89,7 +92,7 @@ class PID:
             i_new = self.integral            # clamping: do not integrate further into saturation
             u = base + i_new
         self.integral = i_new
-        return _clamp(u, lo, hi)
+        return lo if u < lo else hi if u > hi else u
 
 
 class CruiseControl:
@@ -201,8 +204,9 @@ class LateralController:
     def update(self, gamma_ref: float, psi: float, dt: float, vx: float = 0.0) -> float:
         """Steer delta (rad) for the course-angle reference gamma_ref (rad) at yaw psi (rad)
         and longitudinal speed vx (m/s)."""
-        beta_now = math.atan(self._k_beta * math.tan(self.steer))
-        gamma = psi + beta_now                    # eq. 16
+        # beta of the steer being applied, atan(lr/L tan(steer)) (§1.3.2): self.beta holds it,
+        # computed from self.steer wherever that is set (here, reset, the initial 0 = atan(0))
+        gamma = psi + self.beta                   # eq. 16
         # wrap the error to (-pi, pi]
         e = gamma_ref - gamma
         if e > math.pi or e < -math.pi:
