@@ -20,6 +20,14 @@ from typing import IO
 from .outputs import temp_beside
 
 
+def plain_row_format(n: int) -> str:
+    """The %-format of a row of n fields as the csv writer writes it when no field needs
+    quoting (no delimiter, quote, line end or NaN to blank): each field as its str (the
+    writer's own conversion, a float's shortest repr), commas, '\\n'. One `%` does what the
+    writer does field by field, in about two thirds of its time (a trace row, bench_replay)."""
+    return ",".join(["%s"] * n) + "\n"
+
+
 def _drop(file: IO, tmp: Path) -> None:
     file.close()
     tmp.unlink(missing_ok=True)
@@ -35,6 +43,8 @@ class CsvLog:
         self._rows.writerow(columns)
         self.writerow = self._rows.writerow      # one row as it is (no NaN in it)
         self.writerows = self._rows.writerows    # rows as they are
+        # a line formatted as the writer would (plain_row_format), '\n' included
+        self.write_line = self._file.write
 
     def writerow_with_nan(self, row: Sequence) -> None:
         """One row whose floats may be NaN (written as an empty field, as pandas does)."""

@@ -1,0 +1,164 @@
+"""The per-step fast paths of the third round give the same numbers and bytes, to the bit, as
+the plain forms they replace (docs/cosim.md "Speed of a step"): trace.csv's rows formatted in
+one `%` against the csv writer, the PID's clamps written out against `_clamp`, the lateral
+PI's beta of the applied steer held against recomputing it, the bicycle's kinematic branch with
+tan(delta) computed there, and the referee's one cos/sin of the ego's yaw against
+lanes.half_extents and report §1.2's inertial speed. The plain forms are written out here as
+the oracle, on random cases that reach every branch."""
+from __future__ import annotations
+
+import csv
+import io
+import math
+
+import numpy as np
+import pytest
+
+import ego.controllers as controllers
+from cosim.referee import Referee
+from cosim.trace_log import COLUMNS, TraceLog
+from ego import bicycle
+from ego.control_config import ControlConfig
+from ego.lanes import half_extents
+from ego.types import Command, EgoState, TrafficSnapshot
+from ego.vehicle import vehicle_params
+
+_SPECIAL = [0.0, -0.0, math.inf, -math.inf, math.nan, 1e300, 5e-324, 0.1, 1 / 3, -2.5]
+
+
+def _plain_trace(rows) -> bytes:
+    """trace.csv as the csv writer wrote it: NaN as an empty field, every other field as is."""
+    f = io.StringIO()
+    w = csv.writer(f, lineterminator="\n")
+    w.writerow(COLUMNS)
+    for row in rows:
+        w.writerow(["" if isinstance(v, float) and math.isnan(v) else v for v in row])
+    return f.getvalue().encode("utf-8")
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
+def test_trace_rows_are_the_csv_writers_bytes(tmp_path):
+    rng = np.random.default_rng(12)
+    log = TraceLog(tmp_path / "trace.csv")
+    rows = []
+    for k in range(3000):
+        vals = [float(rng.choice(_SPECIAL)) if rng.random() < 0.1 else float(rng.normal(0, 50))
+                for _ in range(13)]
+        if k % 7 == 0:
+            vals[3] = np.float64(rng.normal())     # a numpy scalar written as the writer does
+        mode = str(rng.choice(["cruise", "follow", "overtake", "a,b", 'say "x"', " sp"]))
+        t, x, y, psi, vx, vy, r, acc, steer, beta, _, g_ref, y_ref = vals
+        state, cmd = EgoState(x, y, psi, vx, vy, r), Command(acc, steer, mode, y_ref, g_ref)
+        log.add(t, state, cmd, beta)
+        rows.append((t, x, y, psi, vx, vy, r, acc, steer, beta, psi + beta, g_ref, y_ref, mode))
+    log.commit()
+    assert (tmp_path / "trace.csv").read_bytes() == _plain_trace(rows)
+
+
+class _PlainPID(controllers.PID):
+    def update(self, setpoint, measurement, dt, feedforward=0.0, lo=None, hi=None):
+        clamp = controllers._clamp
+        lo = self.out_min if lo is None or lo < self.out_min else lo
+        hi = self.out_max if hi is None or hi > self.out_max else hi
+        if lo > hi:
+            lo = hi = (self.out_min if hi < self.out_min else self.out_max)
+        e = setpoint - measurement
+        if self.kd != 0.0 and self._prev_meas is not None and dt > 0.0:
+            d_term = -self.kd * (measurement - self._prev_meas) / dt
+        else:
+            d_term = 0.0
+        self._prev_meas = measurement
+        base = feedforward + self.kp * e + d_term
+        if -self.i_band < e < self.i_band:
+            i_new = clamp(self.integral + self.ki * e * dt, self.out_min, self.out_max)
+        else:
+            i_new = self.integral
+        u = base + i_new
+        if (u > hi and e > 0.0) or (u < lo and e < 0.0):
+            i_new = self.integral
+            u = base + i_new
+        self.integral = i_new
+        return clamp(u, lo, hi)
+
+
+def test_pid_with_its_clamps_written_out_is_the_plain_pid():
+    rng = np.random.default_rng(3)
+    for case in range(200):
+        args = (float(rng.uniform(0, 3)), float(rng.uniform(0, 2)), float(rng.choice([0.0, 0.3])),
+                -float(rng.uniform(0.5, 4)), float(rng.uniform(0.5, 4)),
+                float(rng.choice([math.inf, 0.5])))
+        fast, plain = controllers.PID(*args), _PlainPID(*args)
+        for _ in range(100):
+            sp, meas, ff = (float(v) for v in rng.normal(0, 3, 3))
+            lo = None if rng.random() < 0.3 else float(rng.normal(0, 3))
+            hi = None if rng.random() < 0.3 else float(rng.normal(0, 3))
+            assert fast.update(sp, meas, 0.1, ff, lo, hi) == plain.update(sp, meas, 0.1, ff, lo, hi)
+            assert fast.integral == plain.integral
+
+
+def test_lateral_pi_holds_the_beta_of_the_applied_steer():
+    """The beta it uses is atan(lr/L tan(steer)) of the steer being applied, to the bit."""
+    p = vehicle_params("volvo_s60")
+    lat = controllers.LateralController(ControlConfig().lateral, p)
+    k = p.lr / (p.lf + p.lr)
+    rng = np.random.default_rng(5)
+    for n in range(3000):
+        if n % 500 == 250:          # reset sets the steer (and its beta)
+            lat.reset(float(rng.normal(0, 0.1)))
+        assert lat.beta == math.atan(k * math.tan(lat.steer))
+        psi = float(rng.normal(0, 0.2))
+        d = lat.update(float(rng.normal(0, 0.3)), psi, 0.05, float(rng.uniform(0, 30)))
+        assert lat.beta == math.atan(k * math.tan(d))
+
+
+def test_lateral_pi_course_angle_uses_the_previous_steer():
+    p = vehicle_params("volvo_s60")
+    lat = controllers.LateralController(ControlConfig().lateral, p)
+    k = p.lr / (p.lf + p.lr)
+    rng = np.random.default_rng(6)
+    for _ in range(1000):
+        before, psi = lat.steer, float(rng.normal(0, 0.2))
+        lat.update(float(rng.normal(0, 0.3)), psi, 0.05, float(rng.uniform(0, 30)))
+        assert lat.gamma == psi + math.atan(k * math.tan(before))      # eq. 16
+
+
+@pytest.mark.parametrize("vx", [0.0, 0.3, 0.99, 1.0 - 1e-12])
+def test_kinematic_bicycle_step_is_the_plain_formula(vx):
+    """Below V_KINEMATIC: one Euler step of the kinematic bicycle (Rajamani §2.2), §1.3.2's
+    beta and §1.2's rotation, as the step computed it with tan(delta) taken up front."""
+    p = vehicle_params("volvo_s60")
+    rng = np.random.default_rng(int(vx * 1000))
+    L = p.lf + p.lr
+    for _ in range(500):
+        s = EgoState(*(float(v) for v in rng.normal(0, 2, 3)), vx, float(rng.normal(0, 0.2)),
+                     float(rng.normal(0, 0.1)))
+        a, d, h = float(rng.normal(0, 2)), float(rng.normal(0, 0.2)), 0.05
+        tan_d = math.tan(d)
+        tan_beta = p.lr / L * tan_d
+        v = max(s.vx + a * h, 0.0)
+        vy, r = v * tan_beta, v * tan_d / L
+        psi = s.psi + r * h
+        c, sn = math.cos(psi), math.sin(psi)
+        want = EgoState(s.x + (c * v - sn * vy) * h, s.y + (sn * v + c * vy) * h, psi, v, vy, r)
+        assert bicycle.step(s, a, d, h, p) == want
+
+
+def test_referee_ego_box_and_speed_are_the_plain_forms(monkeypatch):
+    seen = []
+    real = Referee._vehicles
+
+    def spy(self, t, ego, hx, hy, evx, *rest):
+        seen.append((ego, hx, hy, evx))
+        return real(self, t, ego, hx, hy, evx, *rest)
+    monkeypatch.setattr(Referee, "_vehicles", spy)
+    ref = Referee(3.5, 4.8, 1.9, 0.05)
+    rng = np.random.default_rng(9)
+    tr = TrafficSnapshot.empty()
+    for k in range(2000):
+        psi = float(rng.choice([0.0, -0.0, math.pi, -math.pi / 2, rng.uniform(-math.pi, math.pi)]))
+        ref.update(k * 0.05, EgoState(float(k), float(rng.normal(-1.75, 1)), psi,
+                                      float(rng.uniform(0, 30)), float(rng.normal(0, 1)), 0.0),
+                   tr, [])
+    for ego, hx, hy, evx in seen:
+        assert (hx, hy) == half_extents(ego.psi, 4.8, 1.9)
+        assert evx == ego.vx * math.cos(ego.psi) - ego.vy * math.sin(ego.psi)    # report §1.2
