@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 
-from ego.lanes import half_extents, uses_left_lane, wholly_in_ego_lane
+from ego.lanes import half_extents, wholly_in_ego_lane
 from ego.types import EgoState, TrafficSnapshot
 
 from . import geometry
@@ -83,7 +83,7 @@ class Referee:
         if speed > self.max_speed:
             self.max_speed = speed
         e_lo, e_hi = ego.y - hy, ego.y + hy                # lateral extent of the ego
-        in_left = uses_left_lane(ego.y, hy)
+        in_left = ego.y + hy > 0.0                         # lanes.uses_left_lane
         returning = self.in_left_now and not in_left       # this step it leaves the left lane
         self.in_left_now = in_left
         if in_left:
@@ -111,13 +111,13 @@ class Referee:
         below the smallest gap so far."""
         w, L, W = self.w, self.L, self.W
         ex, ey, epsi = ego.x, ego.y, ego.psi
+        touching: set[str] = set()
+        if not len(traffic):
+            return touching
         wholly_in_lane = wholly_in_ego_lane(ego.y, hy, w)
         e_rear = ex - hx
         ego_rect = (ex, ey, epsi, L, W)
         ego_aligned = epsi == 0.0
-        touching: set[str] = set()
-        if not len(traffic):
-            return touching
         xs, ys, vxs, psis, ls, ws, _ = traffic.columns()
         hypot, pi = math.hypot, math.pi
         return_margin = math.inf

@@ -307,10 +307,12 @@ class SumoSim:
     def push_ego(self, x: float, y: float, psi: float, speed: float) -> None:
         """setSpeed (exact reported speed) then moveToXY at the front bumper (docs/cosim.md
         "Pushing the ego")."""
-        x_front, y_front = frames.centre_to_front(x, y, psi, self.ego_length)
-        libsumo.vehicle.setSpeed(EGO_ID, speed)
-        libsumo.vehicle.moveToXY(EGO_ID, "", -1, x_front, y_front,
-                                 frames.yaw_to_sumo_angle(psi), 2)
+        # frames.centre_to_front and frames.yaw_to_sumo_angle written out (every step)
+        half = 0.5 * self.ego_length
+        vehicle = libsumo.vehicle
+        vehicle.setSpeed(EGO_ID, speed)
+        vehicle.moveToXY(EGO_ID, "", -1, x + half * math.cos(psi), y + half * math.sin(psi),
+                         (90.0 - math.degrees(psi)) % 360.0, 2)
 
     # ---- stepping and reading ---------------------------------------------------------------
     def step(self) -> None:
@@ -331,8 +333,11 @@ class SumoSim:
         if rec is None:
             return None
         (xf, yf), angle = rec[_POS], rec[_ANGLE]
-        psi = frames.sumo_angle_to_yaw(angle)
-        x, y = frames.front_to_centre(xf, yf, psi, self.ego_length)
+        # frames.sumo_angle_to_yaw and frames.front_to_centre written out (every step)
+        yaw = math.radians(90.0 - angle)
+        psi = math.atan2(math.sin(yaw), math.cos(yaw))
+        half = 0.5 * self.ego_length
+        x, y = xf - half * math.cos(psi), yf - half * math.sin(psi)
         ids, xs, ys, vxs, psis, ls, ws, lanes, speeds, accs = context_columns(res, self.lane_ids)
         snap = TrafficSnapshot(t, ids, xs, ys, vxs, psis, ls, ws, accs,   # columns(): the lists
                                (xs, ys, vxs, psis, ls, ws, accs))

@@ -14,7 +14,9 @@ import math
 import numpy as np
 import pytest
 
+import cosim.sumo_sim as sumo_sim
 import ego.controllers as controllers
+from cosim import frames
 from cosim.referee import Referee
 from cosim.trace_log import COLUMNS, TraceLog
 from ego import bicycle
@@ -83,7 +85,7 @@ class _PlainPID(controllers.PID):
 
 def test_pid_with_its_clamps_written_out_is_the_plain_pid():
     rng = np.random.default_rng(3)
-    for case in range(200):
+    for _ in range(200):
         args = (float(rng.uniform(0, 3)), float(rng.uniform(0, 2)), float(rng.choice([0.0, 0.3])),
                 -float(rng.uniform(0.5, 4)), float(rng.uniform(0.5, 4)),
                 float(rng.choice([math.inf, 0.5])))
@@ -162,3 +164,49 @@ def test_referee_ego_box_and_speed_are_the_plain_forms(monkeypatch):
     for ego, hx, hy, evx in seen:
         assert (hx, hy) == half_extents(ego.psi, 4.8, 1.9)
         assert evx == ego.vx * math.cos(ego.psi) - ego.vy * math.sin(ego.psi)    # report §1.2
+
+
+def _bare_sim(ego_length):
+    """A SumoSim without SUMO: what read and push_ego use of it (bench_replay's Replayed)."""
+    sim = object.__new__(sumo_sim.SumoSim)
+    sim.ego_length, sim.lane_ids = ego_length, True
+    sim.ego_collisions = lambda: []
+    return sim
+
+
+def test_ego_pose_conversions_are_the_frames_functions(monkeypatch):
+    """read and push_ego convert the ego's pose as cosim/frames.py does, to the bit."""
+    pushed = []
+
+    class Vehicle:
+        @staticmethod
+        def setSpeed(vid, v):
+            pushed.append(("speed", vid, v))
+
+        @staticmethod
+        def moveToXY(vid, edge, lane, x, y, angle, keep):
+            pushed.append((vid, edge, lane, x, y, angle, keep))
+
+    class FakeSumo:
+        vehicle = Vehicle
+
+    monkeypatch.setattr(sumo_sim, "libsumo", FakeSumo)
+    rng = np.random.default_rng(8)
+    for _ in range(2000):
+        length = float(rng.choice([4.8, 12.0, 0.3]))
+        sim = _bare_sim(length)
+        angle = float(rng.choice([0.0, 90.0, 180.0, 270.0, 359.999, rng.uniform(0, 360)]))
+        xf, yf, sp = (float(v) for v in rng.normal(0, 100, 3))
+        raw = {sumo_sim.EGO_ID: {sumo_sim._POS: (xf, yf), sumo_sim._ANGLE: angle,
+                                 sumo_sim._SPEED: sp}}
+        sim.read_context = lambda raw=raw: raw
+        seen = sim.read(0.0)
+        psi = frames.sumo_angle_to_yaw(angle)
+        assert (seen.ego.psi, (seen.ego.x, seen.ego.y)) == (psi, frames.front_to_centre(
+            xf, yf, psi, length))
+        x, y, psi = float(rng.normal(0, 100)), float(rng.normal(0, 3)), float(rng.normal(0, 1))
+        pushed.clear()
+        sim.push_ego(x, y, psi, sp)
+        xfr, yfr = frames.centre_to_front(x, y, psi, length)
+        assert pushed == [("speed", sumo_sim.EGO_ID, sp),
+                          (sumo_sim.EGO_ID, "", -1, xfr, yfr, frames.yaw_to_sumo_angle(psi), 2)]
