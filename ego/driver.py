@@ -44,7 +44,7 @@ log = logging.getLogger(__name__)
 _T_EPS = 1e-9  # s, tolerance on the replanning clock
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)      # not frozen: built every step, and a frozen __init__ is slow
 class Leader:
     index: int       # index in the TrafficSnapshot
     id: str

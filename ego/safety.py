@@ -56,7 +56,7 @@ def required_decel(gap: float, v: float, v_lead: float, a_lead: float) -> float:
     return max(b_stop, b_match)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)      # not frozen: built every step, and a frozen __init__ is slow
 class GuardVerdict:
     decel: float          # m/s^2 the most critical vehicle needs (0 if none)
     vid: str              # its id ("" if none)
