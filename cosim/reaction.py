@@ -86,6 +86,8 @@ class EgoReactions:
     def update(self, t: float, traffic: TrafficSnapshot, ego: EgoState) -> None:
         """Command (or release) every reacting vehicle for the next step."""
         want = self._wanted(t, traffic, ego) if self.reacting else {}
+        if not want and not self._braking:
+            return                  # nothing to command or release (most steps)
         for vid in sorted(self._braking - want.keys()):
             self.sim.release_speed(vid)
             self._braking.discard(vid)

@@ -129,8 +129,13 @@ class Referee:
                 jhx, jhy = half_extents(psi, Lj, Wj)
             dx = abs(x - ex) - hx - jhx
             dy = abs(ey - y) - hy - jhy         # lanes.lateral_gap: < 0, the footprints share a lane
-            # the box distance is a lower bound of the true one: skip exact work when it cannot matter
-            box = hypot(dx if dx > 0.0 else 0.0, dy if dy > 0.0 else 0.0)
+            # the box distance is a lower bound of the true one: skip exact work when it cannot
+            # matter; it is at least max(dx, dy) (hypot is faithfully rounded, max(dx, dy) a
+            # float), so it is only formed where both are below the smallest gap so far
+            if dx >= self.min_gap or dy >= self.min_gap:
+                box = math.inf      # as good as the box distance here: not below min_gap
+            else:
+                box = hypot(dx if dx > 0.0 else 0.0, dy if dy > 0.0 else 0.0)
             if box < self.min_gap or (dx < 0 and dy < 0):
                 if ego_aligned and aligned:
                     # both axis-aligned: the boxes are the footprints, the box distance is exact

@@ -96,7 +96,11 @@ def _substeps(vx: float, dt: float, p: VehicleParams) -> int:
     Complex pair a +- ib: |1 + h*lambda|^2 = 1 + h*tr + h^2*det <= 1  <=>  h <= -tr/det;
     we keep 20 % margin (h <= 0.8 * -tr/det).
     """
-    k = _constants(p)
+    return _substeps_of(vx, dt, _constants(p))
+
+
+def _substeps_of(vx: float, dt: float, k: _Constants) -> int:
+    """_substeps with the parameters' constants at hand (the step has them)."""
     m, iz = k.m, k.iz
     a11 = -k.s_sum / (m * vx)
     a12 = -vx - k.s_mom / (m * vx)
@@ -135,7 +139,7 @@ def step(state: EgoState, accel: float, steer: float, dt: float, p: VehicleParam
     b_r = k.b_r * d                                  # 2Cf lf/Iz delta      (rad/s^2)
     k_drag = k.b_vy                                  # 2Cf/m of eq. 14
 
-    n = _substeps(vx, dt, p) if vx >= V_KINEMATIC else 1
+    n = _substeps_of(vx, dt, k) if vx >= V_KINEMATIC else 1
     h = dt / n
     cos, sin = math.cos, math.sin
     for _ in range(n):

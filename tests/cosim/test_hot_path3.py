@@ -210,3 +210,17 @@ def test_ego_pose_conversions_are_the_frames_functions(monkeypatch):
         xfr, yfr = frames.centre_to_front(x, y, psi, length)
         assert pushed == [("speed", sumo_sim.EGO_ID, sp),
                           (sumo_sim.EGO_ID, "", -1, xfr, yfr, frames.yaw_to_sumo_angle(psi), 2)]
+
+
+def test_box_distance_is_at_least_each_gap():
+    """The referee forms the box distance hypot(dx+, dy+) only where dx and dy are both below
+    the smallest gap so far: it relies on hypot(a, b) >= max(a, b) for a, b >= 0, in floats."""
+    rng = np.random.default_rng(11)
+    a = np.concatenate([rng.uniform(0, 100, 200000), rng.exponential(1e-300, 1000),
+                        [0.0, 5e-324, 1e290, 1.0]])
+    for scale in (1.0, 1e-8, 1e-17, 0.5, 1.0 - 1e-16, 1e8):
+        b = a * scale * rng.uniform(0.5, 1.5, len(a)) if scale != 1.0 else a.copy()
+        for x, y in zip(a.tolist(), b.tolist(), strict=True):
+            h = math.hypot(x, y)
+            assert h >= x and h >= y
+    assert math.hypot(3.5, 0.0) == 3.5 and math.hypot(0.0, 0.0) == 0.0
