@@ -25,7 +25,8 @@ class TrafficLog(CsvLog):
         """The rows of one step (numpy columns are written as the Python floats they hold)."""
         xs, ys, speeds = _floats(xs), _floats(ys), _floats(speeds)
         lanes = ["left" if y > 0.0 else "ego" for y in ys]
-        self.writerows(zip(repeat(t), ids, xs, ys, speeds, lanes, sumo_lanes))
+        # the time as the writer would convert it (str), once for the step's rows
+        self.writerows(zip(repeat(str(t)), ids, xs, ys, speeds, lanes, sumo_lanes))
 
 
 def _floats(col: Sequence[float]) -> Sequence[float]:

@@ -19,6 +19,8 @@ import ego.controllers as controllers
 from cosim import frames
 from cosim.referee import Referee
 from cosim.trace_log import COLUMNS, TraceLog
+from cosim.traffic_log import COLUMNS as TRAFFIC_COLUMNS
+from cosim.traffic_log import TrafficLog
 from ego import bicycle
 from ego.control_config import ControlConfig
 from ego.lanes import half_extents
@@ -224,3 +226,25 @@ def test_box_distance_is_at_least_each_gap():
             h = math.hypot(x, y)
             assert h >= x and h >= y
     assert math.hypot(3.5, 0.0) == 3.5 and math.hypot(0.0, 0.0) == 0.0
+
+
+def test_traffic_rows_are_the_csv_writers_bytes(tmp_path):
+    """traffic.csv with the step's time converted once: the bytes of the writer given the
+    float in every row."""
+    rng = np.random.default_rng(13)
+    log = TrafficLog(tmp_path / "traffic.csv")
+    f = io.StringIO()
+    w = csv.writer(f, lineterminator="\n")
+    w.writerow(TRAFFIC_COLUMNS)
+    for k in range(500):
+        t = float(rng.choice([k * 0.05, k * 0.1, 1e-7 * k, 1e17 * k, -0.0, math.inf]))
+        n = int(rng.integers(0, 6))
+        ids = tuple(str(rng.choice(["a", "b,c", 'q"', "f.1", " s"])) + str(i) for i in range(n))
+        xs, ys, sp = (rng.normal(0, 100, n) for _ in range(3))
+        lanes = [str(rng.choice(["e_0", "x,1", ""])) for _ in range(n)]
+        cols = (xs.tolist(), ys, sp.tolist()) if k % 2 else (xs, ys, sp)
+        log.add(t, ids, *cols, lanes)
+        w.writerows(zip([t] * n, ids, xs.tolist(), ys.tolist(), sp.tolist(),
+                        ["left" if y > 0.0 else "ego" for y in ys.tolist()], lanes, strict=True))
+    log.commit()
+    assert (tmp_path / "traffic.csv").read_bytes() == f.getvalue().encode("utf-8")
