@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .control_config import SafetyConfig
-from .lanes import bands_overlap, half_extents, in_ego_lane
+from .lanes import half_extents, in_ego_lane
 
 NEW_ONCOMING_RANGE = 800.0   # m, an oncoming vehicle the plan did not know within this range
 NEW_LEADER_RANGE = 150.0     # m, a vehicle that cut in ahead within this range
@@ -99,19 +99,20 @@ class SafetyMonitor:
                 continue
             yj, vxj, lj, wj = ys[i], vxs[i], ls[i], ws[i]
             jhx, jhy = (0.5 * lj, 0.5 * wj) if psij == 0.0 else half_extents(psij, lj, wj)
-            if not bands_overlap(yj - jhy - m, yj + jhy + m, lo, hi):
+            j_lo, j_hi = yj - jhy - m, yj + jhy + m
+            if not (j_lo < hi and lo < j_hi):               # lanes.bands_overlap
                 continue
             gap = xj - jhx - front
             a_j = 0.0 if ax_all is None else ax_all[i] * c
-            usable = gap - gap_keep - max(v - vxj, 0.0) * dt
+            closing = v - vxj
+            usable = gap - gap_keep - (0.0 if 0.0 > closing else closing) * dt   # max(closing, 0)
             b = required_decel(usable, v, vxj, a_j)
             if b <= best:
                 continue
             # the reference takes the ego out of this vehicle's lane before it reaches it
             # (whatever the braking: the escape is what avoids a contact braking cannot)
             if ref_clear_time is not None:
-                t_clear = ref_clear_time(yj - jhy - m, yj + jhy + m)
-                closing = v - vxj
+                t_clear = ref_clear_time(j_lo, j_hi)
                 t_contact = usable / closing if closing > 0.0 else math.inf
                 if b_l_of(a_j) > 0.0 and closing > 0.0:
                     t_contact = min(t_contact, _time_to_close(usable, closing, b_l_of(a_j)))
