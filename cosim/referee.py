@@ -121,6 +121,8 @@ class Referee:
         xs, ys, vxs, psis, ls, ws, _ = traffic.columns()
         hypot, pi = math.hypot, math.pi
         return_margin = math.inf
+        # the smallest gap and the overtake sets held in locals for the loop
+        min_gap, ahead, overtaken = self.min_gap, self._ahead, self._overtaken
         for vid, x, y, vx, psi, Lj, Wj in zip(traffic.ids, xs, ys, vxs, psis, ls, ws, strict=True):
             aligned = psi == 0.0 or psi == pi or psi == -pi
             if aligned:
@@ -132,25 +134,25 @@ class Referee:
             # the box distance is a lower bound of the true one: skip exact work when it cannot
             # matter; it is at least max(dx, dy) (hypot is faithfully rounded, max(dx, dy) a
             # float), so it is only formed where both are below the smallest gap so far
-            if dx >= self.min_gap or dy >= self.min_gap:
+            if dx >= min_gap or dy >= min_gap:
                 box = math.inf      # as good as the box distance here: not below min_gap
             else:
                 box = hypot(dx if dx > 0.0 else 0.0, dy if dy > 0.0 else 0.0)
-            if box < self.min_gap or (dx < 0 and dy < 0):
+            if box < min_gap or (dx < 0 and dy < 0):
                 if ego_aligned and aligned:
                     # both axis-aligned: the boxes are the footprints, the box distance is exact
                     if dx < 0 and dy < 0:
                         touching.add(vid)
-                        self.min_gap = 0.0
+                        min_gap = 0.0
                     else:
-                        self.min_gap = box
+                        min_gap = box
                 else:
                     rect = (x, y, psi, Lj, Wj)
                     if dx < 0 and dy < 0 and geometry.overlap(ego_rect, rect):
                         touching.add(vid)
-                        self.min_gap = 0.0
-                    elif box < self.min_gap:
-                        self.min_gap = min(self.min_gap, geometry.distance(ego_rect, rect))
+                        min_gap = 0.0
+                    elif box < min_gap:
+                        min_gap = min(min_gap, geometry.distance(ego_rect, rect))
             if dx < 0.0 and dy < self.min_lateral_clearance:
                 self.min_lateral_clearance = max(dy, 0.0)
             if dy < 0.0 and dx > 0.0:                      # shared lane
@@ -160,14 +162,15 @@ class Referee:
                 if closing > 0.0:
                     return_margin = min(return_margin, dx / closing)
             if vx > 0.0:                                   # overtakes
-                if vid not in self._overtaken and -w < y < 0.0 and x > ex:    # lanes.in_ego_lane
-                    self._ahead.add(vid)
-                elif vid in self._ahead and wholly_in_lane and x + jhx < e_rear:
-                    self._ahead.discard(vid)
-                    self._overtaken.add(vid)
+                if vid not in overtaken and -w < y < 0.0 and x > ex:    # lanes.in_ego_lane
+                    ahead.add(vid)
+                elif vid in ahead and wholly_in_lane and x + jhx < e_rear:
+                    ahead.discard(vid)
+                    overtaken.add(vid)
                     self.overtakes += 1
                     if self.first_overtake_t is None:
                         self.first_overtake_t = t
+        self.min_gap = min_gap
         if return_margin < self.min_return_margin:
             self.min_return_margin = return_margin
         return touching
