@@ -166,7 +166,8 @@ def course_reference(gamma_ff: float, y_ref: float, y: float, vx: float,
     """
     v = vx if vx > cfg.v_lat_min else cfg.v_lat_min
     corr = math.atan((y_ref - y) / (v * cfg.lookahead_time))
-    return gamma_ff + _clamp(corr, -cfg.heading_corr_max, cfg.heading_corr_max)
+    cap = cfg.heading_corr_max          # _clamp(corr, -cap, cap), written out (every step)
+    return gamma_ff + (-cap if corr < -cap else cap if corr > cap else corr)
 
 
 class LateralController:

@@ -248,3 +248,16 @@ def test_traffic_rows_are_the_csv_writers_bytes(tmp_path):
                         ["left" if y > 0.0 else "ego" for y in ys.tolist()], lanes, strict=True))
     log.commit()
     assert (tmp_path / "traffic.csv").read_bytes() == f.getvalue().encode("utf-8")
+
+
+def test_course_reference_is_the_plain_form():
+    """gamma_ff + clamp(atan((y_ref - y) / (max(vx, v_lat_min) T_la)), +-cap), with _clamp."""
+    cfg = ControlConfig().lateral
+    rng = np.random.default_rng(14)
+    for _ in range(20000):
+        g, y_ref, y = (float(v) for v in rng.normal(0, [0.2, 3, 3]))
+        vx = float(rng.choice([0.0, cfg.v_lat_min, rng.uniform(0, 30)]))
+        v = vx if vx > cfg.v_lat_min else cfg.v_lat_min
+        corr = math.atan((y_ref - y) / (v * cfg.lookahead_time))
+        plain = g + controllers._clamp(corr, -cfg.heading_corr_max, cfg.heading_corr_max)
+        assert controllers.course_reference(g, y_ref, y, vx, cfg) == plain
