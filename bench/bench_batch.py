@@ -124,7 +124,7 @@ def main(argv=None) -> int:
     ap.add_argument("--batch", type=Path, action="append", default=None,
                     help="batch file (repeatable; default the seed family and the oncoming-flow comparison)")
     ap.add_argument("--runs", type=int, default=60)
-    ap.add_argument("--configs", default="local1,local2,dask2",
+    ap.add_argument("--configs", default="local1,local2,dask2,dask2prof",
                     help="comma-separated: localN (N worker processes), daskN (LocalCluster of N, "
                          "profiler off), daskNprof (the same with Dask's profiler on)")
     ap.add_argument("--repeat", type=int, default=1,

@@ -28,7 +28,7 @@ BENCHES = [
     ("bench_planner", "Planner: time per replan", [], []),
     ("bench_scenarios", "Whole runs of the bundled scenarios: real-time factor", [], ["--reps", "2"]),
     ("bench_scaling", "Planner against horizon sampling N, and every installed QP solver", [], ["--quick"]),
-    ("bench_batch", "Batch throughput and engine overhead", [], ["--runs", "30"]),
+    ("bench_batch", "Batch throughput and engine overhead", ["--repeat", "2"], ["--runs", "30"]),
     ("bench_soak", "Long runs: memory and per-step cost", [], ["--hours", "0.25", "--runs", "200", "--day-hours", "4"]),
     ("search_vs_random", "Search against random sampling on the same budget", [],
      ["--seeds", "1", "2", "3", "--runs", "30"]),
