@@ -31,34 +31,13 @@ def _engine_options(p: argparse.ArgumentParser, workers: str, scheduler: str, re
     p.add_argument("--force", action="store_true", help="start over in a non-empty output directory")
     p.add_argument("--run-timeout", type=float, default=600.0, help="seconds before a run is killed")
 
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="cosim", description="Autonomous-overtaking co-simulation with SUMO.")
     p.add_argument("--version", action=_VersionAction, nargs=0, help="show the version and exit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    r = sub.add_parser("run", help="one closed-loop run of a scenario file")
-    r.add_argument("scenario", type=Path, help="the scenario file (YAML, docs/formats.md)")
-    r.add_argument("--set", action="append", default=None, metavar="PATH=VALUE", dest="overrides",
-                   help="override a scenario key by its dotted path, as a batch's vary does "
-                        "(repeatable), e.g. --set simulation.seed=7 --set traffic.lead.speed=14")
-    r.add_argument("--out", type=Path, default=None, help="output directory (default runs/<name>)")
-    r.add_argument("--plot", action="store_true", help="write PNG figures of the run")
-    r.add_argument("--driver", choices=["planner", "sumo"], default=None,
-                   help="override ego.driver")
-    r.add_argument("--force", action="store_true", help="write into a non-empty output directory")
-    r.add_argument("--animate", action="store_true",
-                   help="write an animation that follows the ego (animation.gif)")
-    r.add_argument("--animation-format", choices=["gif", "mp4"], default="gif",
-                   help="gif (Pillow) or mp4 (needs ffmpeg); default gif")
-    r.add_argument("--plans-detail", action="store_true",
-                   help="write plans_detail.parquet, the plans and corridors that `cosim plot` "
-                        "draws (implied by --plot and --animate)")
-    r.add_argument("--sumo-outputs", action="store_true",
-                   help="write SUMO's fcd.xml, the network, routes and run.sumocfg: "
-                        "sumo-gui -c DIR/run.sumocfg replays the run")
-    r.add_argument("--sumo-arg", action="append", default=None, metavar="NAME=VALUE",
-                   help="pass an option to SUMO, from a known list (repeatable), e.g. "
-                        "tripinfo-output=tripinfo.xml")
+    _add_run(sub)
 
     b = sub.add_parser("batch", help="many randomised runs of a scenario family")
     b.add_argument("batch", type=Path, help="the batch file (YAML, docs/formats.md)")
@@ -67,29 +46,10 @@ def _parser() -> argparse.ArgumentParser:
                     "address of a Dask distributed scheduler (its workers run the batch)",
                     "skip runs already in the output directory")
 
-    rep = sub.add_parser("report", help="summary tables of a batch directory")
-    rep.add_argument("dir", type=Path, help="a batch output directory (cosim batch --out)")
-    rep.add_argument("--by", action="append", default=None, metavar="PATH",
-                     help="group by this varied path (repeatable)")
-    rep.add_argument("--bins", type=int, default=None, metavar="N",
-                     help="a continuous --by value (more than 12 distinct values) is grouped into "
-                          "N equal-width intervals (default 8; 0: one group per value)")
-    rep.add_argument("--columns", action="append", default=None, metavar="KEY,...",
-                     help="the summary columns to show, by key (repeatable or comma-separated; "
-                          "'all': every column); default: the main ones")
-    rep.add_argument("--format", choices=["markdown", "csv", "latex", "json", "parquet"],
-                     default="markdown",
-                     help="markdown and latex: headers with units, rounded; csv, json, parquet: "
-                          "the column keys (parquet needs --output)")
-    rep.add_argument("--output", "-o", type=Path, default=None, metavar="FILE",
-                     help="write the table to FILE (the comparison and paired tables, if any, "
-                          "to FILE-comparison and FILE-paired) instead of stdout")
-    rep.add_argument("--plot", action="store_true",
-                     help="write PNG plots into DIR/plots (of the --by paths if given; one curve "
-                          "per driver when ego.driver varies)")
+    _add_report(sub)
 
     se = sub.add_parser("search", help="an optimiser's search for the worst runs of a scenario family")
-    se.add_argument("search", type=Path)
+    se.add_argument("search", type=Path, help="the search file (YAML, docs/formats.md)")
     se.add_argument("--out", type=Path, default=None, help="output directory (default runs/<search name>)")
     _engine_options(se, "local worker processes, and trials asked together (default: cores)",
                     "address of a Dask distributed scheduler",
@@ -122,6 +82,57 @@ def _parser() -> argparse.ArgumentParser:
     sc.add_argument("kind", nargs="?", choices=["scenario", "batch"], default="scenario",
                     help="which file's schema (default scenario)")
     return p
+
+
+def _add_run(sub) -> None:
+    """`cosim run SCENARIO [options]`."""
+    r = sub.add_parser("run", help="one closed-loop run of a scenario file")
+    r.add_argument("scenario", type=Path, help="the scenario file (YAML, docs/formats.md)")
+    r.add_argument("--set", action="append", default=None, metavar="PATH=VALUE", dest="overrides",
+                   help="override a scenario key by its dotted path, as a batch's vary does "
+                        "(repeatable), e.g. --set simulation.seed=7 --set traffic.lead.speed=14")
+    r.add_argument("--out", type=Path, default=None, help="output directory (default runs/<name>)")
+    r.add_argument("--plot", action="store_true", help="write PNG figures of the run")
+    r.add_argument("--driver", choices=["planner", "sumo"], default=None,
+                   help="override ego.driver")
+    r.add_argument("--force", action="store_true", help="write into a non-empty output directory")
+    r.add_argument("--animate", action="store_true",
+                   help="write an animation that follows the ego (animation.gif)")
+    r.add_argument("--animation-format", choices=["gif", "mp4"], default="gif",
+                   help="gif (Pillow) or mp4 (needs ffmpeg); default gif")
+    r.add_argument("--plans-detail", action="store_true",
+                   help="write plans_detail.parquet, the plans and corridors that `cosim plot` "
+                        "draws (implied by --plot and --animate)")
+    r.add_argument("--sumo-outputs", action="store_true",
+                   help="write SUMO's fcd.xml, the network, routes and run.sumocfg: "
+                        "sumo-gui -c DIR/run.sumocfg replays the run")
+    r.add_argument("--sumo-arg", action="append", default=None, metavar="NAME=VALUE",
+                   help="pass an option to SUMO, from a known list (repeatable), e.g. "
+                        "tripinfo-output=tripinfo.xml")
+
+
+def _add_report(sub) -> None:
+    """`cosim report DIR [options]`."""
+    rep = sub.add_parser("report", help="summary tables of a batch directory")
+    rep.add_argument("dir", type=Path, help="a batch output directory (cosim batch --out)")
+    rep.add_argument("--by", action="append", default=None, metavar="PATH",
+                     help="group by this varied path (repeatable)")
+    rep.add_argument("--bins", type=int, default=None, metavar="N",
+                     help="a continuous --by value (more than 12 distinct values) is grouped into "
+                          "N equal-width intervals (default 8; 0: one group per value)")
+    rep.add_argument("--columns", action="append", default=None, metavar="KEY,...",
+                     help="the summary columns to show, by key (repeatable or comma-separated; "
+                          "'all': every column); default: the main ones")
+    rep.add_argument("--format", choices=["markdown", "csv", "latex", "json", "parquet"],
+                     default="markdown",
+                     help="markdown and latex: headers with units, rounded; csv, json, parquet: "
+                          "the column keys (parquet needs --output)")
+    rep.add_argument("--output", "-o", type=Path, default=None, metavar="FILE",
+                     help="write the table to FILE (the comparison and paired tables, if any, "
+                          "to FILE-comparison and FILE-paired) instead of stdout")
+    rep.add_argument("--plot", action="store_true",
+                     help="write PNG plots into DIR/plots (of the --by paths if given; one curve "
+                          "per driver when ego.driver varies)")
 
 
 class _VersionAction(argparse.Action):
