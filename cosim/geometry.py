@@ -4,7 +4,7 @@ The referee calls `overlap` and `distance` every step for the vehicles close to 
 they are written out without helper calls or temporary lists; the float operations are those of
 the textbook form (corner = centre + R(psi) (+-l/2, +-w/2), projections on the four edge
 normals, point-to-segment distances), in the same order, so the numbers are the same to the
-bit (tests/cosim/test_referee.py checks them against that form).
+bit (tests/cosim/test_hot_path.py checks them against that form).
 """
 from __future__ import annotations
 
@@ -53,16 +53,9 @@ def overlap(a: Rect, b: Rect) -> bool:
     return _overlap(_corners(*a), _corners(*b), a[2], b[2])
 
 
-def _point_segment(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
-    dx, dy = bx - ax, by - ay
-    L2 = dx * dx + dy * dy
-    u = 0.0 if L2 == 0 else max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / L2))
-    return math.hypot(px - ax - u * dx, py - ay - u * dy)
-
-
 def _corners_to_edges(p: Corners, q: Corners, best: float) -> float:
-    """The smallest of `best` and the distances of p's corners to q's edges (_point_segment,
-    written out)."""
+    """The smallest of `best` and the distances of p's corners to q's edges: each corner's
+    distance to the nearest point of the edge (its projection clamped to the segment)."""
     hypot = math.hypot
     for i in (0, 2, 4, 6):
         ax, ay = q[i], q[i + 1]

@@ -271,9 +271,3 @@ class ReferenceClearance:
             return ts[pos + b] - t
 
         return clear
-
-
-def reference_clear_time(traj, t: float, length: float, width: float, horizon: float = 6.0):
-    """The function (y_lo, y_hi) -> seconds until `traj` has the ego's footprint wholly outside
-    [y_lo, y_hi] (ReferenceClearance, made for this one time t)."""
-    return ReferenceClearance(traj, length, width, horizon).at(t)

@@ -34,8 +34,12 @@ class Nodes:
     ax: np.ndarray    # m/s^2
 
 
-def travel_time(s: np.ndarray, z: np.ndarray) -> np.ndarray:
-    out = np.empty(len(z))
+def travel_time(s: np.ndarray, z: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """t_k = sum over the intervals before node k of h/2 (z_j + z_{j+1}) (s), the trapezoid
+    integral of the lethargy z = 1/(vx - vL) along s (docs/planner.md "The QP"); into `out`
+    (length N) if given."""
+    if out is None:
+        out = np.empty(len(z))
     out[0] = 0.0
     (grid_terms(s).half * (z[:-1] + z[1:])).cumsum(out=out[1:])
     return out
@@ -59,9 +63,7 @@ def nodes(s: np.ndarray, Y: np.ndarray, z: np.ndarray, x0: float | None, vL: flo
     """Yz: [Y, z] as one (2, N) array if at hand (a solution's leading part). x0 None: no x
     (the nodes are checked, then moved to the ego's position: `moved`)."""
     g = grid_terms(s)
-    t = np.empty(len(z))                          # travel_time's
-    t[0] = 0.0
-    (g.half * (z[:-1] + z[1:])).cumsum(out=t[1:])
+    t = travel_time(s, z)
     if Yz is None:
         Yz = np.stack([Y, z])                     # both slopes at once
     p, q = node_slope((Yz[:, 1:] - Yz[:, :-1]) / g.h, g.h, g.hsum)

@@ -411,10 +411,11 @@ class LethargyQP:
         return Px, qv + Po, Ax, lo - Ao, hi - Ao
 
     def unpack(self, x: np.ndarray):
-        """(Y, z, t) of a solution of the last assembled problem."""
+        """(Y, z, t, [Y, z, t]) of a solution x of the last assembled problem: Y, z and t are
+        views of the one vector x + shift (no copies)."""
         N = self.N
         xp = x + self.shift
-        return xp[:N], xp[N:2 * N], xp[2 * N:]
+        return xp[:N], xp[N:2 * N], xp[2 * N:], xp
 
     def internal(self, x0: np.ndarray | None) -> np.ndarray | None:
         """A start [Y, z, t] in the solver's variables (their deviation from the shift)."""

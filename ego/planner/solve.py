@@ -20,9 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .check import check_solution, tightened
-from .extract import Nodes, nodes
+from .extract import Nodes, nodes, travel_time
 from .kernels import interp
-from .operators import grid_terms
 from .orders import Candidate
 from .qp import LethargyQP, QPData, Solution
 from .solvers import make_backend
@@ -196,8 +195,7 @@ class SolveStrategy:
             np.copyto(z, interp(so, mem.s, mem.z))
             np.copyto(z, d.zref, where=~inside)      # np.where(inside, interp, zref)
             Y[0], z[0] = d.Y0, d.z0
-            tz[0] = 0.0
-            (grid_terms(s).half * (z[:-1] + z[1:])).cumsum(out=tz[1:])
+            travel_time(s, z, out=tz)
         zbar[0] = d.z0
         return zbar.clip(d.z_lo, d.z_hi), x0
 

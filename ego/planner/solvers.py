@@ -186,10 +186,7 @@ def _extra_iters(sol) -> int:
 
 
 def _solution(qp: LethargyQP, x, obj, iters, status) -> Solution:
-    """Y, z and t are views of the solution [Y, z, t] (qp.unpack's, without a copy)."""
-    xp = x + qp.shift
-    N = qp.N
-    return Solution(xp[:N], xp[N:2 * N], xp[2 * N:], xp, obj, iters, status)
+    return Solution(*qp.unpack(x), obj, iters, status)
 
 
 def make_backend(cfg, name: str | None = None):
