@@ -26,6 +26,8 @@ BENCHES = [
      ["--reps", "5"]),
     ("bench_startup", "Start-up of the commands against a bare import of libsumo", [], ["--reps", "3"]),
     ("bench_planner", "Planner: time per replan", [], []),
+    ("bench_against", "Planner against b9c9779 (issue 12's baseline), interleaved in one sitting",
+     ["b9c9779", "--pairs", "5"], ["b9c9779", "--pairs", "1"]),
     ("bench_scenarios", "Whole runs of the bundled scenarios: real-time factor", [], ["--reps", "2"]),
     ("bench_scaling", "Planner against horizon sampling N, and every installed QP solver", [], ["--quick"]),
     ("bench_batch", "Batch throughput and engine overhead", ["--repeat", "2"], ["--runs", "30"]),

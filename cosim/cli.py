@@ -229,8 +229,7 @@ def cmd_report(args) -> int:
 
 
 def cmd_search(args) -> int:
-    _start_local_workers_early(args)
-    from .search.command import search_command
+    from .search.command import search_command      # it starts the workers once its file is checked
 
     return search_command(args)
 

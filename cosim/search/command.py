@@ -39,6 +39,9 @@ def search_command(args: argparse.Namespace) -> int:
     search = load_search(path)        # a bad file is reported before the run modules load
     out = Path(args.out) if getattr(args, "out", None) else Path("runs") / path.stem
     opts = engine_options(args)
+    if not opts["scheduler"]:       # local workers: their fork server imports meanwhile
+        from ..batch.local_engine import start_fork_server
+        start_fork_server()
     from ..batch.tables import to_markdown
     from .runner import run_search
     from .search_dir import TRIALS

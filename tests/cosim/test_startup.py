@@ -53,13 +53,12 @@ def test_validate_of_a_bad_file_imports_nothing_heavy_either(tmp_path):
 
 def test_search_reports_a_bad_file_before_loading_runs_or_tables(tmp_path):
     # `cosim search` with a broken file says so at once (it used to import pandas and the run
-    # modules, about a second, before reading the file); --scheduler keeps the local fork
-    # server, which imports the run modules in its own process, out of the probe
+    # modules, about a second, and start the local workers' fork server before reading the file)
     bad = tmp_path / "bad_search.yaml"
     bad.write_text("runs: -1\n")
     watched = HEAVY + ("libsumo", "osqp")
     done = subprocess.run([sys.executable, "-c", _PROBE, ",".join(watched), "search", str(bad),
-                           "--out", str(tmp_path / "out"), "--scheduler", "tcp://127.0.0.1:9"],
+                           "--out", str(tmp_path / "out")],
                           cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert json.loads(done.stdout.strip().splitlines()[-1]) == {"code": 2, "loaded": []}
     assert "bad_search.yaml: runs: must be >= 1 (got -1)" in done.stderr
