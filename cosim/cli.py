@@ -229,7 +229,8 @@ def cmd_report(args) -> int:
 
 
 def cmd_search(args) -> int:
-    from .search.command import search_command      # it starts the workers once its file is checked
+    # the search starts its local workers itself, once its file is checked
+    from .search.command import search_command
 
     return search_command(args)
 
