@@ -186,7 +186,8 @@ def _extra_iters(sol) -> int:
 
 
 def _solution(qp: LethargyQP, x, obj, iters, status) -> Solution:
-    return Solution(*qp.unpack(x), obj, iters, status)
+    Y, z, t, xp = qp.unpack(x)
+    return Solution(Y, z, t, xp, obj, iters, status)
 
 
 def make_backend(cfg, name: str | None = None):
