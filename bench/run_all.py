@@ -30,6 +30,7 @@ BENCHES = [
      ["b9c9779", "--pairs", "5"], ["b9c9779", "--pairs", "1"]),
     ("bench_scenarios", "Whole runs of the bundled scenarios: real-time factor", [], ["--reps", "2"]),
     ("bench_scaling", "Planner against horizon sampling N, and every installed QP solver", [], ["--quick"]),
+    ("bench_grid", "The planner's grid: speed against safety in traffic", [], ["--points", "8"]),
     ("bench_batch", "Batch throughput and engine overhead", ["--repeat", "2"], ["--runs", "30"]),
     ("bench_soak", "Long runs: memory and per-step cost", [], ["--hours", "0.25", "--runs", "200", "--day-hours", "4"]),
     ("search_vs_random", "Search against random sampling on the same budget", [],
