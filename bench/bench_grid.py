@@ -62,16 +62,10 @@ FAMILIES = {
 
 
 def _batch_file(tmp: Path, family: str, points: int, intervals: list[int]) -> Path:
-    """A batch file of the family, paired by planner.intervals. The base scenario is copied with
-    a `planner` mapping (a dotted path must address a key of the base scenario's sections)."""
+    """A batch file of the family over the bundled base scenario, paired by planner.intervals."""
     base, sampling, vary, seed = FAMILIES[family]
-    scen = yaml.safe_load((ROOT / "scenarios" / base).read_text())
-    planner = dict(scen.get("planner") or {})
-    planner.setdefault("intervals", DEFAULT_INTERVALS)
-    scen["planner"] = planner
-    (tmp / base).write_text(yaml.safe_dump(scen, sort_keys=False))
-    batch = {"scenario": base, "runs": points, "seed": seed, "sampling": sampling,
-             "vary": {**vary, "planner.intervals": {"choice": intervals}},
+    batch = {"scenario": str(ROOT / "scenarios" / base), "runs": points, "seed": seed,
+             "sampling": sampling, "vary": {**vary, "planner.intervals": {"choice": intervals}},
              "pair_by": ["planner.intervals"], "group_by": ["planner.intervals"],
              "name": f"grid_{family}"}
     path = tmp / f"grid_{family}.yaml"

@@ -36,7 +36,7 @@ def apply_overrides(data: dict, assignments: list[str], source: str) -> dict:
     A path must address a key of the scenario, or a key of a mapping that the scenario schema
     accepts (an optional field the file leaves out, e.g. ego.mass); anything else is refused
     with the reason, naming the option."""
-    from .batch.batch_file import MISSING, PathError, _walk
+    from .batch.batch_file import MISSING, PathError, _walk, set_path
 
     problems: list[str] = []
     for text in assignments:
@@ -46,7 +46,7 @@ def apply_overrides(data: dict, assignments: list[str], source: str) -> dict:
             problems += e.problems
             continue
         try:
-            parent, key, old = _walk(data, path)
+            _, key, old = _walk(data, path)
         except PathError as e:
             problems.append(f"--set {path}: addresses nothing in {source} ({e.args[0]})")
             continue
@@ -54,7 +54,7 @@ def apply_overrides(data: dict, assignments: list[str], source: str) -> dict:
             problems.append(f"--set {path}: addresses nothing in {source} (no key {key!r} "
                             f"there, and the scenario schema has no such field)")
             continue
-        parent[key] = value
+        set_path(data, path, value)
     if problems:
         raise InputError(problems)
     return data
@@ -74,8 +74,8 @@ def _accepts(data: dict, path: str, value: Any) -> bool:
     try:
         Scenario.model_validate(trial)
     except ValidationError as e:
-        leaf = path.split(".")[-1]
-        return not any(er["type"] == "extra_forbidden" and str(er["loc"][-1]) == leaf
+        parts = path.split(".")     # the leaf, or a section set_path added on the way
+        return not any(er["type"] == "extra_forbidden" and str(er["loc"][-1]) in parts
                        for er in e.errors())
     return True
 

@@ -69,11 +69,14 @@ def _child(node: Any, key: str, by_id: bool) -> tuple[Any, Any]:
     raise PathError(f"{key!r} under a {type(node).__name__} value")
 
 
-def _walk(data: dict, path: str) -> tuple[Any, Any, Any]:
+def _walk(data: dict, path: str, create: bool = False) -> tuple[Any, Any, Any]:
     """(parent, key, value) at `path`; PathError naming the first segment that fails.
 
-    If only the last segment is missing and the parent is a mapping, returns (parent, key,
-    MISSING) so callers can decide whether a new key is acceptable.
+    A key missing from a mapping gives (that mapping, the missing key, MISSING), so callers can
+    decide whether a new key is acceptable: the last segment (an optional field the scenario
+    leaves out, `ego.mass`) or one before it (an optional section, `planner` of
+    `planner.intervals`). With `create`, the missing sections are added as empty mappings on
+    the way and the walk goes on to the last segment. Vehicles and flows are never created.
     """
     parts = path.split(".")
     if not path or any(p == "" for p in parts):
@@ -86,10 +89,14 @@ def _walk(data: dict, path: str) -> tuple[Any, Any, Any]:
         try:
             key, child = _child(node, part, by_id)
         except PathError as e:
-            if depth == len(parts) - 1 and isinstance(node, dict):
-                return node, part, MISSING
-            where = ".".join(parts[:depth]) or "the scenario"
-            raise PathError(f"at {where}: {e.args[0]}") from None
+            section = isinstance(node, dict) and parts[0] not in ("traffic", "flows")
+            if isinstance(node, dict) and (depth == len(parts) - 1 or section):
+                if not create or depth == len(parts) - 1:
+                    return node, part, MISSING
+                key, child = part, node.setdefault(part, {})
+            else:
+                where = ".".join(parts[:depth]) or "the scenario"
+                raise PathError(f"at {where}: {e.args[0]}") from None
         parent, node = node, child
     return parent, key, node
 
@@ -103,8 +110,9 @@ MISSING = _Missing()
 
 
 def set_path(data: dict, path: str, value: Any) -> None:
-    """Set the value at a dotted path in place (a missing last mapping key is created)."""
-    parent, key, _ = _walk(data, path)
+    """Set the value at a dotted path in place (a missing mapping key is created, and so are the
+    sections before it: `planner.intervals` in a scenario without `planner`)."""
+    parent, key, _ = _walk(data, path, create=True)
     parent[key] = value
 
 

@@ -5,6 +5,7 @@ import json
 import subprocess
 import sys
 
+import pandas as pd
 import pytest
 import yaml
 
@@ -58,9 +59,25 @@ def test_set_overrides_the_run_and_its_scenario_copy(tmp_path, capsys):
     assert (tmp_path / "written" / "trace.csv").read_bytes() == (out / "trace.csv").read_bytes()
 
 
+def test_set_adds_a_section_the_file_leaves_out(tmp_path, capsys):
+    """--set planner.intervals=60 on a scenario without a `planner` section: the run plans on
+    that grid (its plans have 61 corridor nodes) and DIR/scenario.yaml has the section."""
+    base = SCENARIOS / "oncoming_stream.yaml"
+    assert "planner" not in yaml.safe_load(base.read_text())
+    out = tmp_path / "run"
+    rc = main(["run", str(base), "--out", str(out), "--plans-detail", "--set", "planner.intervals=60",
+               "--set", "simulation.duration=3", "--set", "flows.oncoming.rate=0"])
+    assert rc == 0, capsys.readouterr().err
+    assert load_scenario(out / "scenario.yaml").planner.intervals == 60
+    detail = pd.read_parquet(out / "plans_detail.parquet")
+    solved = detail[detail["status"] == "solved"]
+    assert len(solved) and all(len(x) == 61 for x in solved["corridor_x"])
+
+
 @pytest.mark.parametrize("sets, expected", [
     (["traffic.nope.x=3"], "--set traffic.nope.x: addresses nothing in"),
     (["ego.colour=red"], "--set ego.colour: addresses nothing in"),
+    (["plannr.intervals=60"], "--set plannr.intervals: addresses nothing in"),
     (["simulation.seed"], "--set simulation.seed: must be PATH=VALUE"),
     (["simulation.seed=-1"], "(with --set): simulation.seed: must be >= 0 (got -1)"),
     (["ego.driver=bogus"], "(with --set): ego.driver: must be one of"),

@@ -3,6 +3,7 @@ import pytest
 
 from cosim.batch.batch_file import load_batch, looks_like_batch, set_path, with_values
 from cosim.errors import InputError
+from cosim.scenario import parse_scenario
 from tests.batch_helpers import BASE, write_base, write_batch
 from tests.conftest import ROOT
 
@@ -122,6 +123,33 @@ def test_optional_field_missing_from_base_is_accepted(base_dir):
     b = load_batch(write_batch(base_dir, {**GOOD, "vary": {"ego.mass": {"uniform": [1400, 1900]}},
                                           "group_by": []}))
     assert list(b.vary) == ["ego.mass"]
+
+
+def test_optional_section_missing_from_base_is_accepted(base_dir):
+    """planner.intervals on a base scenario without a `planner` section: the batch accepts it
+    and each run's scenario gets the section with the value; the base is not touched."""
+    base = {k: v for k, v in BASE.items() if k != "planner"}
+    write_base(base_dir, base, "noplanner.yaml")
+    b = load_batch(write_batch(base_dir, {"scenario": "noplanner.yaml", "runs": 2,
+                                          "vary": {"planner.intervals": {"choice": [100, 60]}},
+                                          "pair_by": ["planner.intervals"]}))
+    assert list(b.vary) == ["planner.intervals"]
+    d = with_values(base, {"planner.intervals": 60})
+    assert d["planner"] == {"intervals": 60} and "planner" not in base
+    assert parse_scenario(d, "x").planner.intervals == 60
+
+
+@pytest.mark.parametrize("path, expected", [
+    ("plannr.intervals", "vary[plannr.intervals]: addresses nothing in the base scenario"),
+    ("planner.intervalz", "planner.intervalz: unknown key"),
+    ("planner.grid.intervals", "planner.grid: unknown key"),
+    ("traffic.truck.speed", "at traffic: no id 'truck'"),     # vehicles are never created
+])
+def test_missing_section_with_a_bad_key_is_refused(base_dir, path, expected):
+    write_base(base_dir, {k: v for k, v in BASE.items() if k != "planner"}, "noplanner.yaml")
+    problems = problems_of(base_dir, {"scenario": "noplanner.yaml", "runs": 2,
+                                      "vary": {path: {"choice": [1, 2]}}})
+    assert len(problems) == 1 and expected in problems[0], problems
 
 
 def test_grid_runs_default_to_cells(base_dir):
