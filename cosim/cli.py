@@ -236,7 +236,7 @@ def cmd_search(args) -> int:
 
 
 def cmd_estimate(args) -> int:
-    _start_local_workers_early(args)
+    # the estimate starts its local workers itself, once its directory is checked
     from .search.command import estimate_command
 
     return estimate_command(args)

@@ -77,6 +77,13 @@ def estimate_command(args: argparse.Namespace) -> int:
     for flag, x in (("--below", below), ("--above", above)):
         if x is not None and not math.isfinite(x):
             raise InputError(f"{flag}: must be a finite number (got {x})")
+    if int(args.runs) < 2:
+        raise InputError(f"--runs: must be >= 2 (got {args.runs})")
+    if not d.is_dir():       # a mistyped DIR is reported before the run modules load
+        raise InputError(f"{d}: not a search directory (it does not exist)")
+    if not opts["scheduler"]:       # local workers: their fork server imports meanwhile
+        from ..batch.local_engine import start_fork_server
+        start_fork_server()
     from .estimate import run_estimate
     meta = run_estimate(d, int(args.runs), out, below=below, above=above, **opts)
     e = meta.get("estimate")

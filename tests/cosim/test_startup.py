@@ -50,7 +50,6 @@ def test_validate_of_a_bad_file_imports_nothing_heavy_either(tmp_path):
     assert "bad.yaml" in done.stderr and "Traceback" not in done.stderr
 
 
-
 def test_search_reports_a_bad_file_before_loading_runs_or_tables(tmp_path):
     # `cosim search` with a broken file says so at once (it used to import pandas and the run
     # modules, about a second, and start the local workers' fork server before reading the file)
@@ -63,6 +62,24 @@ def test_search_reports_a_bad_file_before_loading_runs_or_tables(tmp_path):
     assert json.loads(done.stdout.strip().splitlines()[-1]) == {"code": 2, "loaded": []}
     assert "bad_search.yaml: runs: must be >= 1 (got -1)" in done.stderr
     assert "Traceback" not in done.stderr and not (tmp_path / "out").exists()
+
+
+def test_estimate_reports_a_missing_directory_before_loading_runs_or_workers(tmp_path):
+    # `cosim estimate` of a mistyped DIR says so at once: no pandas, no run modules, and no
+    # fork server started for workers it will never use (it used to do all three first)
+    probe = _PROBE.replace('print(json.dumps({"code": code,',
+                           'import multiprocessing.forkserver as fs\n'
+                           'print(json.dumps({"server": fs._forkserver._forkserver_pid is not None, '
+                           '"code": code,')
+    watched = HEAVY + ("libsumo", "osqp")
+    done = subprocess.run([sys.executable, "-c", probe, ",".join(watched), "estimate",
+                           str(tmp_path / "no_such_search"), "--runs", "10"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    assert out == {"server": False, "code": 2, "loaded": []}, out
+    assert "no_such_search: not a search directory (it does not exist)" in done.stderr
+    assert "Traceback" not in done.stderr
+
 
 def _short(tmp_path: Path, name: str = "seed_oncoming_car.yaml") -> Path:
     data = yaml.safe_load((ROOT / "scenarios" / name).read_text())
