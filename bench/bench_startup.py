@@ -4,9 +4,10 @@
 
 Each figure is the median of `reps` fresh interpreters, interleaved: `python -c "import
 libsumo"` (the floor of any run), `cosim validate` of a scenario and a batch file (target
-< 0.3 s), `cosim search` of a broken file (reported before the run modules and the local
-workers start), and `cosim run` of scenarios/seed_oncoming_car.yaml, whose overhead is the
-process wall time less the run's own `wall_time_s` (target <= 1.5x the bare import).
+< 0.3 s), `cosim search` of a broken file and `cosim estimate` of a directory that does not
+exist (both reported before the run modules and the local workers start), and `cosim run`
+of scenarios/seed_oncoming_car.yaml, whose overhead is the process wall time less the run's
+own `wall_time_s` (target <= 1.5x the bare import).
 
 `import libsumo, osqp` is the floor of a run with the QP planner: osqp imports scipy.sparse
 (whose array-API layer imports every numpy submodule) and jinja2, none of which the project
@@ -47,7 +48,7 @@ def main() -> None:
     scn = ROOT / "scenarios" / "seed_oncoming_car.yaml"
     fam = ROOT / "scenarios" / "batch_seed_family.yaml"
     subprocess.run([PY, "-m", "compileall", "-q", "cosim", "ego", "sumo_net"], cwd=ROOT, check=True)
-    bare, solver, py, validate, run_wall, run_own, search = [], [], [], [], [], [], []
+    bare, solver, py, validate, run_wall, run_own, search, estimate = ([] for _ in range(8))
     with tempfile.TemporaryDirectory(prefix="bench_startup_") as tmp:
         out = Path(tmp) / "run"
         bad = Path(tmp) / "bad_search.yaml"       # a broken search file: exit status 2
@@ -62,6 +63,8 @@ def main() -> None:
             run_own.append(json.loads((out / "summary.json").read_text())["wall_time_s"])
             search.append(timed([PY, "-m", "cosim", "search", str(bad), "--out",
                                  str(Path(tmp) / "search")], expect=2))
+            estimate.append(timed([PY, "-m", "cosim", "estimate", str(Path(tmp) / "no_search"),
+                                   "--runs", "10"], expect=2))
     med = lambda v: statistics.median(v[1:])      # noqa: E731
     over = [w - o for w, o in zip(run_wall, run_own, strict=True)]
     print(f"start-up, median of {a.reps} fresh interpreters (interleaved)")
@@ -72,6 +75,7 @@ def main() -> None:
     print(f"  cosim validate (scenario + batch)   {med(validate):6.3f} s   (target < 0.3 s)")
     print(f"  cosim search of a broken file       {med(search):6.3f} s   (reported before the run "
           f"modules load)")
+    print(f"  cosim estimate of a missing DIR     {med(estimate):6.3f} s")
     print(f"  cosim run seed_oncoming_car         {med(run_wall):6.3f} s, of which the run "
           f"{med(run_own):.3f} s")
     print(f"  cosim run overhead (wall - run)     {med(over):6.3f} s = "

@@ -283,7 +283,13 @@ def entry() -> int:
     exit without the interpreter's final garbage collections over every object of the loaded
     libraries (gc.freeze: they cost about 0.2 s at the end of each `cosim run`,
     bench/bench_startup.py). Every file the commands write is closed by then, and what is still
-    alive is freed by reference counting as usual."""
+    alive is freed by reference counting as usual.
+
+    Pydantic's plugins are off unless PYDANTIC_DISABLE_PLUGINS is set otherwise: looking for
+    them reads the metadata of every installed distribution when the first model is built (about
+    20 ms of each command here, more in a large environment), and the command has no use for
+    them (docs/cosim.md "Batch engine and start-up")."""
+    os.environ.setdefault("PYDANTIC_DISABLE_PLUGINS", "__all__")
     code = main()
     gc.freeze()
     return code

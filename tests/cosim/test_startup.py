@@ -4,6 +4,7 @@ and reports the heavy packages left in sys.modules."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -79,6 +80,28 @@ def test_estimate_reports_a_missing_directory_before_loading_runs_or_workers(tmp
     assert out == {"server": False, "code": 2, "loaded": []}, out
     assert "no_such_search: not a search directory (it does not exist)" in done.stderr
     assert "Traceback" not in done.stderr
+
+
+_PLUGIN_PROBE = """
+import json, sys
+from cosim.cli import entry
+sys.argv = ["cosim", *sys.argv[1:]]
+code = entry()
+from pydantic.plugin import _loader
+print(json.dumps({"code": code, "scanned": _loader._plugins is not None}))
+"""
+
+
+def test_the_command_skips_pydantic_plugin_discovery_unless_asked(tmp_path):
+    # the scan of every installed distribution's entry points is skipped (about 20 ms of each
+    # command); a PYDANTIC_DISABLE_PLUGINS of the user's own is kept and the scan then happens
+    scn = str(ROOT / "scenarios" / "seed_oncoming_car.yaml")
+    env = {k: v for k, v in os.environ.items() if k != "PYDANTIC_DISABLE_PLUGINS"}
+    for user, scanned in ((None, False), ("some_plugin", True)):
+        e = env if user is None else {**env, "PYDANTIC_DISABLE_PLUGINS": user}
+        done = subprocess.run([sys.executable, "-c", _PLUGIN_PROBE, "validate", scn], cwd=tmp_path,
+                              capture_output=True, text=True, timeout=300, env=e)
+        assert json.loads(done.stdout.strip().splitlines()[-1]) == {"code": 0, "scanned": scanned}
 
 
 def _short(tmp_path: Path, name: str = "seed_oncoming_car.yaml") -> Path:
