@@ -23,6 +23,7 @@ into any directory (docs/formats.md "SUMO files"); the network copy gets the sam
 """
 from __future__ import annotations
 
+import functools
 import re
 import shutil
 import weakref
@@ -97,7 +98,7 @@ class SumoOutputs:
         """After SUMO closed: move SUMO's files into place without their provenance comment
         and write the replay files."""
         for n, tmp in self._tmp.items():
-            atomic_write(self.out / n, lambda p, tmp=tmp: copy_without_provenance(tmp, p))
+            atomic_write(self.out / n, functools.partial(copy_without_provenance, tmp))
             tmp.unlink()
         self._drop.detach()
         if not self.replay:
