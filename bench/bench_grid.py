@@ -40,8 +40,9 @@ sys.path.insert(0, str(ROOT))
 
 from cosim.batch.batch_file import load_batch  # noqa: E402
 from cosim.batch.runner import run_batch  # noqa: E402
+from ego.planner.config import PlannerConfig  # noqa: E402
 
-DEFAULT_INTERVALS = 100
+DEFAULT_INTERVALS = PlannerConfig().grid.intervals       # 100
 
 # name -> (base scenario, sampling, vary (without the grid), seed)
 FAMILIES = {

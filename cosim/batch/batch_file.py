@@ -76,7 +76,8 @@ def _walk(data: dict, path: str, create: bool = False) -> tuple[Any, Any, Any]:
     decide whether a new key is acceptable: the last segment (an optional field the scenario
     leaves out, `ego.mass`) or one before it (an optional section, `planner` of
     `planner.intervals`). With `create`, the missing sections are added as empty mappings on
-    the way and the walk goes on to the last segment. Vehicles and flows are never created.
+    the way and the walk goes on to the last segment. Nothing is created under `traffic` and
+    `flows`: a vehicle or flow, and what it nests, must be in the scenario.
     """
     parts = path.split(".")
     if not path or any(p == "" for p in parts):
