@@ -273,7 +273,8 @@ def _loc(loc: tuple) -> str:
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
-        elif part in ("function-after", "function-before") or "[" in str(part):
+        elif (part in ("function-after", "function-before") or "[" in str(part)
+              or str(part).startswith("constrained-")):    # a union branch's label
             continue
         else:
             out += ("." if out else "") + str(part)
@@ -324,7 +325,12 @@ def _describe(err: Mapping[str, Any]) -> str:
     return err["msg"].lower() + (f" (got {shown})" if got is not None and not isinstance(got, dict) else "")
 
 
-def _pydantic_problems(source: str, exc: ValidationError) -> list[str]:
+def _pydantic_problems(source: str, exc: ValidationError,
+                       model: type[BaseModel] | None = None) -> list[str]:
+    """One line per problem, `SOURCE: FIELD: what is wrong`; with the `model` that raised, an
+    unknown key names the allowed key closest to it (cosim/key_hints.py)."""
+    from .key_hints import did_you_mean
+
     seen, out = set(), []
     for err in exc.errors():
         loc = err["loc"]
@@ -333,7 +339,8 @@ def _pydantic_problems(source: str, exc: ValidationError) -> list[str]:
         if key in seen:
             continue
         seen.add(key)
-        out.append(f"{source}: {_loc(key)}: {_describe(err)}")
+        hint = did_you_mean(model, loc) if err["type"] == "extra_forbidden" else ""
+        out.append(f"{source}: {_loc(key)}: {_describe(err)}{hint}")
     return out
 
 
@@ -356,7 +363,7 @@ def parse_scenario(data: dict, source: str) -> Scenario:
     try:
         scn = Scenario.model_validate(data)
     except ValidationError as e:
-        raise InputError(_pydantic_problems(source, e)) from None
+        raise InputError(_pydantic_problems(source, e, Scenario)) from None
     from .scenario_checks import semantic_problems
 
     problems = [f"{source}: {field}: {msg}" for field, msg in semantic_problems(scn)]

@@ -335,7 +335,7 @@ def load_batch(path: str | Path,
     try:
         m = _BatchModel.model_validate(raw)
     except ValidationError as e:
-        raise InputError(_pydantic_problems(src, e)) from None
+        raise InputError(_pydantic_problems(src, e, _BatchModel)) from None
 
     scenario_path = (path.parent / m.scenario)
     if not scenario_path.is_file():

@@ -115,7 +115,7 @@ def _search_problems(raw: dict, src: str) -> tuple[_SearchModel | None, list[str
     try:
         m = _SearchModel.model_validate({k: raw[k] for k in SEARCH_KEYS if k in raw})
     except ValidationError as e:
-        return None, _pydantic_problems(src, e)
+        return None, _pydantic_problems(src, e, _SearchModel)
     given = [s for s in SENSES if getattr(m.objective, s) is not None]
     if len(given) != 1:
         problems.append(f"{src}: objective: give exactly one of minimise or maximise (got "

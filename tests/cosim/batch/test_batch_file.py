@@ -81,6 +81,7 @@ def test_paths():
     ({"seed": -1}, "seed: must be >= 0 (got -1)"),
     ({"sampling": "sobol"}, "sampling: must be one of 'random', 'lhs' or 'grid' (got 'sobol')"),
     ({"extra_key": 1}, "extra_key: unknown key"),
+    ({"group_bi": []}, "group_bi: unknown key (did you mean 'group_by'?)"),
     ({"group_by": ["road.length"]}, "group_by[0]: 'road.length' is not a varied path"),
     ({"scenario": "missing.yaml"}, "scenario: file not found"),
     ({"sampling": "grid"}, "vary[traffic.lead.speed]: uniform [12.0, 18.0] has no grid values"),

@@ -39,6 +39,8 @@ def _search(tmp_path, name="o", **kw):
     ({"paired": ["traffic.lead.speed"]}, "paired: a search's runs are not a grid"),
     ({"objective": {"maximise": "outcome"}}, "objective.maximise: 'outcome' is not a number"),
     ({"objective": {"maximise": "min_ttc_s", "most": 1}}, "objective.most: unknown key"),
+    ({"objective": {"maximise": "min_ttc_s", "mising": 1.0}},
+     "objective.mising: unknown key (did you mean 'missing'?)"),
     ({"sampler": "bayes"}, "search.yaml: sampler:"),
     ({"sampling": "lhs"}, "search.yaml: sampling: a search chooses its runs with `sampler`"),
     ({"runs": None}, "search.yaml: runs: required: the search's budget"),

@@ -1,4 +1,4 @@
-# expect: ego.sped: unknown key
+# expect: ego.sped: unknown key (did you mean 'speed'?)
 name: bad
 road: {layout: two_way, length: 2000, lane_width: 3.5, speed_limit: 25.0}
 simulation: {duration: 20, step: 0.05, seed: 1}
