@@ -52,12 +52,23 @@ def apply_overrides(data: dict, assignments: list[str], source: str) -> dict:
             continue
         if old is MISSING and not _accepts(data, path, value):
             problems.append(f"--set {path}: addresses nothing in {source} (no key {key!r} "
-                            f"there, and the scenario schema has no such field)")
+                            f"there, and the scenario schema has no such field){_hint(path)}")
             continue
         set_path(data, path, value)
     if problems:
         raise InputError(problems)
     return data
+
+
+def _hint(path: str) -> str:
+    """" (did you mean 'driver'?)" for the unknown last key of a dotted path (cosim/key_hints.py);
+    a vehicle's or flow's id stands where the model has a list item."""
+    from .key_hints import did_you_mean
+    from .scenario import Scenario
+
+    parts = path.split(".")
+    loc = tuple(0 if i == 1 and parts[0] in ("traffic", "flows") else p for i, p in enumerate(parts))
+    return did_you_mean(Scenario, loc)
 
 
 def _accepts(data: dict, path: str, value: Any) -> bool:

@@ -78,6 +78,7 @@ def test_set_adds_a_section_the_file_leaves_out(tmp_path, capsys):
     (["traffic.nope.x=3"], "--set traffic.nope.x: addresses nothing in"),
     (["ego.colour=red"], "--set ego.colour: addresses nothing in"),
     (["plannr.intervals=60"], "--set plannr.intervals: addresses nothing in"),
+    (["traffic.lead.sped=3"], "such field) (did you mean 'speed'?)"),
     (["simulation.seed"], "--set simulation.seed: must be PATH=VALUE"),
     (["simulation.seed=-1"], "(with --set): simulation.seed: must be >= 0 (got -1)"),
     (["ego.driver=bogus"], "(with --set): ego.driver: must be one of"),
