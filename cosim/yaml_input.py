@@ -178,13 +178,19 @@ def read_bytes(p: Path) -> bytes:
         raise InputError(f"{p}: file not found") from None
     except OSError as e:
         raise InputError(f"{p}: cannot read the file ({e.strerror or e})") from None
-    with os.fdopen(fd, "rb") as f:
+    try:
+        # what it is, before a file object is made of it (io refuses a directory's descriptor
+        # with IsADirectoryError of its own)
         mode = os.fstat(fd).st_mode
         if stat.S_ISDIR(mode):
             raise InputError(f"{p}: is a directory, not a file")
         if not stat.S_ISREG(mode):
             kind = _KINDS.get(stat.S_IFMT(mode), "not a regular file")
             raise InputError(f"{p}: not a regular file ({kind}); give the path of a YAML file")
+    except BaseException:
+        os.close(fd)
+        raise
+    with os.fdopen(fd, "rb") as f:
         size = os.fstat(fd).st_size
         if size > MAX_FILE_BYTES:
             raise InputError(f"{p}: file too large ({size} bytes > {MAX_FILE_BYTES})")

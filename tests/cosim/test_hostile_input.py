@@ -55,6 +55,17 @@ def test_pipes_and_devices_are_refused_without_reading_them(kind, command, tmp_p
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize("command", ["validate", "run", "batch", "search"])
+def test_a_directory_is_refused_naming_it(command, tmp_path):
+    d_in = tmp_path / "scenarios.yaml"        # a directory with a file's name
+    d_in.mkdir()
+    args = [command, d_in] + (["--out", tmp_path / "out"] if command != "validate" else [])
+    d = run_cosim(args, timeout=30)
+    assert not d.killed and d.returncode == 2, d.stderr
+    assert f"{d_in}: is a directory, not a file" in d.stderr and "Traceback" not in d.stderr
+    assert not (tmp_path / "out").exists()
+
+
 def _without_root_read_override():
     """In the child: drop the capabilities that let root read any file (CAP_DAC_OVERRIDE,
     CAP_DAC_READ_SEARCH) from its bounding set, so the exec'd command runs as an ordinary user
