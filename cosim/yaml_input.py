@@ -214,9 +214,13 @@ def read_yaml(path: str | Path) -> Any:
     try:
         loader = _Loader(text, _bound(text))
         try:
-            return loader.get_single_data()
+            doc = loader.get_single_data()
         finally:
             loader.dispose()
+        if doc is None and not any(ln.strip() and not ln.lstrip().startswith("#")
+                                   for ln in text.splitlines()):
+            raise InputError(f"{p}: the file is empty (nothing but blank lines and comments)")
+        return doc
     except _Problem as e:
         at = f"line {e.mark.line + 1}, column {e.mark.column + 1}" if e.mark is not None else ""
         if e.where is None:

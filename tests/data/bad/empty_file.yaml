@@ -1,1 +1,1 @@
-# expect: (top level): must be a mapping
+# expect: the file is empty (nothing but blank lines and comments)
