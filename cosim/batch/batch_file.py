@@ -338,8 +338,10 @@ def load_batch(path: str | Path,
         raise InputError(_pydantic_problems(src, e, _BatchModel)) from None
 
     scenario_path = (path.parent / m.scenario)
-    if not scenario_path.is_file():
+    if not scenario_path.exists():
         raise InputError(f"{src}: scenario: file not found: {scenario_path}")
+    if scenario_path.is_dir():      # other non-files (pipes, devices): refused when it is read
+        raise InputError(f"{src}: scenario: {scenario_path} is a directory, not a file")
     base = load_scenario(scenario_path)
     try:
         parse(copy.deepcopy(base), str(scenario_path))

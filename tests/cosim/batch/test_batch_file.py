@@ -84,6 +84,7 @@ def test_paths():
     ({"group_bi": []}, "group_bi: unknown key (did you mean 'group_by'?)"),
     ({"group_by": ["road.length"]}, "group_by[0]: 'road.length' is not a varied path"),
     ({"scenario": "missing.yaml"}, "scenario: file not found"),
+    ({"scenario": "."}, "is a directory, not a file"),
     ({"sampling": "grid"}, "vary[traffic.lead.speed]: uniform [12.0, 18.0] has no grid values"),
 ])
 def test_bad_batch_files(base_dir, change, expected):
