@@ -90,14 +90,13 @@ def _walk(data: dict, path: str, create: bool = False) -> tuple[Any, Any, Any]:
         try:
             key, child = _child(node, part, by_id)
         except PathError as e:
-            section = isinstance(node, dict) and parts[0] not in ("traffic", "flows")
-            if isinstance(node, dict) and (depth == len(parts) - 1 or section):
-                if not create or depth == len(parts) - 1:
-                    return node, part, MISSING
-                key, child = part, node.setdefault(part, {})
-            else:
+            last = depth == len(parts) - 1
+            if not isinstance(node, dict) or not (last or parts[0] not in ("traffic", "flows")):
                 where = ".".join(parts[:depth]) or "the scenario"
                 raise PathError(f"at {where}: {e.args[0]}") from None
+            if last or not create:
+                return node, part, MISSING
+            key, child = part, node.setdefault(part, {})
         parent, node = node, child
     return parent, key, node
 

@@ -30,6 +30,14 @@ def engine_options(args: argparse.Namespace) -> dict:
             "run_timeout": timeout, "resume": resume, "force": force}
 
 
+def _start_local_workers(opts: dict) -> None:
+    """Once the command's input is checked: with local workers, start their fork server, whose
+    imports then overlap the command's own (cosim/batch/local_engine.py start_fork_server)."""
+    if not opts["scheduler"]:
+        from ..batch.local_engine import start_fork_server
+        start_fork_server()
+
+
 def search_command(args: argparse.Namespace) -> int:
     """Run the search of `args`; 0 done, 1 the results could not be written, 130 interrupted.
     InputError propagates (the CLI exits 2)."""
@@ -39,9 +47,7 @@ def search_command(args: argparse.Namespace) -> int:
     search = load_search(path)        # a bad file is reported before the run modules load
     out = Path(args.out) if getattr(args, "out", None) else Path("runs") / path.stem
     opts = engine_options(args)
-    if not opts["scheduler"]:       # local workers: their fork server imports meanwhile
-        from ..batch.local_engine import start_fork_server
-        start_fork_server()
+    _start_local_workers(opts)
     from ..batch.tables import to_markdown
     from .runner import run_search
     from .search_dir import TRIALS
@@ -81,9 +87,7 @@ def estimate_command(args: argparse.Namespace) -> int:
         raise InputError(f"--runs: must be >= 2 (got {args.runs})")
     if not d.is_dir():       # a mistyped DIR is reported before the run modules load
         raise InputError(f"{d}: not a search directory (it does not exist)")
-    if not opts["scheduler"]:       # local workers: their fork server imports meanwhile
-        from ..batch.local_engine import start_fork_server
-        start_fork_server()
+    _start_local_workers(opts)
     from .estimate import run_estimate
     meta = run_estimate(d, int(args.runs), out, below=below, above=above, **opts)
     e = meta.get("estimate")

@@ -42,23 +42,23 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
     ta, tr = cfg.verify.tol_accel, cfg.verify.tol_rel
     bad: list[tuple[float, str, str]] = []        # (relative excess, description, kind)
 
+    def over_at(v, limit: float, tol: float, what: str, unit: str, kind: str):
+        """One value against its limit: its relative excess noted if beyond the tolerance."""
+        if v > limit + tol:
+            bad.append(((v - limit) / max(abs(limit), 1e-9), f"{what} {v:.3f} {unit} > {limit:.3f}",
+                        kind))
+
     def over(values: np.ndarray, limit: float, tol: float, what: str, unit: str, kind: str):
-        if len(values) == 0:
-            return
-        i = int(values.argmax())
-        if values[i] > limit + tol:
-            bad.append(((values[i] - limit) / max(abs(limit), 1e-9),
-                        f"{what} {values[i]:.3f} {unit} > {limit:.3f}", kind))
+        """The largest of `values` against the limit (over_at)."""
+        if len(values):
+            over_at(values[int(values.argmax())], limit, tol, what, unit, kind)
 
     lim = cfg.limits
     ax = (n.vx[1:] - n.vx[:-1]) / dt                      # exact mean acceleration of each interval
     ax1 = ax[1:]
     over(ax1, lim.ax_max, ta, "ax", "m/s2", "accel")
-    if len(ax1):                          # over(-ax[1:], -ax_min, ...): the same element
-        a_lo = -ax1[int(ax1.argmin())]
-        if a_lo > -lim.ax_min + ta:
-            bad.append(((a_lo - -lim.ax_min) / max(abs(-lim.ax_min), 1e-9),
-                        f"-ax {a_lo:.3f} m/s2 > {-lim.ax_min:.3f}", "accel"))
+    if len(ax1):                          # over(-ax[1:], -ax_min, ...) without negating all
+        over_at(-ax1[int(ax1.argmin())], -lim.ax_min, ta, "-ax", "m/s2", "accel")
     over(n.vx, v_max, tr * v_max, "vx", "m/s", "speed")
     # from the second interval on (the first is the measured state's): the same quotients
     p = np.abs((Y[2:] - Y[1:-1]) / h[1:])
@@ -88,10 +88,7 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
     stay_excess = 0.0
     if d.occ is not None:
         ka, kb, T = d.occ
-        occ_t = float(n.t[kb] - n.t[ka])
-        if occ_t > T + 0.01:
-            bad.append(((occ_t - T) / max(abs(T), 1e-9),
-                        f"time in the left lane {occ_t:.3f} s > {T:.3f}", "time"))
+        over_at(float(n.t[kb] - n.t[ka]), T, 0.01, "time in the left lane", "s", "time")
         # the true stay: the footprint crosses the lane line between nodes (linear in time,
         # as the trajectory is)
         stay = left_stay(n.t, Y, d.y_left)
