@@ -12,6 +12,7 @@ import sys
 import traceback
 from pathlib import Path
 
+from . import stop_signals
 from .errors import InputError
 
 
@@ -267,9 +268,9 @@ def main(argv: list[str] | None = None) -> int:
         for msg in e.problems:
             print(msg, file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt:      # Ctrl-C, or SIGTERM once stop_signals.install() ran
+        print(stop_signals.reason(), file=sys.stderr)
+        return stop_signals.exit_status()
     except BrokenPipeError:   # output piped into `head` and the like: not an error of ours
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
@@ -288,8 +289,12 @@ def entry() -> int:
     Pydantic's plugins are off unless PYDANTIC_DISABLE_PLUGINS is set otherwise: looking for
     them reads the metadata of every installed distribution when the first model is built (about
     20 ms of each command here, more in a large environment), and the command has no use for
-    them (docs/cosim.md "Batch engine and start-up")."""
+    them (docs/cosim.md "Batch engine and start-up").
+
+    SIGTERM (a cluster's scheduler, `timeout`, systemd) raises KeyboardInterrupt as Ctrl-C does
+    (cosim/stop_signals.py)."""
     os.environ.setdefault("PYDANTIC_DISABLE_PLUGINS", "__all__")
+    stop_signals.install()         # SIGTERM stops a batch as Ctrl-C does, keeping its runs
     code = main()
     gc.freeze()
     return code

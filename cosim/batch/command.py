@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+from .. import stop_signals
 from ..errors import InputError
 from .batch_file import load_batch
 from .engine import DEFAULT_RUN_TIMEOUT
@@ -16,8 +17,8 @@ from .runner import run_batch
 
 
 def batch_command(args: argparse.Namespace) -> int:
-    """Run the batch of `args`; 0 done, 1 the results could not be written, 130 interrupted.
-    InputError propagates (the CLI exits 2)."""
+    """Run the batch of `args`; 0 done, 1 the results could not be written, 128 + the signal's
+    number if interrupted (130 Ctrl-C, 143 SIGTERM). InputError propagates (the CLI exits 2)."""
     batch_path = Path(args.batch)
     batch = load_batch(batch_path)
     out = getattr(args, "out", None)
@@ -54,7 +55,7 @@ def batch_command(args: argparse.Namespace) -> int:
     print(f"{res.done} of {res.total} runs ({res.ran} run now, {errors} errors) in {dt:.1f} s -> {out}")
     print(markdown(select_columns(res.summary, None, keep=batch.group_by)), end="")
     if res.interrupted:
-        print(f"interrupted: {res.done} of {res.total} runs kept; continue with "
+        print(f"{stop_signals.reason()}: {res.done} of {res.total} runs kept; continue with "
               f"`cosim batch {batch_path} --out {out} --resume`", file=sys.stderr)
-        return 130
+        return stop_signals.exit_status()
     return 0

@@ -14,6 +14,7 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
+from ..stop_signals import ignore_in_worker
 from .engine import DEFAULT_RUN_TIMEOUT, RUN_MODULES, OnResult, RunFn, Task, preload
 from .run_guard import error_message, execute_task, run_scenario_data
 
@@ -26,7 +27,7 @@ class WorkerStartError(RuntimeError):
 
 
 def _worker_main(conn: Any, run_fn: RunFn, modules: tuple[str, ...]) -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)      # the parent handles Ctrl-C
+    ignore_in_worker()            # the parent handles Ctrl-C and SIGTERM (cosim/stop_signals.py)
     preload(modules)          # already done by the fork server (forkserver start), else here
     conn.send(("ready", os.getpid()))
     while True:
@@ -40,6 +41,8 @@ def _worker_main(conn: Any, run_fn: RunFn, modules: tuple[str, ...]) -> None:
         result = execute_task(index, data, source, run_fn)
         try:
             conn.send(result)
+        except OSError:           # the batch's process is gone (killed): nobody to tell
+            return
         except Exception as e:   # noqa: BLE001 - e.g. a summary that does not pickle
             conn.send((index, "error", f"cannot send the result back: {error_message(e)}"))
 

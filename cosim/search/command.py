@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+from .. import stop_signals
 from ..batch.engine import DEFAULT_RUN_TIMEOUT
 from ..errors import InputError
 
@@ -39,8 +40,8 @@ def _start_local_workers(opts: dict) -> None:
 
 
 def search_command(args: argparse.Namespace) -> int:
-    """Run the search of `args`; 0 done, 1 the results could not be written, 130 interrupted.
-    InputError propagates (the CLI exits 2)."""
+    """Run the search of `args`; 0 done, 1 the results could not be written, 128 + the signal's
+    number if interrupted (130 Ctrl-C, 143 SIGTERM). InputError propagates (the CLI exits 2)."""
     from .search_file import load_search
 
     path = Path(args.search)
@@ -67,15 +68,15 @@ def search_command(args: argparse.Namespace) -> int:
         print(f"worst runs ({search.sampler}, {search.sense[:-1]}ing {search.objective}; files in {out}/worst):")
         print(to_markdown(res.worst), end="")
     if res.interrupted:
-        print(f"interrupted: {res.done} of {res.total} runs kept; continue with "
+        print(f"{stop_signals.reason()}: {res.done} of {res.total} runs kept; continue with "
               f"`cosim search {path} --out {out} --resume`", file=sys.stderr)
-        return 130
+        return stop_signals.exit_status()
     return 0
 
 
 def estimate_command(args: argparse.Namespace) -> int:
     """Estimate the failure probability of the family of a search directory; 0 done, 130
-    interrupted. InputError propagates (the CLI exits 2)."""
+    interrupted (143 by SIGTERM). InputError propagates (the CLI exits 2)."""
     opts = engine_options(args)
     d = Path(args.dir)
     out = Path(args.out) if getattr(args, "out", None) else d / "estimate"
@@ -100,7 +101,7 @@ def estimate_command(args: argparse.Namespace) -> int:
         print(f"P({meta['failure']}) = {e['p']:.4g}, 95 % interval [{e['ci_low']:.4g}, "
               f"{e['ci_high']:.4g}] ({e['interval']}), {e['failures']} failures in {e['runs']} runs{saved}")
     if meta.get("status") == "interrupted":
-        print(f"interrupted: continue with `cosim estimate {d} --runs {args.runs} --out {out} --resume`",
+        print(f"{stop_signals.reason()}: continue with `cosim estimate {d} --runs {args.runs} --out {out} --resume`",
               file=sys.stderr)
-        return 130
+        return stop_signals.exit_status()
     return 0

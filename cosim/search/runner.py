@@ -12,17 +12,14 @@ goes on: the same trials as a search that was never interrupted.
 """
 from __future__ import annotations
 
-import contextlib
-import signal
-import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
-from .. import outdir
+from .. import outdir, stop_signals
 from ..batch.dask_engine import DaskEngine
 from ..batch.engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn, make_engine
 from ..batch.plan import SCENARIO_DIR, RunPlan, plan_run
@@ -85,23 +82,6 @@ def generation_size(engine: Engine, previous: dict) -> int:
     return max(1, int(getattr(engine, "workers", 1)))
 
 
-@contextlib.contextmanager
-def _uninterrupted() -> Iterator[None]:
-    """Ctrl-C held back until the block ends (a trial half asked or half told could not be
-    resumed); only in the main thread, where signals arrive."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught: list[int] = []
-    old = signal.signal(signal.SIGINT, lambda sig, frame: caught.append(sig))
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, old)
-    if caught:
-        raise KeyboardInterrupt
-
-
 class _Session:
     """One `cosim search` invocation on its directory."""
 
@@ -137,7 +117,7 @@ class _Session:
         """Ask, run and tell generation `g`; the runs it finished. `left`: runs this session may
         still finish (tests), None for all."""
         numbers = range(g * self.size, min((g + 1) * self.size, self.search.runs))
-        with _uninterrupted():
+        with stop_signals.held():
             plans = [self.plan(n) for n in numbers]
         todo = self.book.add(plans)
         if left is not None:
@@ -146,7 +126,7 @@ class _Session:
         self.book.write_table(every=True)
         if any(n not in self.book.rows for n in numbers):
             return len(todo)            # stopped short: told once the rest has run
-        with _uninterrupted():
+        with stop_signals.held():
             for n in numbers:
                 value = objective.told_value(self.book.rows[n], self.search.objective, self.search.missing,
                                              self.search.sign)

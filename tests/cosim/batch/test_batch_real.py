@@ -1,8 +1,11 @@
 """Batches of real closed-loop runs (libsumo + planner): small families of 10 s scenarios."""
 import argparse
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 
 import pandas as pd
 import pytest
@@ -76,6 +79,32 @@ def test_interrupted_then_resumed_same_table(family, sequential, tmp_path):
     assert res.ran == 4 and not res.interrupted
     pd.testing.assert_frame_equal(comparable(res.table), comparable(sequential.table))
     pd.testing.assert_frame_equal(comparable(read_runs(out)), comparable(read_runs(sequential.out_dir)))
+
+
+def test_sigterm_to_the_job_keeps_runs_then_resume_gives_the_same_table(family, sequential, tmp_path):
+    # a cluster's scheduler (or `timeout`, systemd) stops a job with SIGTERM to its processes:
+    # the batch must stop as on Ctrl-C, its worker must not turn its run into an error row
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "cosim", "batch", str(family), "--out", str(out),
+                          "--workers", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not read_journal(out) and p.poll() is None:
+        time.sleep(0.02)
+    os.killpg(p.pid, signal.SIGTERM)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 143, err
+    assert "Traceback" not in err
+    kept = read_journal(out)
+    assert 1 <= len(kept) < 5
+    assert f"terminated (SIGTERM): {len(kept)} of 5 runs kept; continue with `cosim batch {family} " \
+           f"--out {out} --resume`" in err
+    assert all(r["outcome"] != "error" for r in kept.values())
+    assert len(read_runs(out)) == len(kept)            # the tables were written
+    assert json.loads((out / "batch.json").read_text())["status"] == "interrupted"
+    res = run_batch(family, out, workers=2, resume=True)
+    assert res.ran == 5 - len(kept) and not res.interrupted
+    pd.testing.assert_frame_equal(comparable(res.table), comparable(sequential.table))
 
 
 def test_failed_runs_are_rows_and_counted(tmp_path):
