@@ -13,7 +13,7 @@ import traceback
 from pathlib import Path
 
 from . import stop_signals
-from .errors import InputError
+from .errors import InputError, OutputError, storage_problem
 
 
 class _Parser(argparse.ArgumentParser):
@@ -183,11 +183,15 @@ def cmd_run(args) -> int:
     out = args.out or Path("runs") / outdir.run_dir_name(scn.name)
     with outdir.locked(out):
         outdir.prepare(out, opts.files(), args.force)
-        if sets:        # the scenario as run: `cosim run DIR/scenario.yaml` reproduces it
-            from .overrides import write_yaml_copy
-            write_yaml_copy(out / SCENARIO_COPY, data, args.scenario, sets)
-        else:
-            copy_file(args.scenario, out / SCENARIO_COPY)
+        try:
+            if sets:        # the scenario as run: `cosim run DIR/scenario.yaml` reproduces it
+                from .overrides import write_yaml_copy
+                write_yaml_copy(out / SCENARIO_COPY, data, args.scenario, sets)
+            else:
+                copy_file(args.scenario, out / SCENARIO_COPY)
+        except OSError as e:
+            raise OutputError(f"{out}: cannot write {SCENARIO_COPY}: {storage_problem(e)}; "
+                              f"nothing was run") from e
         summary = run_scenario(scn, out, driver=args.driver, options=opts)
     _print_summary(summary, out)
     return 0
@@ -268,6 +272,9 @@ def main(argv: list[str] | None = None) -> int:
         for msg in e.problems:
             print(msg, file=sys.stderr)
         return 2
+    except OutputError as e:     # disk full and the like: not a failure of the run
+        print(e, file=sys.stderr)
+        return 1
     except KeyboardInterrupt:      # Ctrl-C, or SIGTERM once stop_signals.install() ran
         print(stop_signals.reason(), file=sys.stderr)
         return stop_signals.exit_status()

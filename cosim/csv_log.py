@@ -9,6 +9,7 @@ partial file is ever left.
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import math
 import os
@@ -29,7 +30,8 @@ def plain_row_format(n: int) -> str:
 
 
 def _drop(file: IO, tmp: Path) -> None:
-    file.close()
+    with contextlib.suppress(OSError):     # a full disk fails the last flush: dropped anyway
+        file.close()
     tmp.unlink(missing_ok=True)
 
 
@@ -50,10 +52,14 @@ class CsvLog:
         """One row whose floats may be NaN (written as an empty field, as pandas does)."""
         self._rows.writerow(["" if isinstance(v, float) and math.isnan(v) else v for v in row])
 
+    def drop(self) -> None:
+        """Close and remove the temporary file (the run's files cannot be kept)."""
+        self._drop()
+
     def commit(self) -> None:
-        """Flush to disk and rename into place."""
-        self._drop.detach()
+        """Flush to disk and rename into place (the temporary file is removed if that fails)."""
         self._file.flush()
         os.fsync(self._file.fileno())
         self._file.close()
         os.replace(self._tmp, self.path)
+        self._drop.detach()

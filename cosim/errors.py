@@ -15,3 +15,15 @@ class InputError(Exception):
             problems = [problems]
         self.problems = list(problems)
         super().__init__("\n".join(self.problems))
+
+
+class OutputError(Exception):
+    """A command's files could not be written (disk full, quota, read-only or removed
+    directory): for `cosim run` not a failure of the run, which is not reported as one. The CLI
+    prints the message, which names the directory, the reason and what is kept, and exits with
+    status 1 (docs/formats.md "Exit status")."""
+
+
+def storage_problem(e: OSError) -> str:
+    """What went wrong, for an OutputError's message: the reason and the file, if known."""
+    return f"{e.strerror or e}" + (f" ({e.filename})" if e.filename else "")

@@ -75,8 +75,13 @@ def locked(out: Path) -> Iterator[None]:
             except FileNotFoundError:
                 pass
             os.close(fd)
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        except OSError:               # a full disk: the lock we hold is not left behind
+            os.unlink(path)
+            os.close(fd)
+            raise
     except OSError as e:
         raise InputError(f"{out}: output directory is not writable ({e.strerror or e})") from None
     try:

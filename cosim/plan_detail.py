@@ -7,6 +7,7 @@ back to `cosim plot`.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import weakref
 from dataclasses import dataclass
@@ -42,7 +43,8 @@ class PlannedPath:
 
 def _close(writer_box: list, tmp: Path) -> None:
     if writer_box and writer_box[0] is not None:
-        writer_box[0].close()
+        with contextlib.suppress(OSError):     # a full disk fails the last write: dropped anyway
+            writer_box[0].close()
     tmp.unlink(missing_ok=True)
 
 
@@ -75,13 +77,17 @@ class PlanDetailLog:
             self._box[0].write_table(pa.table(self._rows, schema=SCHEMA))
             self._rows = {name: [] for name in SCHEMA.names}
 
+    def drop(self) -> None:
+        """Close and remove the temporary file (the run's files cannot be kept)."""
+        self._drop()
+
     def commit(self) -> None:
         self._flush()
-        self._drop.detach()
         self._box[0].close()
         with open(self._tmp, "rb+") as f:
             os.fsync(f.fileno())
         self._tmp.replace(self.path)
+        self._drop.detach()
 
 
 def read_plans_detail(path: Path) -> list[PlannedPath]:

@@ -61,6 +61,13 @@ class PlanRecord:
             return None
         return max(self._codes, key=lambda c: (self._codes[c], -self._first[c]))
 
+    def drop(self) -> None:
+        """Remove the temporary files (the run's files cannot be kept)."""
+        if self.log is not None:
+            self.log.drop()
+        if self.detail is not None:
+            self.detail.drop()
+
     def commit(self) -> None:
         if self.log is not None:
             self.log.commit()

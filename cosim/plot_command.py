@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from . import outdir
-from .errors import InputError
+from .errors import InputError, OutputError, storage_problem
 from .plot_data import load_run
 from .run_options import PLANS_DETAIL, animation_file, check_animation_format
 from .scenario import Scenario
@@ -55,7 +55,11 @@ def plot_command(args) -> int:
     with outdir.locked(d):            # not while a run writes there
         data = load_run(d, None, args.scenario)
         _claim(d, names)
-        written = _draw(d, data, True, fmt)
+        try:
+            written = _draw(d, data, True, fmt)
+        except OSError as e:        # disk full: each figure is written whole or not at all
+            raise OutputError(f"{d}: cannot write the figures: {storage_problem(e)}; the run's "
+                              f"files are untouched") from e
     for f in written:
         print(f"wrote {f}", file=sys.stderr)
     if not (d / PLANS_DETAIL).is_file():

@@ -2,10 +2,11 @@
 loop, the summary and the run files (docs/formats.md "Run files")."""
 from __future__ import annotations
 
+import errno
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NoReturn
 
 from ego.driver import EgoDriver
 from ego.types import EgoState, PlanResult
@@ -14,6 +15,7 @@ from sumo_net import build_network
 
 from . import outputs
 from .ego_agent import EgoAgent
+from .errors import OutputError, storage_problem
 from .loop import ClosedLoop
 from .plan_record import PlanRecord
 from .planner_agent import PlannerAgent
@@ -136,7 +138,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = F
     `options` say what is written beyond the run files (figures, animation, plans_detail.parquet,
     SUMO's files; default: the figures if `plot`). A failure inside the run (SUMO, solver,
     numerics) gives outcome "error" with its message, never an exception; invalid input raises
-    InputError before SUMO starts.
+    InputError before SUMO starts. Run files that cannot be written (disk full, quota, read-only
+    directory) raise OutputError, their temporary files removed: the disk failed, not the run.
     """
     out = Path(out_dir) if out_dir is not None else None
     opts = options if options is not None else RunOptions(plot=plot)
@@ -153,28 +156,59 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = F
     log = SumoLog(out / "sumo.log") if out is not None else None
     run = Run(scenario, driver, traffic, keep_plan_trajectories=detail is not None, trace=trace,
               plans=plans, sumo_files=sumo_files, sumo_log=log)
+    files = [f for f in (trace, traffic, plans, log, sumo_files) if f is not None]
     try:
         summary, recorder, _ = run.execute()
     except Exception as e:   # noqa: BLE001 - a run that fails is a result, not a crash
-        if sumo_files is not None:
-            sumo_files.drop()
+        for f in files:
+            if f is not log:
+                f.drop()
+        if out is not None and isinstance(e, OSError) and e.errno in STORAGE_ERRNOS:
+            _files_lost(out, [log], e)        # the disk failed, not the run
         summary = failed_summary(scenario.name, scenario.simulation.seed, run.driver_kind,
                                  f"{type(e).__name__}: {e}")
         if out is not None:
-            if log is not None:
-                log.commit()
-            outputs.write_json(out / "summary.json", summary)
+            try:
+                if log is not None:
+                    log.commit()
+                outputs.write_json(out / "summary.json", summary)
+            except OSError as err:
+                _files_lost(out, [log], err)
         return summary
     if out is not None:
-        recorder.commit()
-        if log is not None:
-            log.commit()
-        if sumo_files is not None and run.net is not None:
-            sumo_files.commit(run.net, scenario.road.layout, scenario.name,
-                              scenario.simulation.step, max(recorder.t_end, 0.0))
-        outputs.write_json(out / "summary.json", summary)   # last: its presence marks a complete run
+        try:
+            recorder.commit()
+            if log is not None:
+                log.commit()
+            if sumo_files is not None and run.net is not None:
+                sumo_files.commit(run.net, scenario.road.layout, scenario.name,
+                                  scenario.simulation.step, max(recorder.t_end, 0.0))
+            outputs.write_json(out / "summary.json", summary)   # last: it marks a complete run
+        except OSError as e:
+            _files_lost(out, files, e)
         if opts.plot or opts.animate:
             from .plot_command import draw_run
 
-            draw_run(out, scenario, figures=opts.plot, animate=opts.animate)
+            try:
+                draw_run(out, scenario, figures=opts.plot, animate=opts.animate)
+            except OSError as e:
+                raise OutputError(f"{out}: cannot write the figures: {storage_problem(e)}; the "
+                                  f"run's files are complete: `cosim plot {out}` draws them "
+                                  f"once the directory can take them") from e
     return summary
+
+
+# errno of an OSError that says the disk or the directory failed, not the run: no space, quota,
+# file too large, read-only file system, input/output error
+STORAGE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EIO})
+
+
+def _files_lost(out: Path, files: list, e: OSError) -> NoReturn:
+    """The run's files cannot be written: remove their temporary files and say so (cosim run
+    exits with status 1, docs/formats.md "Exit status")."""
+    for f in files:
+        if f is not None:
+            f.drop()
+    raise OutputError(f"{out}: cannot write the run's files: {storage_problem(e)}; the run is "
+                      f"incomplete (no summary.json): run it again with --force once the "
+                      f"directory can take it") from e

@@ -26,12 +26,16 @@ class SumoLog:
         """A line of the run's own, written after SUMO's."""
         self.notes.append(f"cosim: {line}")
 
+    def drop(self) -> None:
+        """Remove the temporary file (the run's files cannot be kept)."""
+        self._drop()
+
     def commit(self) -> None:
         """Append the run's lines, flush to disk, rename into place (after SUMO has closed)."""
-        self._drop.detach()
         with open(self.tmp, "a", encoding="utf-8") as f:
             for line in self.notes:
                 f.write(line + "\n")
             f.flush()
             os.fsync(f.fileno())
         os.replace(self.tmp, self.path)
+        self._drop.detach()

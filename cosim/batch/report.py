@@ -6,12 +6,14 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pandas as pd
 
-from ..errors import InputError
+from ..errors import InputError, OutputError, storage_problem
 from ..keys import SUMMARY_KEYS
+from ..outputs import atomic_write
 from .journal import read_journal
 from .paired import paired_of_batch
 from .tables import COMPARE_COLUMN, binned, read_runs, runs_table, side_by_side, summarise
@@ -97,14 +99,22 @@ def _write(table: pd.DataFrame, fmt: str, columns: list[str] | None, by: list[st
     if fmt == "parquet":
         if output is None:
             raise InputError("--format parquet: needs --output FILE (parquet is binary)")
-        t.to_parquet(_named(output, name), index=False)
+        _save(_named(output, name), lambda p: t.to_parquet(p, index=False))
         return
     text = {"markdown": tf.markdown, "latex": tf.latex, "csv": tf.rounded_csv,
             "json": tf.records_json}[fmt](t)
     if output is None:
         sys.stdout.write(text)
     else:
-        _named(output, name).write_text(text, encoding="utf-8")
+        _save(_named(output, name), lambda p: p.write_text(text, encoding="utf-8"))
+
+
+def _save(path: Path, write: Callable[[Path], object]) -> None:
+    """`path` written atomically (a full disk leaves no half table); a failure is an OutputError."""
+    try:
+        atomic_write(path, write)
+    except OSError as e:
+        raise OutputError(f"{path}: cannot write the table: {storage_problem(e)}") from e
 
 
 def _named(output: Path, name: str) -> Path:
@@ -120,6 +130,12 @@ def report_command(args) -> int:
         raise InputError(f"--format: must be one of {', '.join(REPORT_FORMATS)} (got {fmt!r})")
     columns = _columns(getattr(args, "columns", None))
     output = getattr(args, "output", None)
+    if output is not None:
+        output = Path(output)
+        if output.is_dir():
+            raise InputError(f"--output {output}: is a directory (give the name of a file)")
+        if not output.parent.is_dir():
+            raise InputError(f"--output {output}: the directory {output.parent} does not exist")
     df, meta = load_batch_dir(d)
     by = getattr(args, "by", None)
     summary = _report(df, meta, d, by, getattr(args, "bins", None),
@@ -142,8 +158,12 @@ def report_command(args) -> int:
         from .. import outdir
         from .plots import make_plots
         with outdir.locked(d):         # not while a batch writes there
-            files = make_plots(df, varied_columns(df, meta), d / "plots", by=by, compare=compare)
-            outdir.Manifest(d).record(f.relative_to(d).as_posix() for f in files)
+            try:
+                files = make_plots(df, varied_columns(df, meta), d / "plots", by=by, compare=compare)
+                outdir.Manifest(d).record(f.relative_to(d).as_posix() for f in files)
+            except OSError as e:
+                raise OutputError(f"{d / 'plots'}: cannot write the figures: {storage_problem(e)}; "
+                                  f"the tables are complete") from e
         for f in files:
             print(f"wrote {f}", file=sys.stderr)
     return 0

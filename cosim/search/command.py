@@ -75,8 +75,9 @@ def search_command(args: argparse.Namespace) -> int:
 
 
 def estimate_command(args: argparse.Namespace) -> int:
-    """Estimate the failure probability of the family of a search directory; 0 done, 130
-    interrupted (143 by SIGTERM). InputError propagates (the CLI exits 2)."""
+    """Estimate the failure probability of the family of a search directory; 0 done, 1 the
+    results could not be written, 130 interrupted (143 by SIGTERM). InputError propagates (the
+    CLI exits 2)."""
     opts = engine_options(args)
     d = Path(args.dir)
     out = Path(args.out) if getattr(args, "out", None) else d / "estimate"
@@ -89,8 +90,15 @@ def estimate_command(args: argparse.Namespace) -> int:
     if not d.is_dir():       # a mistyped DIR is reported before the run modules load
         raise InputError(f"{d}: not a search directory (it does not exist)")
     _start_local_workers(opts)
+    from ..batch.journal import JOURNAL
     from .estimate import run_estimate
-    meta = run_estimate(d, int(args.runs), out, below=below, above=above, **opts)
+    try:
+        meta = run_estimate(d, int(args.runs), out, below=below, above=above, **opts)
+    except OSError as err:
+        print(f"{out}: cannot write the estimate's files ({err.strerror or err}); the finished runs are "
+              f"kept in {out / JOURNAL}: continue with `cosim estimate {d} --runs {args.runs} "
+              f"--out {out} --resume`", file=sys.stderr)
+        return 1
     e = meta.get("estimate")
     print(f"{meta['runs_done']} of {meta['runs']} runs ({meta['errors']} errors) around the "
           f"{meta['centred_on']} -> {out}")
