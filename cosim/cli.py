@@ -46,6 +46,13 @@ def _parser() -> argparse.ArgumentParser:
     _engine_options(b, "local worker processes (default: cores); not with --scheduler",
                     "address of a Dask distributed scheduler (its workers run the batch)",
                     "skip runs already in the output directory")
+    b.add_argument("--shard", default=None, metavar="K/N",
+                   help="run only shard K of N (one job of a job array); `cosim merge` joins them")
+
+    m = sub.add_parser("merge", help="merge batch directories (the shards of one batch) into one")
+    m.add_argument("out", type=Path, help="the new batch directory")
+    m.add_argument("dirs", type=Path, nargs="+", help="the batch directories to merge")
+    m.add_argument("--force", action="store_true", help="overwrite what cosim wrote in OUT")
 
     _add_report(sub)
 
@@ -227,6 +234,12 @@ def cmd_batch(args) -> int:
     return batch_command(args)
 
 
+def cmd_merge(args) -> int:
+    from .batch.command import merge_command
+
+    return merge_command(args)
+
+
 def cmd_report(args) -> int:
     from .batch.report import report_command
 
@@ -260,8 +273,9 @@ def cmd_schema(args) -> int:
     return 0
 
 
-COMMANDS = {"run": cmd_run, "validate": cmd_validate, "batch": cmd_batch, "report": cmd_report,
-            "plot": cmd_plot, "schema": cmd_schema, "search": cmd_search, "estimate": cmd_estimate}
+COMMANDS = {"run": cmd_run, "validate": cmd_validate, "batch": cmd_batch, "merge": cmd_merge,
+            "report": cmd_report, "plot": cmd_plot, "schema": cmd_schema, "search": cmd_search,
+            "estimate": cmd_estimate}
 
 
 def main(argv: list[str] | None = None) -> int:

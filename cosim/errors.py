@@ -21,7 +21,7 @@ class OutputError(Exception):
     """A command's files could not be written (disk full, quota, read-only or removed
     directory): for `cosim run` not a failure of the run, which is not reported as one. The CLI
     prints the message, which names the directory, the reason and what is kept, and exits with
-    status 1 (docs/formats.md "Exit status")."""
+    status 1 (docs/formats.md "The cosim command")."""
 
 
 def storage_problem(e: OSError) -> str:

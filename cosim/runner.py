@@ -205,7 +205,7 @@ STORAGE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS
 
 def _files_lost(out: Path, files: list, e: OSError) -> NoReturn:
     """The run's files cannot be written: remove their temporary files and say so (cosim run
-    exits with status 1, docs/formats.md "Exit status")."""
+    exits with status 1, docs/formats.md "The cosim command")."""
     for f in files:
         if f is not None:
             f.drop()

@@ -1,4 +1,4 @@
-"""SIGTERM stops a command as Ctrl-C does (docs/formats.md "Exit status").
+"""SIGTERM stops a command as Ctrl-C does (docs/formats.md "The cosim command").
 
 A cluster's scheduler (SLURM's `scancel` or time limit), `timeout`, systemd and container
 runtimes stop a job with SIGTERM, not Ctrl-C. Python's default for SIGTERM is to die on the

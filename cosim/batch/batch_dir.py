@@ -7,6 +7,7 @@ import datetime as _dt
 import json
 import platform
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .. import outdir
 from ..errors import InputError
@@ -15,15 +16,18 @@ from .batch_file import Batch
 from .journal import JOURNAL, json_default
 from .plan import scenario_files
 
+if TYPE_CHECKING:
+    from .shards import Shard
+
 META = "batch.json"
 # files a batch writes besides its scenario files
 BATCH_FILES = ("runs.jsonl", "runs.parquet", "runs.csv", "summary.csv", "summary.md", "batch.json",
                "comparison.csv", "comparison.md", "paired.csv", "paired.md")
 
 
-def prepare_dir(out: Path, batch: Batch, resume: bool, force: bool) -> None:
+def prepare_dir(out: Path, batch: Batch, resume: bool, force: bool, shard: Shard | None = None) -> None:
     """Make the (locked) output directory ready: cosim.outdir.prepare, after checking that a
-    directory to resume holds this batch."""
+    directory to resume holds this batch, and the same shard of it."""
     if resume and outdir.files_in(out):
         meta_path = out / META
         if not meta_path.is_file() and not (out / JOURNAL).is_file():
@@ -40,6 +44,12 @@ def prepare_dir(out: Path, batch: Batch, resume: bool, force: bool) -> None:
                         f"sampling: random to extend batches, or --force to start again)")
                 raise InputError(f"{out}: was made by a different batch (batch file or base scenario "
                                  f"changed); cannot resume it with {batch.path} (use --force to start again)")
+            had = previous.get("shard")
+            if had != (None if shard is None else str(shard)):
+                held = f"shard {had} of this batch" if had else "the whole batch"
+                resume_with = f"--shard {had}" if had else "no --shard"
+                raise InputError(f"{out}: holds {held}; resume it with {resume_with} (or `cosim merge` "
+                                 f"the shards into a new directory and resume that)")
     writes = [*BATCH_FILES, *scenario_files(batch.runs)]
     outdir.prepare(out, writes, force, resume=resume, hint=", or --resume to continue its batch")
 
@@ -79,9 +89,11 @@ def read_meta(out: Path) -> dict:
         return {}
 
 
-def start_meta(batch: Batch, engine: dict, run_timeout: float | None, previous: dict) -> dict:
+def start_meta(batch: Batch, engine: dict, run_timeout: float | None, previous: dict,
+               shard: Shard | None = None) -> dict:
     """batch.json at the start of a session; `previous` is the batch.json of the sessions
-    before (a resumed batch), else {}."""
+    before (a resumed batch), else {}; `shard`: the shard this directory holds (None: the
+    whole batch)."""
     start = now()
     session = {"start_time": start, "end_time": None, **engine, "run_timeout_s": run_timeout}
     return {
@@ -91,6 +103,8 @@ def start_meta(batch: Batch, engine: dict, run_timeout: float | None, previous: 
         "base_scenario": batch.base,
         "fingerprint": batch.fingerprint(),
         "runs": batch.runs,
+        "shard": None if shard is None else str(shard),
+        "shard_runs": batch.runs if shard is None else shard.size(batch.runs, batch.pair_size),
         "seed": batch.seed,
         "sampling": batch.sampling,
         "varied": list(batch.vary),

@@ -14,6 +14,7 @@ from .batch_file import load_batch
 from .engine import DEFAULT_RUN_TIMEOUT
 from .journal import JOURNAL
 from .runner import run_batch
+from .shards import merge_shards, parse_shard
 
 
 def batch_command(args: argparse.Namespace) -> int:
@@ -36,26 +37,45 @@ def batch_command(args: argparse.Namespace) -> int:
                          "cluster's workers run the batch; size the cluster instead)")
     if getattr(args, "resume", False) and getattr(args, "force", False):
         raise InputError("--resume and --force: choose one")
+    shard = parse_shard(getattr(args, "shard", None))
+    again = f"cosim batch {batch_path} --out {out}" + (f" --shard {shard}" if shard else "") + " --resume"
     t0 = time.monotonic()
     try:
         res = run_batch(batch, out, workers=workers, scheduler=getattr(args, "scheduler", None),
                         resume=bool(getattr(args, "resume", False)),
-                        force=bool(getattr(args, "force", False)), run_timeout=timeout)
+                        force=bool(getattr(args, "force", False)), run_timeout=timeout, shard=shard)
     except OSError as e:
         # disk full, output directory removed or made read-only mid-batch: the rows journalled
         # so far are intact; --resume runs the rest
         print(f"{out}: cannot write the batch results ({e.strerror or e}); the finished runs are "
-              f"kept in {out / JOURNAL}: continue with `cosim batch {batch_path} --out {out} "
-              f"--resume`", file=sys.stderr)
+              f"kept in {out / JOURNAL}: continue with `{again}`", file=sys.stderr)
         return 1
     from .table_format import markdown, select_columns
 
     dt = time.monotonic() - t0
     errors = res.meta.get("errors", 0)
-    print(f"{res.done} of {res.total} runs ({res.ran} run now, {errors} errors) in {dt:.1f} s -> {out}")
+    of = f"shard {shard} of {batch.runs} runs: " if shard else ""
+    print(f"{of}{res.done} of {res.total} runs ({res.ran} run now, {errors} errors) in {dt:.1f} s -> {out}")
     print(markdown(select_columns(res.summary, None, keep=batch.group_by)), end="")
     if res.interrupted:
         print(f"{stop_signals.reason()}: {res.done} of {res.total} runs kept; continue with "
-              f"`cosim batch {batch_path} --out {out} --resume`", file=sys.stderr)
+              f"`{again}`", file=sys.stderr)
         return stop_signals.exit_status()
+    return 0
+
+
+def merge_command(args: argparse.Namespace) -> int:
+    """Merge batch directories (shards of one batch) into OUT; 0 done. InputError propagates."""
+    from .table_format import markdown, select_columns
+    from .tables import read_runs, summarise
+
+    out = Path(args.out)
+    meta = merge_shards(out, [Path(d) for d in args.dirs], force=bool(getattr(args, "force", False)))
+    print(f"{meta['runs_done']} of {meta['runs']} runs ({meta['errors']} errors) from "
+          f"{len(args.dirs)} directories -> {out}")
+    print(markdown(select_columns(summarise(read_runs(out), meta.get("group_by") or []), None,
+                                  keep=meta.get("group_by") or [])), end="")
+    if meta["status"] != "complete":
+        print(f"{meta['runs'] - meta['runs_done']} runs missing: run them with `cosim batch "
+              f"{meta['batch_file']} --out {out} --resume`", file=sys.stderr)
     return 0

@@ -58,10 +58,13 @@ def run_seeds(batch: Batch, runs: list[tuple[int, dict]]) -> list[int]:
 
 
 def plan_runs(batch: Batch, out_dir: Path | None = None,
-              parse: Callable[[dict, str], Any] | None = None, write: bool = True) -> list[RunPlan]:
-    """Every run of the batch: its seed, sampled values and resolved scenario, validated with
-    `parse` (default cosim.scenario.parse_scenario). With `out_dir` and `write`, each resolved
-    scenario is written to DIR/scenarios/run_XXXXX.yaml (also the invalid ones, to inspect)."""
+              parse: Callable[[dict, str], Any] | None = None, write: bool = True,
+              keep: Callable[[int], bool] | None = None) -> list[RunPlan]:
+    """Every run of the batch (with `keep`, those runs i with keep(i): a shard's, shards.py):
+    its seed, sampled values and resolved scenario, validated with `parse` (default
+    cosim.scenario.parse_scenario). The design and the seeds are those of the whole batch
+    whatever `keep` leaves out. With `out_dir` and `write`, each resolved scenario is written
+    to DIR/scenarios/run_XXXXX.yaml (also the invalid ones, to inspect)."""
     if parse is None:
         from ..scenario import parse_scenario
         parse = parse_scenario
@@ -72,7 +75,7 @@ def plan_runs(batch: Batch, out_dir: Path | None = None,
     seeds = run_seeds(batch, runs)
     return [plan_run(batch, i, vals, out_dir, parse, write,
                      f"run {i} of batch {batch.path} (seed {batch.seed}, {batch.sampling})", seeds[i])
-            for i, (_, vals) in enumerate(runs)]
+            for i, (_, vals) in enumerate(runs) if keep is None or keep(i)]
 
 
 def plan_run(batch: Batch, i: int, vals: dict, out_dir: Path | None,

@@ -33,11 +33,14 @@ class RowBook:
 
     def __init__(self, out: Path, name: str, stem: str, total: int, varied: list[str],
                  scenario_name: str, resume: bool, label: str = "",
-                 columns: Callable[[Any], Any] | None = None):
+                 columns: Callable[[Any], Any] | None = None, runs: int | None = None):
         self.out, self.stem, self.total, self.varied = Path(out), stem, total, varied
         self.scenario_name = scenario_name
         self.columns = columns            # adds the table's own columns (a DataFrame -> DataFrame)
-        self.rows: dict[int, dict] = read_journal(out, total, name) if resume else {}
+        # the rows already journalled, of runs 0 .. runs - 1 (default total; a shard's `total`
+        # is its own runs, whose indexes go up to the whole batch's)
+        limit = total if runs is None else runs
+        self.rows: dict[int, dict] = read_journal(out, limit, name) if resume else {}
         self.journal = Journal(out, resume, name)
         self.plans: dict[int, RunPlan] = {}
         self.ran = 0
@@ -121,10 +124,12 @@ class Rows(RowBook):
     """A batch's rows: every run is planned at the start (those a resumed batch finds in its
     journal are kept); the runs table is rewritten as rows arrive."""
 
-    def __init__(self, out: Path, batch: Batch, plans: list[RunPlan], resume: bool):
+    def __init__(self, out: Path, batch: Batch, plans: list[RunPlan], resume: bool,
+                 total: int | None = None, label: str | None = None):
+        """`total`: the runs of this directory (a shard's, default the batch's)."""
         name = str(batch.base.get("name", "")) if isinstance(batch.base, dict) else ""
-        super().__init__(out, JOURNAL, "runs", batch.runs, list(batch.vary), name, resume,
-                         label=batch.name)
+        super().__init__(out, JOURNAL, "runs", batch.runs if total is None else total, list(batch.vary),
+                         name, resume, label=batch.name if label is None else label, runs=batch.runs)
         self._planned = plans
 
     def todo(self, stop_after: int | None) -> list[Task]:

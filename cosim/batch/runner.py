@@ -8,6 +8,7 @@ resumed and uninterrupted batches, any number of workers and either engine give 
 """
 from __future__ import annotations
 
+import functools
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -20,6 +21,7 @@ from .batch_file import Batch, load_batch
 from .engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn, make_engine, preload
 from .plan import plan_runs
 from .rows import Rows
+from .shards import Shard
 
 # what the tables at the end need (pandas, pyarrow, scipy.special: over a second to import),
 # imported by a thread of the batch's own process while its workers run (start_imports)
@@ -44,14 +46,15 @@ def run_batch(batch: Batch | str | Path, out_dir: str | Path | None = None, *,
               force: bool = False, run_timeout: float | None = DEFAULT_RUN_TIMEOUT,
               run_fn: RunFn | None = None, parse: Callable[[dict, str], Any] | None = None,
               progress: bool | None = None, start_method: str | None = None,
-              stop_after: int | None = None) -> BatchResult:
+              stop_after: int | None = None, shard: Shard | None = None) -> BatchResult:
     """Run a batch (a Batch or a batch file path) into `out_dir` and write its tables.
 
     `run_fn(data, source) -> summary` defaults to the real closed-loop run; `parse` to
     cosim.scenario.parse_scenario. `scheduler` (an address or a dask Client) runs on Dask,
     else `workers` local processes. `stop_after` (tests) stops after that many finished runs,
     as an interruption would. Ctrl-C stops the batch keeping every finished run
-    (interrupted=True).
+    (interrupted=True). `shard` runs only that shard's runs (shards.py); `total` is then the
+    shard's number of runs.
     """
     if not isinstance(batch, Batch):
         batch = load_batch(batch, parse=parse) if parse else load_batch(batch)
@@ -60,17 +63,20 @@ def run_batch(batch: Batch | str | Path, out_dir: str | Path | None = None, *,
     engine.open()                    # an unreachable scheduler is reported before DIR is touched
     try:
         with outdir.locked(out):     # a second batch into `out` is refused while this one runs
-            prepare_dir(out, batch, resume, force)
-            return _run(batch, out, engine, resume, run_timeout, parse, progress, stop_after)
+            prepare_dir(out, batch, resume, force, shard)
+            return _run(batch, out, engine, resume, run_timeout, parse, progress, stop_after, shard)
     finally:
         engine.close()
 
 
 def _run(batch: Batch, out: Path, engine: Engine, resume: bool, run_timeout: float | None,
-         parse: Any, progress: bool | None, stop_after: int | None) -> BatchResult:
-    meta = start_meta(batch, engine.describe(), run_timeout, read_meta(out) if resume else {})
+         parse: Any, progress: bool | None, stop_after: int | None, shard: Shard | None) -> BatchResult:
+    meta = start_meta(batch, engine.describe(), run_timeout, read_meta(out) if resume else {}, shard)
     write_meta(out, meta)
-    rows = Rows(out, batch, plan_runs(batch, out, parse=parse), resume)
+    keep = None if shard is None else functools.partial(shard.owns, block=batch.pair_size)
+    label = batch.name if shard is None else f"{batch.name} shard {shard}"
+    rows = Rows(out, batch, plan_runs(batch, out, parse=parse, keep=keep), resume,
+                total=meta["shard_runs"], label=label)
     todo = rows.todo(stop_after)
     rows.show_progress(progress)
     start_imports(TABLE_MODULES)
@@ -115,7 +121,7 @@ def _finish(out: Path, batch: Batch, meta: dict, rows: Rows, interrupted: bool,
         if not failed:      # a storage error of its own: let it surface
             raise
     done = len(table)
-    interrupted = interrupted or done < batch.runs
+    interrupted = interrupted or done < rows.total
     status = "failed" if failed else "interrupted" if interrupted else "complete"
     end_meta(meta, status, done, int((table["outcome"] == "error").sum()) if done else 0)
     try:
@@ -123,4 +129,4 @@ def _finish(out: Path, batch: Batch, meta: dict, rows: Rows, interrupted: bool,
     except OSError:
         if not failed:
             raise
-    return BatchResult(out, table, summary, batch.runs, done, interrupted, rows.ran, meta)
+    return BatchResult(out, table, summary, rows.total, done, interrupted, rows.ran, meta)

@@ -156,6 +156,28 @@ def test_cli_batch_and_report(family, tmp_path):
     assert p.returncode == 2 and "--by nope" in p.stderr and "Traceback" not in p.stderr
 
 
+def test_shards_on_the_command_line_merge_into_the_sequential_table(family, sequential, tmp_path):
+    # a job array of two: each job runs its shard, then `cosim merge` joins them
+    dirs = []
+    for k in (1, 2):
+        d = tmp_path / f"shard_{k}"
+        p = subprocess.run([sys.executable, "-m", "cosim", "batch", str(family), "--out", str(d),
+                            "--shard", f"{k}/2", "--workers", "1"], capture_output=True, text=True,
+                           timeout=300)
+        assert p.returncode == 0, p.stderr
+        assert p.stdout.startswith(f"shard {k}/2 of 5 runs: {3 if k == 1 else 2} of")
+        dirs.append(d)
+    p = subprocess.run([sys.executable, "-m", "cosim", "merge", str(tmp_path / "all"), *map(str, dirs)],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.startswith("5 of 5 runs (0 errors) from 2 directories")
+    pd.testing.assert_frame_equal(comparable(read_runs(tmp_path / "all")),
+                                  comparable(read_runs(sequential.out_dir)))
+    for i in range(5):      # each run's file reproduces it alone, as in the sequential batch
+        name = f"scenarios/run_{i:05d}.yaml"
+        assert (tmp_path / "all" / name).read_text() == (sequential.out_dir / name).read_text()
+
+
 def test_run_file_reproduces_the_run_alone(sequential):
     from cosim.runner import run_scenario
     from cosim.scenario import load_scenario
