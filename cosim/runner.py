@@ -3,6 +3,7 @@ loop, the summary and the run files (docs/formats.md "Run files")."""
 from __future__ import annotations
 
 import errno
+import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -163,7 +164,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = F
         for f in files:
             if f is not log:
                 f.drop()
-        if out is not None and isinstance(e, OSError) and e.errno in STORAGE_ERRNOS:
+        if out is not None and isinstance(e, OSError) and _run_files_failed(e, out):
             _files_lost(out, [log], e)        # the disk failed, not the run
         summary = failed_summary(scenario.name, scenario.simulation.seed, run.driver_kind,
                                  f"{type(e).__name__}: {e}")
@@ -201,6 +202,17 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = F
 # errno of an OSError that says the disk or the directory failed, not the run: no space, quota,
 # file too large, read-only file system, input/output error
 STORAGE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EIO})
+
+
+def _run_files_failed(e: OSError, out: Path) -> bool:
+    """Whether `e` is a storage failure of the run's own files: a STORAGE_ERRNOS error of a
+    file in `out`, or of no named file (a buffered write's flush, pyarrow's writer)."""
+    if e.errno not in STORAGE_ERRNOS:
+        return False
+    if e.filename is None:
+        return True
+    path = Path(os.fsdecode(e.filename)).resolve()
+    return Path(out).resolve() in path.parents
 
 
 def _files_lost(out: Path, files: list, e: OSError) -> NoReturn:

@@ -9,9 +9,12 @@ The road runs from x = 0 to x = length along +x; the edges of the road are y = +
 """
 from __future__ import annotations
 
+import atexit
 import hashlib
 import os
+import shutil
 import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -67,19 +70,55 @@ def _edges_xml(spec: RoadGeometry) -> str:
     return f'<edges>\n  <edge id="R" from="W" to="E" {two} spreadType="center"/>\n</edges>\n'
 
 
+_process_cache: list[Path] = []      # the fallback cache of this process, once made
+
+
+def _fallback_cache(unwritable: Path, e: OSError) -> Path:
+    """A temporary network cache for this process, removed at its exit, for when the cache
+    directory cannot be written (a read-only home on a cluster's compute node): the run goes on,
+    and a note on stderr, once per process, says how to keep the networks."""
+    if not _process_cache:
+        tmp = Path(tempfile.mkdtemp(prefix="overtake-cosim-nets-"))
+        atexit.register(shutil.rmtree, tmp, ignore_errors=True)
+        _process_cache.append(tmp)
+        print(f"note: the network cache {unwritable} cannot be written ({e.strerror or e}); this "
+              f"process builds its networks in {tmp} (removed at exit) instead; set COSIM_CACHE_DIR "
+              f"to a writable directory to keep them", file=sys.stderr)
+    return _process_cache[0]
+
+
 def build_network(spec: RoadGeometry, directory: Path | None = None) -> Path:
     """Return the path of the network for `spec`, building it with netconvert if not cached.
 
     Safe with concurrent batch workers: each builds in a private temp dir and renames the
-    finished file into place (os.replace is atomic on one filesystem).
+    finished file into place (os.replace is atomic on one filesystem). Without `directory`,
+    the cache is cache_dir(), or a temporary one if that cannot be written (_fallback_cache).
     """
     if spec.layout not in LAYOUTS:
         raise ValueError(f"unknown road layout {spec.layout!r}; expected one of {LAYOUTS}")
-    out_dir = directory or cache_dir()
+    out_dir = directory or (_process_cache[0] if _process_cache else cache_dir())
     target = out_dir / f"{spec.layout}-{network_key(spec)}.net.xml"
     if target.exists():
         return target
-    out_dir.mkdir(parents=True, exist_ok=True)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        return _build(spec, out_dir, target)
+    except OSError as e:
+        # only the cache directory's own failures (not, say, a missing netconvert) fall back
+        if directory is not None or _process_cache or not _within(e.filename, out_dir):
+            raise
+        return build_network(spec, _fallback_cache(out_dir, e))
+
+
+def _within(filename: str | bytes | os.PathLike | None, directory: Path) -> bool:
+    """Whether an OSError's file is `directory` or under it (True if it names none)."""
+    if filename is None:
+        return True
+    path = Path(os.fsdecode(filename))
+    return path == directory or directory in path.parents or path in directory.parents
+
+
+def _build(spec: RoadGeometry, out_dir: Path, target: Path) -> Path:
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".build-") as tmp:
         tmp_path = Path(tmp)
         (tmp_path / "road.nod.xml").write_text(_nodes_xml(spec))
