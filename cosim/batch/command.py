@@ -72,7 +72,7 @@ def merge_command(args: argparse.Namespace) -> int:
     out = Path(args.out)
     meta = merge_shards(out, [Path(d) for d in args.dirs], force=bool(getattr(args, "force", False)))
     print(f"{meta['runs_done']} of {meta['runs']} runs ({meta['errors']} errors) from "
-          f"{len(args.dirs)} directories -> {out}")
+          f"{len(meta['merged_from'])} directories -> {out}")
     print(markdown(select_columns(summarise(read_runs(out), meta.get("group_by") or []), None,
                                   keep=meta.get("group_by") or [])), end="")
     if meta["status"] != "complete":

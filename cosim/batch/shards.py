@@ -16,6 +16,7 @@ whole batch, tables and batch.json included; runs that no shard finished are mis
 """
 from __future__ import annotations
 
+import contextlib
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -79,9 +80,10 @@ def _comparable(row: dict) -> dict:
 def merge_shards(out: Path, dirs: list[Path], force: bool = False) -> dict:
     """Merge the batch directories `dirs` (shards of one batch, or any parts of it) into `out`;
     returns its batch.json. Refused, naming the directory, if one holds another batch or a run
-    that two directories finished with different results."""
+    that two directories finished with different results, or if a batch is still writing into
+    one (each is locked while it is read). A directory given twice is read once."""
     out = Path(out)
-    dirs = [Path(d) for d in dirs]
+    dirs = list({Path(d).resolve(): Path(d) for d in dirs}.values())
     if not dirs:
         raise InputError("cosim merge: give the batch directories to merge")
     metas = [_meta_of(d) for d in dirs]
@@ -92,16 +94,21 @@ def merge_shards(out: Path, dirs: list[Path], force: bool = False) -> dict:
                              f"scenario differ): only shards of one batch can be merged")
     if any(d.resolve() == out.resolve() for d in dirs):
         raise InputError(f"{out}: is one of the directories to merge; choose another output directory")
-    runs = int(metas[0]["runs"])
+    runs = metas[0].get("runs")
+    if not isinstance(runs, int) or runs < 0:
+        raise InputError(f"{first / META}: runs: must be the number of runs of the batch (got {runs!r})")
     rows: dict[int, dict] = {}
     source: dict[int, Path] = {}
-    for d in dirs:
-        for i, row in read_journal(d, runs).items():
-            if i in rows and _comparable(rows[i]) != _comparable(row):
-                raise InputError(f"{d}: run {i} differs from the same run in {source[i]} (same batch, "
-                                 f"other results: was one of them made by another version?)")
-            if i not in rows:
-                rows[i], source[i] = row, d
+    with contextlib.ExitStack() as held:
+        for d in dirs:                   # a shard still running is refused, naming its process
+            held.enter_context(outdir.locked(d))
+        for d in dirs:
+            for i, row in read_journal(d, runs).items():
+                if i in rows and _comparable(rows[i]) != _comparable(row):
+                    raise InputError(f"{d}: run {i} differs from the same run in {source[i]} (same "
+                                     f"batch, other results: was one of them made by another version?)")
+                if i not in rows:
+                    rows[i], source[i] = row, d
     meta = _merged_meta(metas, dirs, rows, runs)
     with outdir.locked(out):
         outdir.prepare(out, [*BATCH_FILES, *scenario_files(runs)], force,

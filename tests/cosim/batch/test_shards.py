@@ -138,10 +138,21 @@ def test_merge_refuses_mixed_batches_changed_runs_and_its_own_inputs(tmp_path, c
     assert "is one of the directories to merge" in capsys.readouterr().err
     assert main(["merge", str(tmp_path / "m"), str(tmp_path / "nope")]) == 2
     assert f"{tmp_path / 'nope'}: not a directory" in capsys.readouterr().err
-    # the same shard twice is harmless: one copy of each run
+    # the same shard twice is read once
     assert main(["merge", str(tmp_path / "m"), str(dirs[0]), str(dirs[0]), str(dirs[1])]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("11 of 11 runs (0 errors) from 3 directories")
+    assert out.startswith("11 of 11 runs (0 errors) from 2 directories")
+
+
+def test_merge_refuses_a_shard_that_is_still_running(tmp_path, capsys):
+    from cosim import outdir
+    bf = family(tmp_path)
+    dirs = shards(bf, tmp_path, 2)
+    with outdir.locked(dirs[1]):         # as a batch writing there holds it
+        assert main(["merge", str(tmp_path / "m"), *map(str, dirs)]) == 2
+    err = capsys.readouterr().err
+    assert f"{dirs[1]} is in use by process" in err and "another cosim command is writing there" in err
+    assert not (tmp_path / "m").exists()
 
 
 def test_batch_command_names_the_shard_and_its_resume(tmp_path, capsys, monkeypatch):
