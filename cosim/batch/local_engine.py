@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from ..stop_signals import ignore_in_worker
+from .cpus import available_cpus
 from .engine import DEFAULT_RUN_TIMEOUT, RUN_MODULES, OnResult, RunFn, Task, preload
 from .run_guard import error_message, execute_task, run_scenario_data
 
@@ -209,7 +210,8 @@ class LocalEngine:
 
     def __init__(self, workers: int | None = None, run_fn: RunFn | None = None,
                  run_timeout: float | None = DEFAULT_RUN_TIMEOUT, start_method: str | None = None):
-        self.workers = max(1, int(workers or os.cpu_count() or 1))
+        # default: the CPUs this process may use (a job's allocation, a container's quota)
+        self.workers = max(1, int(workers or available_cpus()))
         self.run_fn = run_fn or run_scenario_data
         self.run_timeout = run_timeout if run_timeout and run_timeout > 0 else None
         self.ctx = mp.get_context(start_method or default_start_method())
