@@ -14,6 +14,7 @@ from pathlib import Path
 
 from . import stop_signals
 from .errors import InputError, OutputError, storage_problem
+from .outdir import FIGURE_FORMATS
 
 
 class _Parser(argparse.ArgumentParser):
@@ -80,6 +81,7 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("dir", type=Path, help="a run directory (cosim run --out)")
     pl.add_argument("--animate", action="store_true", help="also write the animation")
     pl.add_argument("--animation-format", choices=["gif", "mp4"], default="gif")
+    _figure_format(pl)
     pl.add_argument("--scenario", type=Path, default=None,
                     help="the run's scenario file (default DIR/scenario.yaml)")
 
@@ -92,6 +94,11 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _figure_format(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--figure-format", choices=FIGURE_FORMATS, default="png",
+                   help="the figures' format: png, or pdf and svg (vector, for papers); default png")
+
+
 def _add_run(sub) -> None:
     """`cosim run SCENARIO [options]`."""
     r = sub.add_parser("run", help="one closed-loop run of a scenario file")
@@ -100,7 +107,8 @@ def _add_run(sub) -> None:
                    help="override a scenario key by its dotted path, as a batch's vary does "
                         "(repeatable), e.g. --set simulation.seed=7 --set traffic.lead.speed=14")
     r.add_argument("--out", type=Path, default=None, help="output directory (default runs/<name>)")
-    r.add_argument("--plot", action="store_true", help="write PNG figures of the run")
+    r.add_argument("--plot", action="store_true", help="write the figures of the run")
+    _figure_format(r)
     r.add_argument("--driver", choices=["planner", "sumo"], default=None,
                    help="override ego.driver")
     r.add_argument("--force", action="store_true", help="write into a non-empty output directory")
@@ -139,8 +147,9 @@ def _add_report(sub) -> None:
                      help="write the table to FILE (the comparison and paired tables, if any, "
                           "to FILE-comparison and FILE-paired) instead of stdout")
     rep.add_argument("--plot", action="store_true",
-                     help="write PNG plots into DIR/plots (of the --by paths if given; one curve "
+                     help="write plots into DIR/plots (of the --by paths if given; one curve "
                           "per driver when ego.driver varies)")
+    _figure_format(rep)
 
 
 class _VersionAction(argparse.Action):

@@ -28,8 +28,13 @@ from .errors import InputError
 LOCK = ".cosim.lock"
 MANIFEST = ".cosim-files"
 RUN_FILES = ("summary.json", "trace.csv", "plans.csv", "traffic.csv", "sumo.log")  # cosim run
-PLOT_FILES = ("trajectory.png", "inputs.png", "speeds.png", "timeline.png",  # cosim run --plot
-              "spacetime.png")
+PLOT_NAMES = ("trajectory", "inputs", "speeds", "timeline", "spacetime")   # cosim run --plot
+FIGURE_FORMATS = ("png", "pdf", "svg")      # --figure-format: raster, or vector for papers
+
+
+def plot_files(fmt: str = "png") -> tuple[str, ...]:
+    """The figures of a run directory in format `fmt`."""
+    return tuple(f"{name}.{fmt}" for name in PLOT_NAMES)
 # the files of a directory written before manifests existed, marked by one of MARKERS
 MARKERS = ("batch.json", "summary.json")
 KNOWN = re.compile(

@@ -52,3 +52,15 @@ def copy_file(source: Path, path: Path) -> None:
 
 def write_json(path: Path, obj) -> None:
     atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False, allow_nan=False) + "\n")
+
+
+def write_figure(fig: Any, path: Path, **savefig: Any) -> None:
+    """A matplotlib figure written atomically to `path`, in the format of its suffix (png, pdf,
+    svg), the same bytes for the same figure: PDF and SVG without their creation date, SVG's
+    element ids from a fixed salt instead of random ones."""
+    import matplotlib
+
+    fmt = Path(path).suffix[1:]
+    meta = {"pdf": {"CreationDate": None}, "svg": {"Date": None}}.get(fmt, {})
+    with matplotlib.rc_context({"svg.hashsalt": "overtake-cosim"}):
+        atomic_write(path, lambda p: fig.savefig(p, format=fmt, metadata=meta, **savefig))

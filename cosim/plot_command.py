@@ -14,18 +14,20 @@ from .scenario import Scenario
 
 
 def draw_run(out: Path, scenario: Scenario | None = None, figures: bool = True,
-             animate: str | None = None, scenario_file: Path | None = None) -> list[Path]:
-    """Draw the run of directory `out`: the PNG figures if `figures`, the animation in format
-    `animate` ("gif", "mp4") if given; returns the files written."""
-    return _draw(Path(out), load_run(out, scenario, scenario_file), figures, animate)
+             animate: str | None = None, scenario_file: Path | None = None,
+             figure_format: str = "png") -> list[Path]:
+    """Draw the run of directory `out`: the figures in `figure_format` (png, pdf, svg) if
+    `figures`, the animation in format `animate` ("gif", "mp4") if given; returns the files
+    written."""
+    return _draw(Path(out), load_run(out, scenario, scenario_file), figures, animate, figure_format)
 
 
-def _draw(out: Path, data, figures: bool, animate: str | None) -> list[Path]:
+def _draw(out: Path, data, figures: bool, animate: str | None, figure_format: str = "png") -> list[Path]:
     written: list[Path] = []
     if figures:
         from .plots import plot_run
 
-        written += plot_run(out, data)
+        written += plot_run(out, data, figure_format)
     if animate:
         from .plot_animation import animate_run
 
@@ -51,12 +53,13 @@ def plot_command(args) -> int:
         check_animation_format(fmt)
     if not d.is_dir():
         raise InputError(f"{d}: not a directory")
-    names = list(outdir.PLOT_FILES) + ([animation_file(fmt)] if fmt else [])
+    figure_format = getattr(args, "figure_format", "png")
+    names = list(outdir.plot_files(figure_format)) + ([animation_file(fmt)] if fmt else [])
     with outdir.locked(d):            # not while a run writes there
         data = load_run(d, None, args.scenario)
         _claim(d, names)
         try:
-            written = _draw(d, data, True, fmt)
+            written = _draw(d, data, True, fmt, figure_format)
         except OSError as e:        # disk full: each figure is written whole or not at all
             raise OutputError(f"{d}: cannot write the figures: {storage_problem(e)}; the run's "
                               f"files are untouched") from e

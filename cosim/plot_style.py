@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.patches import Patch, Rectangle  # noqa: E402
 
-from .outputs import atomic_write  # noqa: E402
+from .outputs import write_figure  # noqa: E402
 from .plot_data import CLASSES  # noqa: E402
 
 EGO = "tab:blue"
@@ -28,7 +28,7 @@ DPI = 120
 def save(fig, path: Path, dpi: int = DPI) -> Path:
     """Write the figure to `path` atomically (cosim/outputs.py) and close it."""
     fig.tight_layout()
-    atomic_write(path, lambda p: fig.savefig(p, dpi=dpi, format=path.suffix[1:]))
+    write_figure(fig, path, dpi=dpi)
     plt.close(fig)
     return path
 

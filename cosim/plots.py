@@ -21,21 +21,22 @@ from .plot_trajectory import plot_trajectory
 DISTINCT = 20               # vehicles drawn in colours of their own (tab20), beyond: by class
 
 
-def plot_run(out: Path, data: RunData) -> list[Path]:
-    """Every figure of the run into directory `out`; returns their paths."""
+def plot_run(out: Path, data: RunData, fmt: str = "png") -> list[Path]:
+    """Every figure of the run into directory `out`, in format `fmt` (png, pdf, svg); returns
+    their paths."""
     out = Path(out)
     tr = data.trace
     c, s = np.cos(tr.psi), np.sin(tr.psi)
     return [
-        plot_trajectory(out / "trajectory.png", data),
-        _two_panels(out / "inputs.png", tr,
+        plot_trajectory(out / f"trajectory.{fmt}", data),
+        _two_panels(out / f"inputs.{fmt}", tr,
                     (tr.accel_cmd, "Acceleration (m/s²)", "Longitudinal acceleration (input)"),
                     (tr.steer_cmd, "Steering (rad)", "Steering (input)")),
-        _two_panels(out / "speeds.png", tr,
+        _two_panels(out / f"speeds.{fmt}", tr,
                     (tr.vx * c - tr.vy * s, "Vx speed (m/s)", "Longitudinal speed"),
                     (tr.vx * s + tr.vy * c, "Vy speed (m/s)", "Lateral speed")),
-        plot_timeline(out / "timeline.png", data),
-        plot_spacetime(out / "spacetime.png", data),
+        plot_timeline(out / f"timeline.{fmt}", data),
+        plot_spacetime(out / f"spacetime.{fmt}", data),
     ]
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .errors import InputError
-from .outdir import PLOT_FILES, RUN_FILES
+from .outdir import FIGURE_FORMATS, RUN_FILES, plot_files
 from .sumo_args import SumoArgs, parse_sumo_args
 from .sumo_outputs import SUMO_FILES
 
@@ -20,7 +20,8 @@ def animation_file(fmt: str) -> str:
 
 @dataclass(frozen=True)
 class RunOptions:
-    plot: bool = False                  # the PNG figures
+    plot: bool = False                  # the figures
+    figure_format: str = "png"          # their format: png, pdf or svg (outdir.FIGURE_FORMATS)
     animate: str | None = None          # "gif" or "mp4": the animation, None: none
     plans_detail: bool = False          # plans_detail.parquet without figures
     sumo_outputs: bool = False          # fcd.xml and the replay files
@@ -40,7 +41,7 @@ class RunOptions:
             names += SUMO_FILES
         names += self.sumo_args.files
         if self.plot:
-            names += PLOT_FILES
+            names += plot_files(self.figure_format)
         if self.animate:
             names.append(animation_file(self.animate))
         return tuple(names)
@@ -58,11 +59,13 @@ def check_animation_format(fmt: str) -> None:
 
 def run_options(args) -> RunOptions:
     """The options of `cosim run` from its parsed arguments; raises InputError for bad ones."""
-    reserved = RunOptions(True, "gif", True, True).files() + (animation_file("mp4"),)
+    reserved = tuple(n for fmt in FIGURE_FORMATS for n in RunOptions(True, fmt, "gif", True, True).files()) \
+        + (animation_file("mp4"),)
     sumo_args = parse_sumo_args(getattr(args, "sumo_arg", None), reserved)
     animate = getattr(args, "animation_format", "gif") if getattr(args, "animate", False) else None
     if animate:
         check_animation_format(animate)
-    return RunOptions(plot=bool(args.plot), animate=animate,
+    return RunOptions(plot=bool(args.plot), figure_format=getattr(args, "figure_format", "png"),
+                      animate=animate,
                       plans_detail=bool(getattr(args, "plans_detail", False)),
                       sumo_outputs=bool(getattr(args, "sumo_outputs", False)), sumo_args=sumo_args)

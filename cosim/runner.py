@@ -191,7 +191,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, plot: bool = F
             from .plot_command import draw_run
 
             try:
-                draw_run(out, scenario, figures=opts.plot, animate=opts.animate)
+                draw_run(out, scenario, figures=opts.plot, animate=opts.animate,
+                         figure_format=opts.figure_format)
             except OSError as e:
                 raise OutputError(f"{out}: cannot write the figures: {storage_problem(e)}; the "
                                   f"run's files are complete: `cosim plot {out}` draws them "

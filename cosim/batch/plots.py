@@ -2,7 +2,7 @@
 over two numeric parameters, and the distributions of min TTC and time in the left lane.
 
 Uses matplotlib's object API (no pyplot, no global backend change); every PNG is written
-atomically.
+atomically, as PNG (the default), or PDF or SVG for papers.
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ..outputs import atomic_write
+from ..outputs import write_figure
 from .tables import OUTCOMES, wilson_interval
 
 MAX_LEVELS = 12      # a parameter with at most this many values is plotted per value, else binned
@@ -29,7 +29,7 @@ def _safe(name: str) -> str:
 
 
 def _save(fig: Figure, path: Path) -> Path:
-    atomic_write(path, lambda p: fig.savefig(p, format="png", dpi=110, bbox_inches="tight"))
+    write_figure(fig, path, dpi=110, bbox_inches="tight")
     return path
 
 
@@ -66,7 +66,7 @@ def success_by(df: pd.DataFrame, path: str, max_levels: int = MAX_LEVELS) -> pd.
     return pd.DataFrame(rows)
 
 
-def plot_success_vs(df: pd.DataFrame, path: str, out: Path) -> Path:
+def plot_success_vs(df: pd.DataFrame, path: str, out: Path, fmt: str = "png") -> Path:
     t = success_by(df, path)
     fig = Figure(figsize=(6.4, 4.0))
     ax = fig.add_subplot()
@@ -85,10 +85,10 @@ def plot_success_vs(df: pd.DataFrame, path: str, out: Path) -> Path:
     ax.set_title(f"success rate against {path}")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
-    return _save(fig, Path(out) / f"success_vs_{_safe(path)}.png")
+    return _save(fig, Path(out) / f"success_vs_{_safe(path)}.{fmt}")
 
 
-def plot_success_map(df: pd.DataFrame, px: str, py: str, out: Path) -> Path:
+def plot_success_map(df: pd.DataFrame, px: str, py: str, out: Path, fmt: str = "png") -> Path:
     cx, posx, labx = _levels(df[px], MAP_BINS)
     cy, posy, laby = _levels(df[py], MAP_BINS)
     ok = (df["outcome"].astype(str) == "overtake").to_numpy()
@@ -114,10 +114,10 @@ def plot_success_map(df: pd.DataFrame, px: str, py: str, out: Path) -> Path:
     ax.set_ylabel(py)
     ax.set_title("success rate")
     fig.colorbar(im, ax=ax, label="share of runs with an overtake")
-    return _save(fig, Path(out) / f"success_map_{_safe(px)}__{_safe(py)}.png")
+    return _save(fig, Path(out) / f"success_map_{_safe(px)}__{_safe(py)}.{fmt}")
 
 
-def plot_distributions(df: pd.DataFrame, out: Path) -> Path:
+def plot_distributions(df: pd.DataFrame, out: Path, fmt: str = "png") -> Path:
     fig = Figure(figsize=(10, 4.0))
     axes = fig.subplots(1, 2)
     outcome = df["outcome"].astype(str)
@@ -144,10 +144,11 @@ def plot_distributions(df: pd.DataFrame, out: Path) -> Path:
         ax.grid(alpha=0.3)
     axes[0].set_title("min time to collision")
     axes[1].set_title("time in the left lane")
-    return _save(fig, Path(out) / "distributions.png")
+    return _save(fig, Path(out) / f"distributions.{fmt}")
 
 
-def plot_driver_comparison(df: pd.DataFrame, path: str, out: Path, driver: str = "ego.driver") -> Path:
+def plot_driver_comparison(df: pd.DataFrame, path: str, out: Path, driver: str = "ego.driver",
+                           fmt: str = "png") -> Path:
     """Success rate against `path`, one curve and Wilson band per driver (planner vs SUMO)."""
     fig = Figure(figsize=(6.4, 4.0))
     ax = fig.add_subplot()
@@ -166,12 +167,14 @@ def plot_driver_comparison(df: pd.DataFrame, path: str, out: Path, driver: str =
     ax.grid(alpha=0.3)
     ax.legend(title=driver, fontsize=8)
     ax.set_title(f"success rate per {driver}, Wilson 95 % bands")
-    return _save(fig, Path(out) / f"compare_drivers_vs_{_safe(path)}.png")
+    return _save(fig, Path(out) / f"compare_drivers_vs_{_safe(path)}.{fmt}")
 
 
 def make_plots(df: pd.DataFrame, varied: Sequence[str], out_dir: Path,
-               by: Sequence[str] | None = None, compare: str = "ego.driver") -> list[Path]:
-    """Every figure of a batch into out_dir; returns the files written.
+               by: Sequence[str] | None = None, compare: str = "ego.driver",
+               fmt: str = "png") -> list[Path]:
+    """Every figure of a batch into out_dir, in format `fmt` (png, pdf, svg); returns the files
+    written.
 
     `by` (cosim report --by): the success curves against those paths only (default: every
     varied path). When `compare` (ego.driver, or a paired path) takes several values, each
@@ -184,11 +187,11 @@ def make_plots(df: pd.DataFrame, varied: Sequence[str], out_dir: Path,
     split = compare in df.columns and df[compare].nunique() > 1
     for p in present:
         if split and p != compare:
-            files.append(plot_driver_comparison(df, p, out, driver=compare))
+            files.append(plot_driver_comparison(df, p, out, driver=compare, fmt=fmt))
         else:
-            files.append(plot_success_vs(df, p, out))
+            files.append(plot_success_vs(df, p, out, fmt))
     numeric = [p for p in present if _is_numeric(df[p]) and df[p].nunique() > 1]
     if len(numeric) >= 2 and not split:
-        files.append(plot_success_map(df, numeric[0], numeric[1], out))
-    files.append(plot_distributions(df, out))
+        files.append(plot_success_map(df, numeric[0], numeric[1], out, fmt))
+    files.append(plot_distributions(df, out, fmt))
     return files

@@ -159,7 +159,8 @@ def report_command(args) -> int:
         from .plots import make_plots
         with outdir.locked(d):         # not while a batch writes there
             try:
-                files = make_plots(df, varied_columns(df, meta), d / "plots", by=by, compare=compare)
+                files = make_plots(df, varied_columns(df, meta), d / "plots", by=by, compare=compare,
+                                   fmt=getattr(args, "figure_format", "png"))
                 outdir.Manifest(d).record(f.relative_to(d).as_posix() for f in files)
             except OSError as e:
                 raise OutputError(f"{d / 'plots'}: cannot write the figures: {storage_problem(e)}; "

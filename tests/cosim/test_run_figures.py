@@ -146,6 +146,34 @@ def test_cosim_plot_redraws_from_the_run_files_alone(plotted, tmp_path, capsys):
     assert main(["plot", str(d), "--scenario", str(tmp_path / "s.yaml")]) == 0
 
 
+def test_vector_figures_for_papers_are_whole_and_reproducible(plotted, tmp_path, capsys):
+    # pdf from cosim run --plot, svg from cosim plot; twice, into directories of other names
+    heads = {"pdf": b"%PDF-", "svg": b"<?xml"}
+    drawn = {}
+    for name in ("a", "other name"):
+        d = tmp_path / name
+        scn = plotted.parent / "s.yaml"
+        assert main(["run", str(scn), "--out", str(d), "--plot", "--figure-format", "pdf"]) == 0
+        assert main(["plot", str(d), "--figure-format", "svg"]) == 0
+        for fmt in ("pdf", "svg"):
+            for f in FIGURES:
+                vector = d / f.replace(".png", f".{fmt}")
+                data = vector.read_bytes()
+                assert data.startswith(heads[fmt]) and len(data) > 5000, vector
+                drawn.setdefault(vector.name, set()).add(data)
+        assert not any((d / f).exists() for f in FIGURES)           # no png asked for
+        listed = set((d / ".cosim-files").read_text().splitlines())
+        assert {f.replace(".png", ".pdf") for f in FIGURES} <= listed
+    # no creation date, no random ids: the same run draws the same bytes
+    assert all(len(v) == 1 for v in drawn.values()), [k for k, v in drawn.items() if len(v) > 1]
+    assert b"<dc:date>" not in next(iter(drawn["trajectory.svg"]))
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as stop:        # a usage error: argparse's exit
+        main(["plot", str(tmp_path / "a"), "--figure-format", "eps"])
+    assert stop.value.code == 2
+    assert "--figure-format: invalid choice: 'eps'" in capsys.readouterr().err
+
+
 def test_cosim_plot_refuses_what_is_not_a_run_directory(tmp_path, capsys):
     (tmp_path / "scenario.yaml").write_text(yaml.safe_dump(make_scenario()))
     assert main(["plot", str(tmp_path)]) == 2

@@ -141,6 +141,19 @@ def test_report_regroups_and_plots(sequential, capsys):
     assert r"\begin{tabular}" in capsys.readouterr().out
 
 
+def test_report_plots_in_pdf_for_papers(sequential, tmp_path):
+    import shutil
+    d = tmp_path / "copy"
+    shutil.copytree(sequential.out_dir, d)
+    args = argparse.Namespace(dir=str(d), by=None, format="markdown", plot=True, figure_format="pdf")
+    assert report_command(args) == 0
+    pdfs = sorted(p.name for p in (d / "plots").glob("*.pdf"))
+    assert pdfs == ["distributions.pdf", "success_map_traffic.lead.speed__traffic.oncoming_car.x.pdf",
+                    "success_vs_traffic.lead.speed.pdf", "success_vs_traffic.oncoming_car.x.pdf"]
+    assert all((d / "plots" / p).read_bytes().startswith(b"%PDF-") for p in pdfs)
+    assert {f"plots/{p}" for p in pdfs} <= set((d / ".cosim-files").read_text().splitlines())
+
+
 def test_cli_batch_and_report(family, tmp_path):
     out = tmp_path / "cli"
     cmd = [sys.executable, "-m", "cosim", "batch", str(family), "--out", str(out), "--workers", "2"]
