@@ -136,3 +136,19 @@ def numpy_run(data: dict, source: str) -> dict:
     s["min_gap_m"] = np.float32(s["min_gap_m"])
     s["extra_flag"] = np.bool_(True)
     return s
+
+
+def fill_disk_after(monkeypatch, rows: int, journal: str = "runs.jsonl") -> None:
+    """The disk fills up once `rows` rows of the journal are on it: every later fsync fails
+    with ENOSPC, as on a full disk (monkeypatched os.fsync; undo with monkeypatch.undo())."""
+    import errno
+    real_fsync, seen = os.fsync, [0]
+
+    def fsync(fd):
+        if os.readlink(f"/proc/self/fd/{fd}").endswith(journal):
+            seen[0] += 1
+        if seen[0] > rows:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", fsync)

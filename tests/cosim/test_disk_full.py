@@ -59,8 +59,10 @@ def _write_to_dev_full(path, write):
 def test_plot_on_a_full_disk_names_the_directory(tmp_path, monkeypatch, capsys):
     out = tmp_path / "run"
     assert main(["run", SEED, "--out", str(out), "--set", "simulation.duration=6"]) == 0
-    import cosim.plot_style
-    monkeypatch.setattr(cosim.plot_style, "atomic_write", _write_to_dev_full)
+    import cosim.outputs
+    real = cosim.outputs.atomic_write
+    monkeypatch.setattr(cosim.outputs, "atomic_write", lambda path, write: (
+        _write_to_dev_full(path, write) if Path(path).suffix == ".png" else real(path, write)))
     capsys.readouterr()
     assert main(["plot", str(out)]) == 1
     err = capsys.readouterr().err
@@ -102,28 +104,17 @@ def test_report_output_on_a_full_disk_and_bad_output_paths(batched, tmp_path, mo
 
 
 def test_estimate_on_a_full_disk_keeps_its_runs_and_resumes(searched, tmp_path, monkeypatch, capsys):
-    import errno
-    import os
-
     import cosim.search.estimate as E
-    real_fsync, rows = os.fsync, [0]
-
-    def full_after_three(fd):
-        if os.readlink(f"/proc/self/fd/{fd}").endswith("runs.jsonl"):
-            rows[0] += 1
-        if rows[0] > 3:
-            raise OSError(errno.ENOSPC, "No space left on device")
-        return real_fsync(fd)
 
     monkeypatch.setattr(E, "run_estimate", functools.partial(run_estimate, run_fn=S.synthetic_run,
                                                              progress=False))
-    monkeypatch.setattr(os, "fsync", full_after_three)
+    H.fill_disk_after(monkeypatch, 3)
     out = tmp_path / "e"
     assert main(["estimate", str(searched), "--runs", "12", "--out", str(out), "--workers", "1"]) == 1
     err = capsys.readouterr().err
     assert f"{out}: cannot write the estimate's files (No space left on device)" in err
     assert f"--out {out} --resume" in err and "Traceback" not in err
-    monkeypatch.setattr(os, "fsync", real_fsync)
+    monkeypatch.undo()                              # room on the disk again
     meta = run_estimate(searched, 12, out, resume=True, workers=1, run_fn=S.synthetic_run, progress=False)
     ref = run_estimate(searched, 12, tmp_path / "ref", workers=1, run_fn=S.synthetic_run, progress=False)
     assert meta["runs_done"] == 12 and meta["estimate"] == ref["estimate"]

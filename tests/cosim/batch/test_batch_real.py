@@ -202,29 +202,16 @@ def test_run_file_reproduces_the_run_alone(sequential):
 
 def test_disk_full_mid_batch_keeps_finished_rows_and_resume_completes(family, sequential, tmp_path,
                                                                       monkeypatch, capsys):
-    import errno
-    import os
-
     import cosim.batch.command as B
 
     out = tmp_path / "out"
-    real_fsync, calls = os.fsync, [0]
-
-    def full_after_three(fd):
-        # the disk fills up after three rows of the journal: every later write fails
-        if os.readlink(f"/proc/self/fd/{fd}").endswith("runs.jsonl"):
-            calls[0] += 1
-        if calls[0] > 3:
-            raise OSError(errno.ENOSPC, "No space left on device")
-        return real_fsync(fd)
-
-    monkeypatch.setattr(os, "fsync", full_after_three)
+    H.fill_disk_after(monkeypatch, 3)
     args = argparse.Namespace(batch=str(family), out=str(out), workers=1, scheduler=None,
                               resume=False, force=False, run_timeout=120.0)
     assert B.batch_command(args) == 1
     err = capsys.readouterr().err
     assert "No space left on device" in err and "--resume" in err and "Traceback" not in err
-    monkeypatch.setattr(os, "fsync", real_fsync)
+    monkeypatch.undo()                              # room on the disk again
     assert len(read_journal(out)) >= 3              # the rows written before the disk filled
     res = run_batch(family, out, workers=1, resume=True)
     assert not res.interrupted
