@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -99,17 +100,20 @@ def merge_shards(out: Path, dirs: list[Path], force: bool = False) -> dict:
         raise InputError(f"{first / META}: runs: must be the number of runs of the batch (got {runs!r})")
     rows: dict[int, dict] = {}
     source: dict[int, Path] = {}
+    found: list[int] = []                # the runs each directory's journal holds
     with contextlib.ExitStack() as held:
         for d in dirs:                   # a shard still running is refused, naming its process
-            held.enter_context(outdir.locked(d))
+            _hold(d, held)
         for d in dirs:
-            for i, row in read_journal(d, runs).items():
+            journal = read_journal(d, runs)
+            found.append(len(journal))
+            for i, row in journal.items():
                 if i in rows and _comparable(rows[i]) != _comparable(row):
                     raise InputError(f"{d}: run {i} differs from the same run in {source[i]} (same "
                                      f"batch, other results: was one of them made by another version?)")
                 if i not in rows:
                     rows[i], source[i] = row, d
-    meta = _merged_meta(metas, dirs, rows, runs)
+    meta = _merged_meta(metas, dirs, found, rows, runs)
     with outdir.locked(out):
         outdir.prepare(out, [*BATCH_FILES, *scenario_files(runs)], force,
                        hint="; cosim merge writes a new batch directory")
@@ -124,7 +128,18 @@ def merge_shards(out: Path, dirs: list[Path], force: bool = False) -> dict:
     return meta
 
 
-def _merged_meta(metas: list[dict], dirs: list[Path], rows: dict[int, dict], runs: int) -> dict:
+def _hold(d: Path, held: contextlib.ExitStack) -> None:
+    """Hold directory d's lock while it is read; a directory that cannot be written (archived,
+    read-only) has no batch writing into it and is read without."""
+    try:
+        held.enter_context(outdir.locked(d))
+    except InputError:
+        if os.access(d, os.W_OK):
+            raise
+
+
+def _merged_meta(metas: list[dict], dirs: list[Path], found: list[int], rows: dict[int, dict],
+                 runs: int) -> dict:
     """batch.json of the merged batch: the first directory's, without its shard, with every
     directory's sessions (each naming its shard and directory), the directories merged, and the
     status of the union: complete if it holds every run, else interrupted (--resume runs the
@@ -132,15 +147,17 @@ def _merged_meta(metas: list[dict], dirs: list[Path], rows: dict[int, dict], run
     meta = {**metas[0], "shard": None, "shard_runs": runs}
     sessions = [{**s, "shard": m.get("shard"), "directory": str(d)}
                 for d, m in zip(dirs, metas, strict=True) for s in m.get("sessions", [])]
+    starts = [m["start_time"] for m in metas if m.get("start_time")]
+    ends = [m["end_time"] for m in metas if m.get("end_time")]
     meta.update(
         sessions=sorted(sessions, key=lambda s: str(s.get("start_time"))),
-        start_time=min(str(m.get("start_time")) for m in metas),
-        end_time=max(str(m.get("end_time")) for m in metas),
+        start_time=min(starts, default=None),
+        end_time=max(ends, default=None),
         status="complete" if len(rows) == runs else "interrupted",
         runs_done=len(rows),
         errors=sum(1 for r in rows.values() if r.get("outcome") == "error"),
-        merged_from=[{"directory": str(d), "shard": m.get("shard"), "runs_done": m.get("runs_done")}
-                     for d, m in zip(dirs, metas, strict=True)],
+        merged_from=[{"directory": str(d), "shard": m.get("shard"), "runs_done": n}
+                     for d, m, n in zip(dirs, metas, found, strict=True)],
         merged_at=now())
     return meta
 

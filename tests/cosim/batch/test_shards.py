@@ -166,3 +166,39 @@ def test_batch_command_names_the_shard_and_its_resume(tmp_path, capsys, monkeypa
     captured = capsys.readouterr()
     assert captured.out.startswith("shard 2/3 of 11 runs: 1 of 4 runs")
     assert f"`cosim batch {bf} --out {tmp_path / 'o'} --shard 2/3 --resume`" in captured.err
+
+
+@pytest.fixture
+def read_only(tmp_path):
+    """Make a directory read-only for this process: chmod for a user, a read-only bind mount
+    for root (whom permissions do not stop); skipped where neither can be done."""
+    import os
+    import subprocess
+    mounted = []
+
+    def make(d):
+        if os.geteuid() != 0:
+            for p in [d, *d.rglob("*")]:
+                p.chmod(0o555 if p.is_dir() else 0o444)
+            return d
+        ro = d.with_name(d.name + "-ro")
+        ro.mkdir()
+        if subprocess.run(["mount", "--bind", str(d), str(ro)], capture_output=True).returncode != 0:
+            pytest.skip("cannot make a bind mount here")
+        mounted.append(ro)
+        if subprocess.run(["mount", "-o", "remount,ro,bind", str(ro)], capture_output=True).returncode != 0:
+            pytest.skip("cannot make a read-only mount here")
+        return ro
+
+    yield make
+    for ro in mounted:
+        subprocess.run(["umount", str(ro)], capture_output=True)
+
+
+def test_merge_reads_an_archived_read_only_shard(tmp_path, read_only):
+    bf = family(tmp_path)
+    dirs = shards(bf, tmp_path, 2)
+    archived = read_only(dirs[0])
+    meta = merge_shards(tmp_path / "m", [archived, dirs[1]])
+    assert meta["status"] == "complete" and meta["runs_done"] == 11
+    assert [m["runs_done"] for m in meta["merged_from"]] == [6, 5]
