@@ -63,6 +63,7 @@ def _parser() -> argparse.ArgumentParser:
     _engine_options(se, "local worker processes, and trials asked together (default: cores)",
                     "address of a Dask distributed scheduler",
                     "continue the search in the output directory")
+    _figure_format(se)
 
     es = sub.add_parser("estimate", help="failure probability of a search's family, by importance sampling")
     es.add_argument("dir", type=Path, help="a search directory")

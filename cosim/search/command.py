@@ -55,7 +55,7 @@ def search_command(args: argparse.Namespace) -> int:
 
     t0 = time.monotonic()
     try:
-        res = run_search(search, out, **opts)
+        res = run_search(search, out, **opts, figure_format=getattr(args, "figure_format", "png"))
     except OSError as e:
         print(f"{out}: cannot write the search results ({e.strerror or e}); the finished runs are "
               f"kept in {out / TRIALS}: continue with `cosim search {path} --out {out} --resume`",

@@ -14,7 +14,7 @@ from matplotlib.figure import Figure
 
 from ..batch.plots import _save
 from . import objective
-from .search_dir import PLOTS
+from .search_dir import plot_files
 from .search_file import Search
 
 
@@ -86,7 +86,10 @@ def region_plot(df: pd.DataFrame, search: Search, importance: dict[str, float], 
     return _save(fig, path)
 
 
-def make_plots(out: Path, search: Search, df: pd.DataFrame, importance: dict[str, float]) -> list[Path]:
+def make_plots(out: Path, search: Search, df: pd.DataFrame, importance: dict[str, float],
+               fmt: str = "png") -> list[Path]:
+    """The search's figures in format `fmt` (png, pdf, svg); returns their paths."""
     (Path(out) / "plots").mkdir(exist_ok=True)
-    return [objective_plot(df, search, Path(out) / PLOTS[0]),
-            region_plot(df, search, importance, Path(out) / PLOTS[1])]
+    objective, region = plot_files(fmt)
+    return [objective_plot(df, search, Path(out) / objective),
+            region_plot(df, search, importance, Path(out) / region)]

@@ -49,13 +49,15 @@ def run_search(search: Search | str | Path, out_dir: str | Path | None = None, *
                force: bool = False, run_timeout: float | None = DEFAULT_RUN_TIMEOUT,
                run_fn: RunFn | None = None, parse: Callable[[dict, str], Any] | None = None,
                progress: bool | None = None, start_method: str | None = None,
-               stop_after: int | None = None, plots: bool = True) -> SearchResult:
+               stop_after: int | None = None, plots: bool = True,
+               figure_format: str = "png") -> SearchResult:
     """Run a search (a Search or a search file path) into `out_dir`.
 
     As cosim/batch/runner.py `run_batch`: `run_fn` defaults to the real closed-loop run,
     `scheduler` runs on Dask, else `workers` local processes; `stop_after` (tests) stops after
     that many runs finished in this call, as an interruption would; Ctrl-C keeps every
-    finished run (interrupted=True)."""
+    finished run (interrupted=True). `plots`: write the figures, in `figure_format` (png, pdf,
+    svg)."""
     if not isinstance(search, Search):
         search = load_search(search)
     out = Path(out_dir) if out_dir is not None else Path("runs") / search.path.stem
@@ -64,8 +66,8 @@ def run_search(search: Search | str | Path, out_dir: str | Path | None = None, *
     try:
         with outdir.locked(out):
             search_dir.prepare_dir(out, search, resume, force)
-            return _Session(search, out, engine, resume, run_timeout, parse, plots).run(
-                progress, stop_after)
+            return _Session(search, out, engine, resume, run_timeout, parse,
+                            figure_format if plots else None).run(progress, stop_after)
     finally:
         engine.close()
 
@@ -86,7 +88,8 @@ class _Session:
     """One `cosim search` invocation on its directory."""
 
     def __init__(self, search: Search, out: Path, engine: Engine, resume: bool,
-                 run_timeout: float | None, parse: Any, plots: bool):
+                 run_timeout: float | None, parse: Any, plots: str | None):
+        # plots: the figures' format, None for none
         self.search, self.out, self.engine, self.plots = search, out, engine, plots
         if parse is None:
             from ..scenario import parse_scenario
@@ -164,9 +167,9 @@ class _Session:
             self.book.write_table()
             summary, worst = write_tables(self.out, self.search, table)
             imp = st.importances(self.study, list(self.search.batch.vary))
-            if self.plots and len(table):
+            if self.plots is not None and len(table):
                 from .plots import make_plots
-                make_plots(self.out, self.search, table, imp)
+                make_plots(self.out, self.search, table, imp, self.plots)
         except OSError:
             if not failed:
                 raise

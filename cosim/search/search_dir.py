@@ -10,15 +10,24 @@ from ..batch.batch_dir import end_meta, start_meta
 from ..batch.journal import json_default
 from ..batch.plan import scenario_files
 from ..errors import InputError
+from ..outdir import FIGURE_FORMATS
 from ..outputs import atomic_write_text
 from .search_file import Search
 from .study import JOURNAL as OPTUNA_JOURNAL
 
 META = "search.json"
 TRIALS = "trials.jsonl"
-PLOTS = ("plots/search_objective.png", "plots/failure_region.png")
+PLOT_NAMES = ("search_objective", "failure_region")
+
+
+def plot_files(fmt: str = "png") -> tuple[str, ...]:
+    """The search's figures in format `fmt` (png, pdf, svg), relative to its directory."""
+    return tuple(f"plots/{name}.{fmt}" for name in PLOT_NAMES)
+
+
 SEARCH_FILES = (META, TRIALS, OPTUNA_JOURNAL, "trials.parquet", "trials.csv", "summary.csv",
-                "summary.md", "comparison.csv", "comparison.md", "worst.csv", "worst.md", *PLOTS)
+                "summary.md", "comparison.csv", "comparison.md", "worst.csv", "worst.md",
+                *(f for fmt in FIGURE_FORMATS for f in plot_files(fmt)))
 
 
 def worst_file(rank: int) -> str:

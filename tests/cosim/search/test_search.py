@@ -22,7 +22,8 @@ VALUES = ["run", "seed", *S.VARY, "min_ttc_s", "outcome"]
 
 def _search(tmp_path, name="o", **kw):
     opts = {"workers": 2, "run_fn": S.synthetic_run, "progress": False}
-    opts.update({k: kw.pop(k) for k in list(kw) if k in ("workers", "stop_after", "resume", "force", "plots")})
+    opts.update({k: kw.pop(k) for k in list(kw) if k in ("workers", "stop_after", "resume", "force", "plots",
+                                                           "figure_format")})
     f = S.write_search(tmp_path, **kw)
     return run_search(f, tmp_path / name, **opts)
 
@@ -235,3 +236,11 @@ def test_unit_space_round_trip():
         v = d.from_unit(u)
         assert d.from_unit(to_unit(d, v)) == v
         assert math.isclose(to_unit(d, v), u, abs_tol=0.05 if isinstance(d, (IntUniform, Discrete)) else 1e-9)
+
+
+def test_search_figures_in_pdf_for_papers(tmp_path):
+    res = _search(tmp_path, runs=6, figure_format="pdf")
+    pdfs = sorted(p.name for p in (res.out_dir / "plots").iterdir())
+    assert pdfs == ["failure_region.pdf", "search_objective.pdf"]
+    assert all((res.out_dir / "plots" / p).read_bytes().startswith(b"%PDF-") for p in pdfs)
+    assert {f"plots/{p}" for p in pdfs} <= set((res.out_dir / ".cosim-files").read_text().splitlines())
