@@ -16,6 +16,7 @@ nav:
   - The planner: planner.md
   - The co-simulation: cosim.md
   - File formats: formats.md
+  - From Python: python.md
   - Extending the tool: extending.md
   - API reference: api/index.md     # generated: tools/mkdocs_api.py
 

@@ -13,7 +13,7 @@ import traceback
 from pathlib import Path
 
 from . import stop_signals
-from .errors import InputError, OutputError, storage_problem
+from .errors import InputError, OutputError
 from .outdir import FIGURE_FORMATS
 
 
@@ -184,33 +184,12 @@ def _print_summary(summary: dict, out: Path) -> None:
 
 
 def cmd_run(args) -> int:
-    from . import outdir
-    from .outputs import copy_file
-    from .overrides import apply_overrides, refuse_batch_file
-    from .run_options import SCENARIO_COPY, run_options
-    from .runner import run_scenario
-    from .scenario import load_scenario_dict, parse_scenario
+    from .run_command import run_file
+    from .run_options import run_options
 
-    data = load_scenario_dict(args.scenario)
-    refuse_batch_file(data, args.scenario)
-    sets = getattr(args, "overrides", None) or []
-    source = str(args.scenario) + (" (with --set)" if sets else "")
-    scn = parse_scenario(apply_overrides(data, sets, str(args.scenario)), source)
-    opts = run_options(args)
-    out = args.out or Path("runs") / outdir.run_dir_name(scn.name)
-    with outdir.locked(out):
-        outdir.prepare(out, opts.files(), args.force)
-        try:
-            if sets:        # the scenario as run: `cosim run DIR/scenario.yaml` reproduces it
-                from .overrides import write_yaml_copy
-                write_yaml_copy(out / SCENARIO_COPY, data, args.scenario, sets)
-            else:
-                copy_file(args.scenario, out / SCENARIO_COPY)
-        except OSError as e:
-            raise OutputError(f"{out}: cannot write {SCENARIO_COPY}: {storage_problem(e)}; "
-                              f"nothing was run") from e
-        summary = run_scenario(scn, out, driver=args.driver, options=opts)
-    _print_summary(summary, out)
+    res = run_file(args.scenario, args.out, overrides=getattr(args, "overrides", None) or [],
+                   driver=args.driver, force=args.force, options=run_options(args))
+    _print_summary(res.summary, res.out_dir)
     return 0
 
 

@@ -14,5 +14,7 @@
 - `tables`: the runs table, the per-group summary, the driver comparison and their files;
   `paired`: the point-by-point comparison of a paired design; `table_format`: the tables for
   people (headers with units, rounding, columns); `plots`: the figures of `cosim report --plot`;
-- `runner`: `run_batch`, the whole batch; `command`: `cosim batch`; `report`: `cosim report`.
+- `runner`: `run_batch`, the whole batch; `command`: `cosim batch` and `cosim merge`; `report`:
+  `cosim report`; `shards`: a batch in shards (`--shard K/N`) and their merge; `cpus`: the CPUs
+  the process may use (the default number of local workers).
 """

@@ -10,6 +10,7 @@ import multiprocessing as mp
 import multiprocessing.connection as mpc
 import os
 import signal
+import sys
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -46,6 +47,18 @@ def _worker_main(conn: Any, run_fn: RunFn, modules: tuple[str, ...]) -> None:
             return
         except Exception as e:   # noqa: BLE001 - e.g. a summary that does not pickle
             conn.send((index, "error", f"cannot send the result back: {error_message(e)}"))
+
+
+def _script_hint() -> str:
+    """Why workers die at start when the batch runs from a script of one's own: each worker
+    process imports the script (multiprocessing's forkserver and spawn do), and a batch started
+    at its top level starts again there. Nothing for the cosim command or a notebook."""
+    main = sys.modules.get("__main__")
+    script = str(getattr(main, "__file__", None) or "")
+    if not script.endswith(".py") or getattr(main, "__spec__", None) is not None:
+        return ""              # the cosim command, python -m ..., a notebook
+    return (f"; if {script} starts the batch at its top level, put that code under `if __name__ == "
+            f"\"__main__\":` (every worker process imports {script}; docs/python.md \"In a script\")")
 
 
 def _describe_exit(code: int | None) -> str:
@@ -101,7 +114,7 @@ class _Pool:
     def start_failed(self, i: int, why: str) -> None:
         self.start_failures += 1
         if self.start_failures >= MAX_STARTUP_FAILURES:
-            raise WorkerStartError(f"cannot start a local worker process: {why}")
+            raise WorkerStartError(f"cannot start a local worker process: {why}{_script_hint()}")
         self.replace(i)
 
     def assign(self, pending: collections.deque[Task]) -> None:
