@@ -158,7 +158,10 @@ class _VersionAction(argparse.Action):
     distributions) only when asked for, not at every command's start."""
 
     def __call__(self, parser, namespace, values, option_string=None):
-        print(f"{parser.prog} {_version()}")
+        from .provenance import describe
+
+        rev = describe()
+        print(f"{parser.prog} {_version()}" + (f" ({rev})" if rev else ""))
         parser.exit()
 
 

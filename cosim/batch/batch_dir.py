@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 from .. import outdir
 from ..errors import InputError
 from ..outputs import atomic_write_text
+from ..provenance import source_revision
 from .batch_file import Batch
 from .journal import JOURNAL, json_default
 from .plan import scenario_files
@@ -95,7 +96,8 @@ def start_meta(batch: Batch, engine: dict, run_timeout: float | None, previous: 
     before (a resumed batch), else {}; `shard`: the shard this directory holds (None: the
     whole batch)."""
     start = now()
-    session = {"start_time": start, "end_time": None, **engine, "run_timeout_s": run_timeout}
+    session = {"start_time": start, "end_time": None, **engine, "run_timeout_s": run_timeout,
+               "project_version": project_version(), **source_revision()}
     return {
         "batch_file": str(batch.path),
         "batch": batch.raw,
@@ -112,6 +114,7 @@ def start_meta(batch: Batch, engine: dict, run_timeout: float | None, previous: 
         "pair_by": batch.pair_by,
         "pair_size": batch.pair_size,
         "project_version": project_version(),
+        **source_revision(),                  # git_commit, git_dirty (cosim/provenance.py)
         "sumo_version": sumo_version(),
         "python_version": platform.python_version(),
         "host": platform.node(),
@@ -122,6 +125,19 @@ def start_meta(batch: Batch, engine: dict, run_timeout: float | None, previous: 
         "run_timeout_s": run_timeout,
         "sessions": list(previous.get("sessions", [])) + [session],
     }
+
+
+def code_changed(previous: dict) -> str | None:
+    """A note if the sessions before ran other code than this one (another git commit or
+    version): a resumed directory then holds runs of both, which may differ; None if the same
+    or unknown (uncommitted changes are not compared)."""
+    now_rev = {"project_version": project_version(), **source_revision()}
+    for key in ("git_commit", "project_version"):
+        was, now_ = previous.get(key), now_rev.get(key)
+        if was and now_ and was != now_:
+            return (f"the runs already there were made by {key} {was}, this session runs {now_}: "
+                    f"if the change touched the runs, the two sets may differ")
+    return None
 
 
 def end_meta(meta: dict, status: str, runs_done: int, errors: int) -> None:

@@ -9,6 +9,7 @@ resumed and uninterrupted batches, any number of workers and either engine give 
 from __future__ import annotations
 
 import functools
+import sys
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -16,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import outdir
-from .batch_dir import end_meta, prepare_dir, read_meta, start_meta, write_meta
+from .batch_dir import code_changed, end_meta, prepare_dir, read_meta, start_meta, write_meta
 from .batch_file import Batch, load_batch
 from .engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn, make_engine, preload
 from .plan import plan_runs
@@ -71,7 +72,11 @@ def run_batch(batch: Batch | str | Path, out_dir: str | Path | None = None, *,
 
 def _run(batch: Batch, out: Path, engine: Engine, resume: bool, run_timeout: float | None,
          parse: Any, progress: bool | None, stop_after: int | None, shard: Shard | None) -> BatchResult:
-    meta = start_meta(batch, engine.describe(), run_timeout, read_meta(out) if resume else {}, shard)
+    previous = read_meta(out) if resume else {}
+    changed = code_changed(previous)
+    if changed:
+        print(f"note: {out}: {changed}", file=sys.stderr)
+    meta = start_meta(batch, engine.describe(), run_timeout, previous, shard)
     write_meta(out, meta)
     keep = None if shard is None else functools.partial(shard.owns, block=batch.pair_size)
     label = batch.name if shard is None else f"{batch.name} shard {shard}"

@@ -12,6 +12,7 @@ goes on: the same trials as a search that was never interrupted.
 """
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +21,7 @@ from typing import Any
 import pandas as pd
 
 from .. import outdir, stop_signals
+from ..batch.batch_dir import code_changed
 from ..batch.dask_engine import DaskEngine
 from ..batch.engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn, make_engine
 from ..batch.plan import SCENARIO_DIR, RunPlan, plan_run
@@ -96,6 +98,9 @@ class _Session:
             parse = parse_scenario
         self.parse = parse
         previous = search_dir.read_meta(out) if resume else {}
+        changed = code_changed(previous)
+        if changed:
+            print(f"note: {out}: {changed}", file=sys.stderr)
         self.size = generation_size(engine, previous)
         self.meta = search_dir.start(search, engine.describe(), run_timeout, self.size, previous)
         search_dir.write(out, self.meta)
