@@ -75,6 +75,10 @@ def merge_command(args: argparse.Namespace) -> int:
           f"{len(meta['merged_from'])} directories -> {out}")
     print(markdown(select_columns(summarise(read_runs(out), meta.get("group_by") or []), None,
                                   keep=meta.get("group_by") or [])), end="")
+    commits = sorted({s["git_commit"] for s in meta["sessions"] if s.get("git_commit")})
+    if len(commits) > 1:
+        print(f"note: the merged runs were made by {len(commits)} git commits ({', '.join(c[:12] for c in commits)}): "
+              f"if the changes touched the runs, their results may differ", file=sys.stderr)
     if meta["status"] != "complete":
         print(f"{meta['runs'] - meta['runs_done']} runs missing: run them with `cosim batch "
               f"{meta['batch_file']} --out {out} --resume`", file=sys.stderr)

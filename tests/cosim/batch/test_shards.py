@@ -144,6 +144,18 @@ def test_merge_refuses_mixed_batches_changed_runs_and_its_own_inputs(tmp_path, c
     assert out.startswith("11 of 11 runs (0 errors) from 2 directories")
 
 
+def test_merge_notes_shards_made_by_other_code(tmp_path, capsys):
+    bf = family(tmp_path)
+    dirs = shards(bf, tmp_path, 2)
+    for d, commit in zip(dirs, ("a" * 40, "b" * 40), strict=True):
+        meta = json.loads((d / "batch.json").read_text())
+        meta["sessions"][0]["git_commit"] = commit
+        (d / "batch.json").write_text(json.dumps(meta))
+    assert main(["merge", str(tmp_path / "m"), *map(str, dirs)]) == 0
+    err = capsys.readouterr().err
+    assert "note: the merged runs were made by 2 git commits (aaaaaaaaaaaa, bbbbbbbbbbbb)" in err
+
+
 def test_merge_refuses_a_shard_that_is_still_running(tmp_path, capsys):
     from cosim import outdir
     bf = family(tmp_path)
