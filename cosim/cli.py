@@ -49,6 +49,8 @@ def _parser() -> argparse.ArgumentParser:
                     "skip runs already in the output directory")
     b.add_argument("--shard", default=None, metavar="K/N",
                    help="run only shard K of N (one job of a job array); `cosim merge` joins them")
+    b.add_argument("--dry-run", action="store_true",
+                   help="plan and check every run, list the first ones, run and write nothing")
 
     m = sub.add_parser("merge", help="merge batch directories (the shards of one batch) into one")
     m.add_argument("out", type=Path, help="the new batch directory")
@@ -220,7 +222,8 @@ def _start_local_workers_early(args) -> None:
 
 
 def cmd_batch(args) -> int:
-    _start_local_workers_early(args)
+    if not getattr(args, "dry_run", False):
+        _start_local_workers_early(args)
     from .batch.command import batch_command
 
     return batch_command(args)

@@ -4,17 +4,18 @@ and its exit status."""
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 import time
 from pathlib import Path
 
 from .. import stop_signals
 from ..errors import InputError
-from .batch_file import load_batch
+from .batch_file import Batch, load_batch
 from .engine import DEFAULT_RUN_TIMEOUT
 from .journal import JOURNAL
 from .runner import run_batch
-from .shards import merge_shards, parse_shard
+from .shards import Shard, merge_shards, parse_shard
 
 
 def batch_command(args: argparse.Namespace) -> int:
@@ -38,6 +39,8 @@ def batch_command(args: argparse.Namespace) -> int:
     if getattr(args, "resume", False) and getattr(args, "force", False):
         raise InputError("--resume and --force: choose one")
     shard = parse_shard(getattr(args, "shard", None))
+    if getattr(args, "dry_run", False):
+        return dry_run(batch, out, shard)
     again = f"cosim batch {batch_path} --out {out}" + (f" --shard {shard}" if shard else "") + " --resume"
     t0 = time.monotonic()
     try:
@@ -61,6 +64,37 @@ def batch_command(args: argparse.Namespace) -> int:
         print(f"{stop_signals.reason()}: {res.done} of {res.total} runs kept; continue with "
               f"`{again}`", file=sys.stderr)
         return stop_signals.exit_status()
+    return 0
+
+
+SHOWN_RUNS = 10          # runs listed by --dry-run, and invalid ones named
+
+
+def dry_run(batch: Batch, out: Path, shard: Shard | None) -> int:
+    """`cosim batch --dry-run`: the runs the batch (or its shard) would make, planned and checked
+    as the batch plans them, with nothing run and nothing written; 0 if every run's scenario is
+    valid, 2 if some are not (each would be an error row)."""
+    import pandas as pd
+
+    from .plan import plan_runs
+    from .table_format import markdown
+
+    keep = None if shard is None else functools.partial(shard.owns, block=batch.pair_size)
+    plans = plan_runs(batch, None, write=False, keep=keep)
+    which = f"shard {shard}: {len(plans)} of {batch.runs} runs" if shard else f"{batch.runs} runs"
+    print(f"{batch.path}: {which} ({batch.sampling}, seed {batch.seed}), into {out}; nothing run")
+    table = pd.DataFrame([{"run": p.run, "seed": p.seed, **p.values} for p in plans[:SHOWN_RUNS]])
+    if len(table):
+        print(markdown(table), end="")
+    if len(plans) > SHOWN_RUNS:
+        print(f"... and {len(plans) - SHOWN_RUNS} more")
+    bad = [p for p in plans if p.error]
+    for p in bad[:SHOWN_RUNS]:
+        print(f"{batch.path}: run {p.run} (values {p.values}): {p.error}", file=sys.stderr)
+    if bad:
+        print(f"{batch.path}: {len(bad)} of {len(plans)} runs have an invalid scenario (each would be "
+              f"an error row)", file=sys.stderr)
+        return 2
     return 0
 
 

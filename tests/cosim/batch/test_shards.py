@@ -12,6 +12,7 @@ import tests.batch_helpers as H
 from cosim.batch.batch_file import load_batch
 from cosim.batch.command import batch_command
 from cosim.batch.journal import read_journal
+from cosim.batch.plan import plan_runs
 from cosim.batch.runner import run_batch
 from cosim.batch.shards import Shard, merge_shards, parse_shard
 from cosim.batch.tables import read_runs
@@ -214,3 +215,24 @@ def test_merge_reads_an_archived_read_only_shard(tmp_path, read_only):
     meta = merge_shards(tmp_path / "m", [archived, dirs[1]])
     assert meta["status"] == "complete" and meta["runs_done"] == 11
     assert [m["runs_done"] for m in meta["merged_from"]] == [6, 5]
+
+
+def test_dry_run_lists_the_runs_checks_them_and_writes_nothing(tmp_path, capsys):
+    bf = family(tmp_path)
+    out = tmp_path / "o"
+    assert main(["batch", str(bf), "--out", str(out), "--dry-run", "--shard", "2/3"]) == 0
+    printed = capsys.readouterr().out
+    assert printed.startswith(f"{bf}: shard 2/3: 4 of 11 runs (lhs, seed 7), into {out}; nothing run")
+    plans = {p.run: p for p in plan_runs(load_batch(bf), None, write=False)}
+    listed = [int(line.split("|")[1]) for line in printed.splitlines()[3:] if line.startswith("|")]
+    assert listed == [1, 4, 7, 10] and all(str(plans[i].seed) in printed for i in listed)
+    assert not out.exists()
+    # runs whose drawn values make an invalid scenario: named, counted, exit status 2
+    bad = family(tmp_path, {**FAMILY, "group_by": [], "vary": {"traffic.lead.speed": {"uniform": [-6, 14]}}},
+                 name="bad.yaml")
+    assert main(["batch", str(bad), "--out", str(out), "--dry-run"]) == 2
+    err = capsys.readouterr().err
+    assert "traffic[0].speed: must be >= 0" in err
+    n_bad = sum(1 for p in plan_runs(load_batch(bad), None, write=False) if p.error)
+    assert n_bad > 0 and f"{bad}: {n_bad} of 11 runs have an invalid scenario" in err
+    assert not out.exists()
