@@ -44,7 +44,7 @@ def _parser() -> argparse.ArgumentParser:
     b = sub.add_parser("batch", help="many randomised runs of a scenario family")
     b.add_argument("batch", type=Path, help="the batch file (YAML, docs/formats.md)")
     b.add_argument("--out", type=Path, default=None, help="output directory (default runs/<batch name>)")
-    _engine_options(b, "local worker processes (default: cores); not with --scheduler",
+    _engine_options(b, "local worker processes (default: the CPUs this process may use); not with --scheduler",
                     "address of a Dask distributed scheduler (its workers run the batch)",
                     "skip runs already in the output directory")
     b.add_argument("--shard", default=None, metavar="K/N",
@@ -62,7 +62,7 @@ def _parser() -> argparse.ArgumentParser:
     se = sub.add_parser("search", help="an optimiser's search for the worst runs of a scenario family")
     se.add_argument("search", type=Path, help="the search file (YAML, docs/formats.md)")
     se.add_argument("--out", type=Path, default=None, help="output directory (default runs/<search name>)")
-    _engine_options(se, "local worker processes, and trials asked together (default: cores)",
+    _engine_options(se, "local worker processes, and trials asked together (default: the CPUs this process may use)",
                     "address of a Dask distributed scheduler",
                     "continue the search in the output directory")
     _figure_format(se)
@@ -76,7 +76,7 @@ def _parser() -> argparse.ArgumentParser:
     th.add_argument("--above", type=float, default=None,
                     help="also count a run whose objective is above this value as failed (a maximising search)")
     es.add_argument("--out", type=Path, default=None, help="output directory (default DIR/estimate)")
-    _engine_options(es, "local worker processes (default: cores)",
+    _engine_options(es, "local worker processes (default: the CPUs this process may use)",
                     "address of a Dask distributed scheduler",
                     "continue the estimate in the output directory")
 
