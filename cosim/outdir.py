@@ -30,11 +30,6 @@ MANIFEST = ".cosim-files"
 RUN_FILES = ("summary.json", "trace.csv", "plans.csv", "traffic.csv", "sumo.log")  # cosim run
 PLOT_NAMES = ("trajectory", "inputs", "speeds", "timeline", "spacetime")   # cosim run --plot
 FIGURE_FORMATS = ("png", "pdf", "svg")      # --figure-format: raster, or vector for papers
-
-
-def plot_files(fmt: str = "png") -> tuple[str, ...]:
-    """The figures of a run directory in format `fmt`."""
-    return tuple(f"{name}.{fmt}" for name in PLOT_NAMES)
 # the files of a directory written before manifests existed, marked by one of MARKERS
 MARKERS = ("batch.json", "summary.json")
 KNOWN = re.compile(
@@ -43,6 +38,11 @@ KNOWN = re.compile(
     r"|(trajectory|inputs|speeds|timeline)\.png|scenarios/run_\d{5}\.yaml"
     r"|plots/(distributions|success_vs_.+|success_map_.+|compare_drivers_vs_.+)\.png)")
 SHOWN = 5                     # paths named in a refusal
+
+
+def plot_files(fmt: str = "png") -> tuple[str, ...]:
+    """The figures of a run directory in format `fmt`."""
+    return tuple(f"{name}.{fmt}" for name in PLOT_NAMES)
 
 
 def _read_pid(fd: int) -> str:

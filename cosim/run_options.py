@@ -59,8 +59,9 @@ def check_animation_format(fmt: str) -> None:
 
 def run_options(args) -> RunOptions:
     """The options of `cosim run` from its parsed arguments; raises InputError for bad ones."""
-    reserved = tuple(n for fmt in FIGURE_FORMATS for n in RunOptions(True, fmt, "gif", True, True).files()) \
-        + (animation_file("mp4"),)
+    every = [RunOptions(plot=True, figure_format=fmt, animate="gif", plans_detail=True, sumo_outputs=True)
+             for fmt in FIGURE_FORMATS]
+    reserved = tuple(n for opts in every for n in opts.files()) + (animation_file("mp4"),)
     sumo_args = parse_sumo_args(getattr(args, "sumo_arg", None), reserved)
     animate = getattr(args, "animation_format", "gif") if getattr(args, "animate", False) else None
     if animate:
