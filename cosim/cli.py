@@ -153,6 +153,9 @@ def _add_report(sub) -> None:
                      help="write plots into DIR/plots (of the --by paths if given; one curve "
                           "per driver when ego.driver varies)")
     _figure_format(rep)
+    rep.add_argument("--sensitivity", action="store_true",
+                     help="also the partial rank correlation of each numeric varied path with "
+                          "success, min TTC, min gap and time in the left lane (PRCC, p-values)")
 
 
 class _VersionAction(argparse.Action):

@@ -15,6 +15,7 @@
   `paired`: the point-by-point comparison of a paired design; `table_format`: the tables for
   people (headers with units, rounding, columns); `plots`: the figures of `cosim report --plot`;
 - `runner`: `run_batch`, the whole batch; `command`: `cosim batch` and `cosim merge`; `report`:
-  `cosim report`; `shards`: a batch in shards (`--shard K/N`) and their merge; `cpus`: the CPUs
-  the process may use (the default number of local workers).
+  `cosim report`; `sensitivity`: the PRCC table of `cosim report --sensitivity`;
+- `shards`: a batch in shards (`--shard K/N`) and their merge; `cpus`: the CPUs the process
+  may use (the default number of local workers).
 """

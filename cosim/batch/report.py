@@ -154,6 +154,16 @@ def report_command(args) -> int:
         if output is None and fmt in ("markdown", "latex", "csv"):
             sys.stdout.write("\n")
         _write(paired, fmt, None, [], output, "paired")
+    if getattr(args, "sensitivity", False):
+        from .sensitivity import sensitivity
+        table = sensitivity(df, varied_columns(df, meta))
+        if table is None:
+            print(f"note: {d}: no sensitivity: it needs a numeric varied path with two values or "
+                  f"more, and runs", file=sys.stderr)
+        else:
+            if output is None and fmt in ("markdown", "latex", "csv"):
+                sys.stdout.write("\n")
+            _write(table, fmt, ["all"], [], output, "sensitivity")
     if getattr(args, "plot", False):
         from .. import outdir
         from .plots import make_plots
