@@ -30,6 +30,7 @@ def test_every_block_of_the_python_page_runs(tmp_path, capsys):
     assert "in code: traffic[0].speed: must be >= 0" in out
     assert namespace["summary"]["outcome"] in ("overtake", "no_overtake")
     assert set(namespace["runs"]["fast leader"]) == {True, False}
+    assert "traffic.oncoming_car.x" in out and "prcc[success]" in out
     assert (tmp_path / "runs" / "py_script" / "summary.csv").is_file()
 
 
