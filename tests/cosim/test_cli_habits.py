@@ -2,6 +2,7 @@
 --workers with --scheduler, `cosim schema`, and progress lines when stderr is not a terminal."""
 import io
 import json
+import re
 import subprocess
 import sys
 
@@ -25,7 +26,10 @@ def test_version(capsys):
     with pytest.raises(SystemExit) as e:
         main(["--version"])
     assert e.value.code == 0
-    assert capsys.readouterr().out.strip() == f"cosim {version('overtake-cosim')}"
+    # the version, then the checkout's commit when run from one (tests/cosim/test_provenance.py)
+    out = capsys.readouterr().out.strip()
+    assert re.fullmatch(rf"cosim {re.escape(version('overtake-cosim'))}"
+                        r"( \(git [0-9a-f]{12}(, with uncommitted changes)?\))?", out), out
 
 
 def test_help_explains_the_positionals(capsys):
