@@ -156,7 +156,7 @@ def report_command(args) -> int:
         _write(paired, fmt, None, [], output, "paired")
     if getattr(args, "sensitivity", False):
         from .sensitivity import sensitivity
-        table = sensitivity(df, varied_columns(df, meta))
+        table = sensitivity(df, varied_columns(df, meta), split=compare)
         if table is None:
             print(f"note: {d}: no sensitivity: it needs a numeric varied path with two values or "
                   f"more, and runs", file=sys.stderr)

@@ -57,10 +57,22 @@ def prcc(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return coef, p
 
 
-def sensitivity(df: pd.DataFrame, varied: Sequence[str]) -> pd.DataFrame | None:
+def sensitivity(df: pd.DataFrame, varied: Sequence[str], split: str | None = None) -> pd.DataFrame | None:
     """One row per numeric varied path: its PRCC with each output and their p-values
     (`prcc[<output>]`, `p[<output>]`), and the runs without error they rest on (`runs`); None
-    without a numeric varied path of two values or more, or with too few runs."""
+    without a numeric varied path of two values or more, or with too few runs.
+
+    `split` (ego.driver, or the paired path of a paired design): one block of rows per value of
+    that column, which comes first, so that two drivers' runs are never mixed in one
+    coefficient."""
+    if split is not None and split in df.columns and df[split].nunique() > 1:
+        blocks = []
+        for value, part in df.groupby(split, sort=True):
+            t = sensitivity(part, [v for v in varied if v != split])
+            if t is not None:
+                t.insert(0, split, value)
+                blocks.append(t)
+        return pd.concat(blocks, ignore_index=True) if blocks else None
     ok = df[df["outcome"].astype(str) != "error"]
     paths = [v for v in varied if v in ok.columns and pd.api.types.is_numeric_dtype(ok[v])
              and not pd.api.types.is_bool_dtype(ok[v]) and ok[v].nunique() > 1]

@@ -69,3 +69,26 @@ def test_no_numeric_varied_path_no_sensitivity(tmp_path, capsys):
     run_batch(bf, tmp_path / "o", workers=1, run_fn=H.fake_run, progress=False)
     assert main(["report", str(tmp_path / "o"), "--sensitivity"]) == 0
     assert "no sensitivity: it needs a numeric varied path" in capsys.readouterr().err
+
+
+def test_two_drivers_are_never_mixed(tmp_path, capsys):
+    # a paired design of 40 points, each run by both drivers: one block of coefficients per driver
+    H.write_base(tmp_path)
+    bf = H.write_batch(tmp_path, {
+        "scenario": "base.yaml", "runs": 40, "seed": 5, "sampling": "lhs", "pair_by": ["ego.driver"],
+        "vary": {"ego.driver": {"choice": ["planner", "sumo"]},
+                 "traffic.lead.speed": {"uniform": [12, 20]},
+                 "traffic.oncoming_car.x": {"uniform": [1200, 2500]}}})
+    res = run_batch(bf, tmp_path / "o", workers=1, run_fn=H.fake_run, progress=False)
+    table = sensitivity(res.table, ["ego.driver", "traffic.lead.speed", "traffic.oncoming_car.x"],
+                        split="ego.driver")
+    assert list(table.columns[:3]) == ["ego.driver", "path", "runs"]
+    assert list(table["ego.driver"]) == ["planner", "planner", "sumo", "sumo"]
+    assert (table["runs"] == 40).all()
+    for driver in ("planner", "sumo"):       # each block equals the PRCC of that driver's runs alone
+        alone = sensitivity(res.table[res.table["ego.driver"] == driver],
+                            ["traffic.lead.speed", "traffic.oncoming_car.x"])
+        block = table[table["ego.driver"] == driver].drop(columns="ego.driver").reset_index(drop=True)
+        pd.testing.assert_frame_equal(block, alone)
+    assert main(["report", str(tmp_path / "o"), "--sensitivity", "--format", "csv"]) == 0
+    assert "\nego.driver,path,runs,prcc[success]" in capsys.readouterr().out
