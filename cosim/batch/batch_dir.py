@@ -6,6 +6,7 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import platform
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -127,10 +128,16 @@ def start_meta(batch: Batch, engine: dict, run_timeout: float | None, previous: 
     }
 
 
-def code_changed(previous: dict) -> str | None:
-    """A note if the sessions before ran other code than this one (another git commit or
-    version): a resumed directory then holds runs of both, which may differ; None if the same
-    or unknown (uncommitted changes are not compared)."""
+def note_code_change(out: Path, previous: dict) -> None:
+    """On stderr, a note if the sessions before in `out` ran other code than this one (another
+    git commit or version): a resumed directory then holds runs of both, which may differ.
+    Nothing if the same or unknown (uncommitted changes are not compared)."""
+    changed = _code_change(previous)
+    if changed:
+        print(f"note: {out}: {changed}", file=sys.stderr)
+
+
+def _code_change(previous: dict) -> str | None:
     now_rev = {"project_version": project_version(), **source_revision()}
     for key in ("git_commit", "project_version"):
         was, now_ = previous.get(key), now_rev.get(key)

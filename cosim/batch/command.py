@@ -4,7 +4,6 @@ and its exit status."""
 from __future__ import annotations
 
 import argparse
-import functools
 import sys
 import time
 from pathlib import Path
@@ -15,7 +14,7 @@ from .batch_file import Batch, load_batch
 from .engine import DEFAULT_RUN_TIMEOUT
 from .journal import JOURNAL
 from .runner import run_batch
-from .shards import Shard, merge_shards, parse_shard
+from .shards import Shard, keep_of, merge_shards, parse_shard
 
 
 def batch_command(args: argparse.Namespace) -> int:
@@ -79,8 +78,7 @@ def dry_run(batch: Batch, out: Path, shard: Shard | None) -> int:
     from .plan import plan_runs
     from .table_format import markdown
 
-    keep = None if shard is None else functools.partial(shard.owns, block=batch.pair_size)
-    plans = plan_runs(batch, None, write=False, keep=keep)
+    plans = plan_runs(batch, None, write=False, keep=keep_of(shard, batch.pair_size))
     which = f"shard {shard}: {len(plans)} of {batch.runs} runs" if shard else f"{batch.runs} runs"
     print(f"{batch.path}: {which} ({batch.sampling}, seed {batch.seed}), into {out}; nothing run")
     table = pd.DataFrame([{"run": p.run, "seed": p.seed, **p.values} for p in plans[:SHOWN_RUNS]])
@@ -101,14 +99,12 @@ def dry_run(batch: Batch, out: Path, shard: Shard | None) -> int:
 def merge_command(args: argparse.Namespace) -> int:
     """Merge batch directories (shards of one batch) into OUT; 0 done. InputError propagates."""
     from .table_format import markdown, select_columns
-    from .tables import read_runs, summarise
 
     out = Path(args.out)
-    meta = merge_shards(out, [Path(d) for d in args.dirs], force=bool(getattr(args, "force", False)))
+    meta, summary = merge_shards(out, [Path(d) for d in args.dirs], force=bool(getattr(args, "force", False)))
     print(f"{meta['runs_done']} of {meta['runs']} runs ({meta['errors']} errors) from "
           f"{len(meta['merged_from'])} directories -> {out}")
-    print(markdown(select_columns(summarise(read_runs(out), meta.get("group_by") or []), None,
-                                  keep=meta.get("group_by") or [])), end="")
+    print(markdown(select_columns(summary, None, keep=meta.get("group_by") or [])), end="")
     commits = sorted({s["git_commit"] for s in meta["sessions"] if s.get("git_commit")})
     if len(commits) > 1:
         print(f"note: the merged runs were made by {len(commits)} git commits ({', '.join(c[:12] for c in commits)}): "

@@ -8,8 +8,6 @@ resumed and uninterrupted batches, any number of workers and either engine give 
 """
 from __future__ import annotations
 
-import functools
-import sys
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -17,12 +15,12 @@ from pathlib import Path
 from typing import Any
 
 from .. import outdir
-from .batch_dir import code_changed, end_meta, prepare_dir, read_meta, start_meta, write_meta
+from .batch_dir import end_meta, note_code_change, prepare_dir, read_meta, start_meta, write_meta
 from .batch_file import Batch, load_batch
 from .engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn, make_engine, preload
 from .plan import plan_runs
 from .rows import Rows
-from .shards import Shard
+from .shards import Shard, keep_of
 
 # what the tables at the end need (pandas, pyarrow, scipy.special: over a second to import),
 # imported by a thread of the batch's own process while its workers run (start_imports)
@@ -73,14 +71,11 @@ def run_batch(batch: Batch | str | Path, out_dir: str | Path | None = None, *,
 def _run(batch: Batch, out: Path, engine: Engine, resume: bool, run_timeout: float | None,
          parse: Any, progress: bool | None, stop_after: int | None, shard: Shard | None) -> BatchResult:
     previous = read_meta(out) if resume else {}
-    changed = code_changed(previous)
-    if changed:
-        print(f"note: {out}: {changed}", file=sys.stderr)
+    note_code_change(out, previous)
     meta = start_meta(batch, engine.describe(), run_timeout, previous, shard)
     write_meta(out, meta)
-    keep = None if shard is None else functools.partial(shard.owns, block=batch.pair_size)
     label = batch.name if shard is None else f"{batch.name} shard {shard}"
-    rows = Rows(out, batch, plan_runs(batch, out, parse=parse, keep=keep), resume,
+    rows = Rows(out, batch, plan_runs(batch, out, parse=parse, keep=keep_of(shard, batch.pair_size)), resume,
                 total=meta["shard_runs"], label=label)
     todo = rows.todo(stop_after)
     rows.show_progress(progress)

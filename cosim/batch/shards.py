@@ -17,10 +17,13 @@ whole batch, tables and batch.json included; runs that no shard finished are mis
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from .. import outdir
 from ..errors import InputError
@@ -45,6 +48,11 @@ class Shard:
     def size(self, runs: int, block: int = 1) -> int:
         """How many of a batch's `runs` runs are this shard's."""
         return sum(1 for i in range(runs) if self.owns(i, block))
+
+
+def keep_of(shard: Shard | None, block: int) -> Callable[[int], bool] | None:
+    """plan_runs' `keep` for a shard's runs (None: every run); `block`: the batch's pair_size."""
+    return None if shard is None else functools.partial(shard.owns, block=block)
 
 
 def parse_shard(text: str | None) -> Shard | None:
@@ -78,11 +86,12 @@ def _comparable(row: dict) -> dict:
     return {k: v for k, v in row.items() if k not in TIMING_COLUMNS}
 
 
-def merge_shards(out: Path, dirs: list[Path], force: bool = False) -> dict:
+def merge_shards(out: Path, dirs: list[Path], force: bool = False) -> tuple[dict, Any]:
     """Merge the batch directories `dirs` (shards of one batch, or any parts of it) into `out`;
-    returns its batch.json. Refused, naming the directory, if one holds another batch or a run
-    that two directories finished with different results, or if a batch is still writing into
-    one (each is locked while it is read). A directory given twice is read once."""
+    returns its batch.json and its summary table (a DataFrame). Refused, naming the directory,
+    if one holds another batch or a run that two directories finished with different results,
+    or if a batch is still writing into one (each is locked while it is read). A directory
+    given twice is read once."""
     out = Path(out)
     dirs = list({Path(d).resolve(): Path(d) for d in dirs}.values())
     if not dirs:
@@ -123,9 +132,9 @@ def merge_shards(out: Path, dirs: list[Path], force: bool = False) -> dict:
             if src.is_file():
                 copy_file(src, scenario_file(out, i))
         atomic_write_text(out / JOURNAL, "".join(journal_line(rows[i]) + "\n" for i in sorted(rows)))
-        write_tables(out, rows, meta)
+        summary = write_tables(out, rows, meta)
         write_meta(out, meta)
-    return meta
+    return meta, summary
 
 
 def _hold(d: Path, held: contextlib.ExitStack) -> None:
@@ -162,14 +171,16 @@ def _merged_meta(metas: list[dict], dirs: list[Path], found: list[int], rows: di
     return meta
 
 
-def write_tables(out: Path, rows: dict[int, dict], meta: dict) -> None:
-    """runs, summary, comparison and paired tables of a merged batch, as the batch writes them."""
+def write_tables(out: Path, rows: dict[int, dict], meta: dict) -> Any:
+    """runs, summary, comparison and paired tables of a merged batch, as the batch writes them;
+    returns the summary."""
     from .paired import paired_of_batch
     from .tables import COMPARE_COLUMN, runs_table, summarise, write_paired, write_runs, write_summary
 
     table = runs_table(rows.values(), meta.get("varied", []))
     pair_by = list(meta.get("pair_by") or [])
+    summary = summarise(table, meta.get("group_by") or [])
     write_runs(table, out)
-    write_summary(summarise(table, meta.get("group_by") or []), out,
-                  pair_by[0] if len(pair_by) == 1 else COMPARE_COLUMN)
+    write_summary(summary, out, pair_by[0] if len(pair_by) == 1 else COMPARE_COLUMN)
     write_paired(paired_of_batch(table, meta), out)
+    return summary

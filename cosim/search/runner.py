@@ -12,7 +12,6 @@ goes on: the same trials as a search that was never interrupted.
 """
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,7 +20,7 @@ from typing import Any
 import pandas as pd
 
 from .. import outdir, stop_signals
-from ..batch.batch_dir import code_changed
+from ..batch.batch_dir import note_code_change
 from ..batch.dask_engine import DaskEngine
 from ..batch.engine import DEFAULT_RUN_TIMEOUT, Engine, RunFn, make_engine
 from ..batch.plan import SCENARIO_DIR, RunPlan, plan_run
@@ -91,16 +90,14 @@ class _Session:
 
     def __init__(self, search: Search, out: Path, engine: Engine, resume: bool,
                  run_timeout: float | None, parse: Any, plots: str | None):
-        # plots: the figures' format, None for none
-        self.search, self.out, self.engine, self.plots = search, out, engine, plots
+        self.search, self.out, self.engine = search, out, engine
+        self.figure_format = plots          # the figures' format, None for no figures
         if parse is None:
             from ..scenario import parse_scenario
             parse = parse_scenario
         self.parse = parse
         previous = search_dir.read_meta(out) if resume else {}
-        changed = code_changed(previous)
-        if changed:
-            print(f"note: {out}: {changed}", file=sys.stderr)
+        note_code_change(out, previous)
         self.size = generation_size(engine, previous)
         self.meta = search_dir.start(search, engine.describe(), run_timeout, self.size, previous)
         search_dir.write(out, self.meta)
@@ -172,9 +169,9 @@ class _Session:
             self.book.write_table()
             summary, worst = write_tables(self.out, self.search, table)
             imp = st.importances(self.study, list(self.search.batch.vary))
-            if self.plots is not None and len(table):
+            if self.figure_format is not None and len(table):
                 from .plots import make_plots
-                make_plots(self.out, self.search, table, imp, self.plots)
+                make_plots(self.out, self.search, table, imp, self.figure_format)
         except OSError:
             if not failed:
                 raise

@@ -68,7 +68,7 @@ def test_merged_shards_are_the_batch_run_in_one_piece(tmp_path, spec, n):
     size = load_batch(bf).pair_size
     for s in owned:
         assert all({p * size + j for j in range(size)} <= s for p in {i // size for i in s})
-    meta = merge_shards(tmp_path / "merged", dirs)
+    meta, _ = merge_shards(tmp_path / "merged", dirs)
     same_dir(tmp_path / "merged", tmp_path / "whole")
     assert meta["status"] == "complete" and meta["runs_done"] == whole.total and meta["shard"] is None
     assert [m["shard"] for m in meta["merged_from"]] == [f"{k}/{n}" for k in range(1, n + 1)]
@@ -81,7 +81,7 @@ def test_merged_shards_are_the_batch_run_in_one_piece(tmp_path, spec, n):
 def test_a_partial_merge_resumes_to_the_whole_batch(tmp_path):
     bf = family(tmp_path)
     dirs = shards(bf, tmp_path, 3, which=[1, 3])
-    meta = merge_shards(tmp_path / "merged", dirs)
+    meta, _ = merge_shards(tmp_path / "merged", dirs)
     assert meta["status"] == "interrupted" and meta["runs_done"] == 4 + 3
     res = run_batch(bf, tmp_path / "merged", workers=1, run_fn=H.fake_run, progress=False, resume=True)
     assert res.ran == 4 and res.done == 11 and not res.interrupted
@@ -212,7 +212,7 @@ def test_merge_reads_an_archived_read_only_shard(tmp_path, read_only):
     bf = family(tmp_path)
     dirs = shards(bf, tmp_path, 2)
     archived = read_only(dirs[0])
-    meta = merge_shards(tmp_path / "m", [archived, dirs[1]])
+    meta, _ = merge_shards(tmp_path / "m", [archived, dirs[1]])
     assert meta["status"] == "complete" and meta["runs_done"] == 11
     assert [m["runs_done"] for m in meta["merged_from"]] == [6, 5]
 
