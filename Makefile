@@ -7,6 +7,9 @@ STAMP := $(VENV)/.installed-stamp
 .PHONY: setup bytecode demo test lint docs bench soak config-tables clean
 
 $(STAMP): pyproject.toml
+	@$(PY) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || { \
+	  echo "overtake-cosim needs Python 3.11 or newer; $(PY) is $$($(PY) --version 2>&1)." \
+	       "Name a newer one: make $(MAKECMDGOALS) PY=python3.12" >&2; exit 2; }
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test,docs,lint]'

@@ -57,7 +57,7 @@ def prepare_dir(out: Path, batch: Batch, resume: bool, force: bool, shard: Shard
 
 
 def now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
 def project_version() -> str | None:

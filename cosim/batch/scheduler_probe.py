@@ -31,7 +31,7 @@ def check_scheduler(address: str, timeout: float = TIMEOUT_S) -> None:
     where = f"--scheduler {address}"
     try:
         reply = asyncio.run(asyncio.wait_for(_identity(address, timeout), timeout))
-    except (asyncio.TimeoutError, TimeoutError):
+    except TimeoutError:
         raise InputError(f"{where}: no Dask scheduler answered within {timeout:g} s (nothing "
                          f"listens there, or the server is not a Dask scheduler)") from None
     except OSError as e:
