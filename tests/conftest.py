@@ -1,4 +1,5 @@
 import os
+import signal
 from pathlib import Path
 
 import pytest
@@ -6,6 +7,13 @@ import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
+
+# The tests' child processes get Ctrl-C as a terminal sends it. A suite started in the
+# background by a script (`make test &`) inherits SIGINT ignored, and so would every child: the
+# Ctrl-C tests would then wait for ever, since cosim leaves ignored a signal its parent ignored
+# (cosim/stop_signals.py). Handled here, SIGINT is back to its default in each child.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(autouse=True, scope="session")

@@ -24,19 +24,30 @@ DEV_FULL = Path("/dev/full")
 pytestmark = pytest.mark.skipif(not DEV_FULL.exists(), reason="needs /dev/full (Linux)")
 
 
+@pytest.fixture(autouse=True)
+def full(tmp_path):
+    """A link to /dev/full, the path the writers get: a writer that removes its half-written
+    file on failure (pyarrow's write_table does) removes the link. Given /dev/full itself, it
+    would remove the device when the tests run as root. Checked after each test."""
+    link = tmp_path / "full"
+    link.symlink_to(DEV_FULL)
+    yield link
+    assert DEV_FULL.is_char_device(), "a test removed /dev/full"
+
+
 def leftovers(d: Path) -> list[str]:
     return sorted(p.name for p in d.iterdir() if p.name.endswith(".tmp"))
 
 
 @pytest.mark.parametrize("name", ["trace.csv", "plans.csv"])
-def test_run_on_a_full_disk_says_so_and_keeps_no_half_file(tmp_path, monkeypatch, capsys, name):
+def test_run_on_a_full_disk_says_so_and_keeps_no_half_file(tmp_path, monkeypatch, capsys, name, full):
     # trace.csv fills its 1 MB buffer during the run (the failure comes out of the loop);
     # plans.csv is flushed only at the end (the failure comes out of the commit)
     real_open = builtins.open
 
     def open_full(path, *args, **kw):
         if Path(path).name.startswith(f".{name}."):
-            return real_open(DEV_FULL, *args, **kw)
+            return real_open(full, *args, **kw)
         return real_open(path, *args, **kw)
 
     monkeypatch.setattr(cosim.csv_log, "open", open_full, raising=False)
@@ -52,17 +63,18 @@ def test_run_on_a_full_disk_says_so_and_keeps_no_half_file(tmp_path, monkeypatch
     assert "outcome" not in capsys.readouterr().out
 
 
-def _write_to_dev_full(path, write):
-    write(DEV_FULL)
+def writes_to(full):
+    """An atomic_write(path, write) that writes to `full` instead."""
+    return lambda path, write: write(full)
 
 
-def test_plot_on_a_full_disk_names_the_directory(tmp_path, monkeypatch, capsys):
+def test_plot_on_a_full_disk_names_the_directory(tmp_path, monkeypatch, capsys, full):
     out = tmp_path / "run"
     assert main(["run", SEED, "--out", str(out), "--set", "simulation.duration=6"]) == 0
     import cosim.outputs
     real = cosim.outputs.atomic_write
     monkeypatch.setattr(cosim.outputs, "atomic_write", lambda path, write: (
-        _write_to_dev_full(path, write) if Path(path).suffix == ".png" else real(path, write)))
+        writes_to(full)(path, write) if Path(path).suffix == ".png" else real(path, write)))
     capsys.readouterr()
     assert main(["plot", str(out)]) == 1
     err = capsys.readouterr().err
@@ -88,7 +100,8 @@ def batched(tmp_path_factory):
 
 
 @pytest.mark.parametrize("fmt", ["markdown", "parquet"])
-def test_report_output_on_a_full_disk_and_bad_output_paths(batched, tmp_path, monkeypatch, capsys, fmt):
+def test_report_output_on_a_full_disk_and_bad_output_paths(batched, tmp_path, monkeypatch, capsys, fmt,
+                                                            full):
     import cosim.batch.report
     args = ["report", str(batched), "--format", fmt]
     assert main([*args, "--output", str(tmp_path / "no" / "t.md")]) == 2
@@ -96,7 +109,7 @@ def test_report_output_on_a_full_disk_and_bad_output_paths(batched, tmp_path, mo
         in capsys.readouterr().err
     assert main([*args, "--output", str(tmp_path)]) == 2
     assert "is a directory (give the name of a file)" in capsys.readouterr().err
-    monkeypatch.setattr(cosim.batch.report, "atomic_write", _write_to_dev_full)
+    monkeypatch.setattr(cosim.batch.report, "atomic_write", writes_to(full))
     assert main([*args, "--output", str(tmp_path / "t.out")]) == 1
     err = capsys.readouterr().err
     assert f"{tmp_path / 't.out'}: cannot write the table:" in err and "No space left on device" in err
