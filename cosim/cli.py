@@ -186,6 +186,10 @@ def _print_summary(summary: dict, out: Path) -> None:
     print(f"scenario {summary.get('scenario')}: {summary.get('outcome')}")
     for k in keys[1:]:
         print(f"  {k:24s} {summary.get(k)}")
+        if k == "sumo_collisions" and summary.get("collision_kind"):
+            print(f"  {'first collision':24s} {summary['collision_kind']} with "
+                  f"{summary['collision_with']} at t = {summary['collision_t_s']} s, "
+                  f"relative speed {summary['collision_rel_speed_mps']} m/s")
     if summary.get("error"):
         print(f"  error: {summary['error']}")
     print(f"  files in {out}")

@@ -11,7 +11,8 @@ SUMMARY_KEYS = (
 SAFETY_KEYS = (
     "min_headway_m", "min_time_headway_s", "min_cut_in_time_gap_s", "min_return_margin_s",
     "min_lateral_clearance_m", "max_time_in_left_lane_s", "max_speed_mps", "plan_ms_p99",
-    "no_overtake_reason",
+    "no_overtake_reason", "collision_t_s", "collision_with", "collision_kind",
+    "collision_rel_speed_mps",
 )
 # the pass, the tracking peak and the event replans, the traffic's reactions to the ego, then
 # who drove and how the run ended

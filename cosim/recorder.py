@@ -94,6 +94,7 @@ class RunRecorder:
         ms = plans.solve_ms
         tracked = self.tracking_n > 0
         outcome = ref.outcome()
+        hit = ref.collision_log[0] if ref.collision_log else None    # the first collision
         values = {
             "scenario": scenario,
             "outcome": "error" if end.error else outcome,
@@ -124,6 +125,10 @@ class RunRecorder:
             "max_speed_mps": rounded(ref.max_speed),
             "plan_ms_p99": rounded(float(np.percentile(ms, 99)), 3) if ms else None,
             "no_overtake_reason": plans.no_overtake_reason() if outcome == "no_overtake" else None,
+            "collision_t_s": rounded(hit.t) if hit else None,
+            "collision_with": hit.vehicle if hit else None,
+            "collision_kind": hit.kind if hit else None,
+            "collision_rel_speed_mps": rounded(hit.rel_speed) if hit else None,
             "overtake_duration_s": rounded(ref.overtake_duration),
             "first_overtake_t_s": ref.first_overtake_t,
             "unfinished_overtake": ref.unfinished_overtake,

@@ -1,13 +1,14 @@
 """The project's own safety referee, every step, on oriented rectangles (docs/formats.md
 "Summary keys" defines every metric it measures; cosim/recorder.py reports them).
 
-It counts collisions (overlap episodes per vehicle), the minimum footprint gap, the minimum time
-to collision with vehicles the ego closes on in a shared lane (oncoming included), time with any
-part of the ego in the left lane, off-road, overtakes, and the safety metrics a reader of a
-study needs: headway to the vehicle ahead, the time gap left to an overtaken vehicle at the
-return, the return margin to oncoming traffic, side-by-side clearance, the longest stay in the
-left lane and the highest speed. SUMO's own collision reports are tallied beside it as a second
-opinion (sumo_collisions).
+It counts collisions (overlap episodes per vehicle) and tells which way each happened
+(cosim/collision_kind.py: rear end, struck from behind, head on, sideswipe), the minimum
+footprint gap, the minimum time to collision with vehicles the ego closes on in a shared lane
+(oncoming included), time with any part of the ego in the left lane, off-road, overtakes, and
+the safety metrics a reader of a study needs: headway to the vehicle ahead, the time gap left
+to an overtaken vehicle at the return, the return margin to oncoming traffic, side-by-side
+clearance, the longest stay in the left lane and the highest speed. SUMO's own collision
+reports are tallied beside it as a second opinion (sumo_collisions).
 
 Definitions (ego.lanes has the lane ones):
 - shared lane: the lateral extents of the two footprints overlap, i.e. they would collide if
@@ -19,13 +20,34 @@ Definitions (ego.lanes has the lane ones):
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from ego.lanes import half_extents, wholly_in_ego_lane
 from ego.types import EgoState, TrafficSnapshot
 
 from . import geometry
+from .collision_kind import Gaps, classify, contact_axis
 
 CUT_IN_WINDOW = 3.0   # s after a return during which the time gap to an overtaken car is watched
+
+
+@dataclass(frozen=True)
+class Collision:
+    """One collision the referee found (docs/formats.md "Summary keys", `collision_*`)."""
+
+    t: float            # s, first step of the overlap
+    vehicle: str        # the other vehicle's id
+    kind: str           # collision_kind.KINDS
+    rel_speed: float    # m/s, |ego's speed along x - the other's| at that step
+
+
+def _box_gaps(ex: float, ey: float, hx: float, hy: float, traffic: TrafficSnapshot,
+              i: int) -> Gaps:
+    """Gaps (m) along and across the road between the ego's box (centre ex, ey, half extents
+    hx, hy) and vehicle i's; negative: the extents overlap along that axis."""
+    xs, ys, _, psis, ls, ws, _ = traffic.columns()
+    jhx, jhy = half_extents(psis[i], ls[i], ws[i])
+    return abs(xs[i] - ex) - hx - jhx, abs(ey - ys[i]) - hy - jhy
 
 
 class Referee:
@@ -46,7 +68,7 @@ class Referee:
         self.first_left_t: float | None = None      # first step with the ego in the left lane
         self.first_overtake_t: float | None = None  # when the first overtake was completed
         self.in_left_now = False                    # at the last step
-        self.collided_with: list[str] = []
+        self.collision_log: list[Collision] = []    # every collision the referee found, in order
         # safety metrics (docs/formats.md "Summary keys")
         self.min_headway = math.inf                 # m, bumper gap to the vehicle ahead, shared lane
         self.min_time_headway = math.inf            # s, that gap / ego speed
@@ -61,6 +83,7 @@ class Referee:
         self._sumo_touching: set[str] = set()
         self._ahead: set[str] = set()           # were ahead of the ego in the ego lane
         self._overtaken: set[str] = set()
+        self._last: tuple[float, float, float, float, TrafficSnapshot] | None = None
 
     def update(self, t: float, ego: EgoState, traffic: TrafficSnapshot,
                sumo_hits: list[tuple[str, str]]) -> None:
@@ -73,7 +96,9 @@ class Referee:
         evx = ego.vx * c - ego.vy * s
         returning, watch_cut_in = self._ego_lanes(t, ego, hx, hy)
         touching = self._vehicles(t, ego, hx, hy, evx, traffic, returning, watch_cut_in)
-        self._collisions(t, touching, sumo_hits)
+        for vid in self._collisions(t, touching, sumo_hits):
+            self._describe(t, vid, ego, hx, hy, evx, traffic)
+        self._last = (ego.x, ego.y, hx, hy, traffic)   # the step before, for the next collision
 
     def _ego_lanes(self, t: float, ego: EgoState, hx: float, hy: float) -> tuple[bool, bool]:
         """The ego's own measures (speed, left lane, off road); returns (returning: it leaves
@@ -194,14 +219,15 @@ class Referee:
             if dx / vx < self.min_cut_in_gap:
                 self.min_cut_in_gap = dx / vx
 
-    def _collisions(self, t: float, touching: set[str], sumo_hits: list[tuple[str, str]]) -> None:
-        """New overlap episodes, ours and SUMO's (a second opinion)."""
+    def _collisions(self, t: float, touching: set[str],
+                    sumo_hits: list[tuple[str, str]]) -> list[str]:
+        """New overlap episodes, ours and SUMO's (a second opinion); returns the vehicles of
+        the referee's new episodes, sorted."""
         if not (touching or self._touching or sumo_hits or self._sumo_touching):
-            return                      # nothing overlaps the ego, now or at the last step
+            return []                   # nothing overlaps the ego, now or at the last step
         new = touching - self._touching
         if new:
             self.collisions += len(new)
-            self.collided_with.extend(sorted(new))
             if self.first_collision_t is None:
                 self.first_collision_t = t
         self._touching = touching
@@ -213,6 +239,22 @@ class Referee:
             if self.first_collision_t is None:
                 self.first_collision_t = t
         self._sumo_touching = sumo_now
+        return sorted(new)
+
+    def _describe(self, t: float, vid: str, ego: EgoState, hx: float, hy: float, evx: float,
+                  traffic: TrafficSnapshot) -> None:
+        """A collision with `vid` found this step: its kind, from the box gaps of this step and
+        of the step before (cosim/collision_kind.py), and the speed at which the two met."""
+        now = _box_gaps(ego.x, ego.y, hx, hy, traffic, traffic.ids.index(vid))
+        before: Gaps | None = None
+        if self._last is not None:
+            px, py, phx, phy, prev = self._last
+            if vid in prev.ids:
+                before = _box_gaps(px, py, phx, phy, prev, prev.ids.index(vid))
+        xs, ys, vxs, psis, _, _, _ = traffic.columns()
+        i = traffic.ids.index(vid)
+        kind = classify(contact_axis(before, now), ego.psi, xs[i] - ego.x, ys[i] - ego.y, psis[i])
+        self.collision_log.append(Collision(t, vid, kind, abs(evx - vxs[i])))
 
     @property
     def terminal_time(self) -> float | None:

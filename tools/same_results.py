@@ -9,7 +9,9 @@ scenarios) with both drivers into DIR/runs/<name>-<driver>/ (one `cosim run` eac
 given batch files with `cosim batch --workers N` into DIR/batches/<name>/. `compare` checks
 that trace.csv and traffic.csv are byte-identical, summary.json identical except wall_time_s
 and plan_ms_*, plans.csv identical except solve_ms, and each batch's runs.csv identical except
-the timing columns (docs/cosim.md "Determinism"). Exit status 0 when everything matches, 1 otherwise.
+the timing columns (docs/cosim.md "Determinism"). A summary key or a runs column that only
+AFTER has (a metric added by the change) is listed, not counted as a difference: every value
+BEFORE has must be as it was. Exit status 0 when everything matches, 1 otherwise.
 """
 from __future__ import annotations
 
@@ -44,20 +46,36 @@ def write(out: Path, batches: list[str], workers: int) -> None:
                        stderr=subprocess.DEVNULL)
 
 
-def _csv_rows(path: Path, drop: tuple[str, ...]) -> list[list[str]]:
+def _header(path: Path) -> list[str]:
+    with open(path, newline="") as f:
+        return next(csv.reader(f))
+
+
+def _csv_rows(path: Path, drop: tuple[str, ...], columns: list[str] | None = None) -> list[list[str]]:
+    """The rows of a CSV file without the columns `drop` and plan_ms*, and, given `columns`,
+    only those columns."""
     with open(path, newline="") as f:
         rows = list(csv.reader(f))
-    keep = [i for i, c in enumerate(rows[0]) if c not in drop and not c.startswith("plan_ms")]
+    keep = [i for i, c in enumerate(rows[0]) if c not in drop and not c.startswith("plan_ms")
+            and (columns is None or c in columns)]
     return [[r[i] for i in keep] for r in rows]
 
 
-def _summary(path: Path) -> dict:
+def _summary(path: Path, keys: dict | None = None) -> dict:
+    """summary.json without the timing keys, and, given `keys`, only those keys."""
     s = json.loads(path.read_text())
-    return {k: v for k, v in s.items() if k not in TIMING}
+    return {k: v for k, v in s.items() if k not in TIMING and (keys is None or k in keys)}
+
+
+def _added(before: list | dict, after: list | dict, where: str, added: dict[str, str]) -> None:
+    for k in after:
+        if k not in before:
+            added.setdefault(k, where)
 
 
 def compare(before: Path, after: Path) -> list[str]:
     bad: list[str] = []
+    added: dict[str, str] = {}       # keys or columns only AFTER has, and where first seen
     runs = sorted(p.name for p in (before / "runs").iterdir()) if (before / "runs").exists() else []
     for name in runs:
         a, b = before / "runs" / name, after / "runs" / name
@@ -66,7 +84,9 @@ def compare(before: Path, after: Path) -> list[str]:
                 bad.append(f"{name}/{f}: bytes differ")
         if _csv_rows(a / "plans.csv", ("solve_ms",)) != _csv_rows(b / "plans.csv", ("solve_ms",)):
             bad.append(f"{name}/plans.csv: differs (solve_ms aside)")
-        if _summary(a / "summary.json") != _summary(b / "summary.json"):
+        sa = _summary(a / "summary.json")
+        _added(sa, _summary(b / "summary.json"), f"{name}/summary.json", added)
+        if sa != _summary(b / "summary.json", sa):
             bad.append(f"{name}/summary.json: differs (timing aside)")
     batches = sorted(p.name for p in (before / "batches").iterdir()) if (before / "batches").exists() else []
     for name in batches:
@@ -74,8 +94,12 @@ def compare(before: Path, after: Path) -> list[str]:
         if not b.is_file():
             print(f"batch {name}: not in {after}, not compared")
             continue
-        if _csv_rows(a, ("wall_time_s",)) != _csv_rows(b, ("wall_time_s",)):
+        ha = _header(a)
+        _added(ha, _header(b), f"batch {name}/runs.csv", added)
+        if _csv_rows(a, ("wall_time_s",)) != _csv_rows(b, ("wall_time_s",), ha):
             bad.append(f"batch {name}/runs.csv: differs (timing columns aside)")
+    for k, where in added.items():
+        print(f"new in {after}: {k} (first in {where}), not compared")
     print(f"compared {len(runs)} runs and the batches present in both: "
           f"{'identical' if not bad else f'{len(bad)} differences'}")
     return bad

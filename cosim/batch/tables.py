@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..collision_kind import KINDS as COLLISION_KINDS
 from ..keys import SUMMARY_KEYS
 from ..outputs import atomic_write, atomic_write_text
 from .run_rows import error_row, result_row  # noqa: F401 - re-exported: the rows of the table
@@ -149,6 +150,10 @@ def _summary_of(g: pd.DataFrame) -> dict:
     }
     for o in OUTCOMES:
         row[f"n_{o}"] = int((outcome == o).sum())
+    if "collision_kind" in g:       # not in the runs tables of older batch directories
+        kind = g["collision_kind"].astype(str)
+        for name in COLLISION_KINDS:
+            row[f"n_collision_{name}"] = int((kind == name).sum())
     row["mean_min_gap_m"] = num("min_gap_m").mean()
     # comparison columns (planner against SUMO's driver): TTC spread, how long the pass takes,
     # comfort peaks (95th percentile over runs of each run's peak)
@@ -302,7 +307,8 @@ def side_by_side(summary: pd.DataFrame, column: str = COMPARE_COLUMN) -> pd.Data
     metrics = [m for m in COMPARE_METRICS if m in summary.columns]
     keyed = summary.assign(**{column: summary[column].astype(str)})
     rows = []
-    for key, g in (keyed.groupby(others, sort=False, observed=True) if others else [((), keyed)]):
+    for key, g in (keyed.groupby(others, sort=False, observed=True, dropna=False) if others
+                   else [((), keyed)]):
         key = key if isinstance(key, tuple) else (key,)
         row = dict(zip(others, key, strict=True))
         by_value = {v: r for v, r in zip(g[column], g.to_dict("records"), strict=True)}

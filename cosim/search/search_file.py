@@ -26,7 +26,8 @@ SAMPLERS = ("tpe", "cmaes", "random")
 SENSES = ("minimise", "maximise")      # objective.minimise or objective.maximise
 # summary keys that are not numbers: nothing to minimise
 NOT_NUMERIC = frozenset({"scenario", "outcome", "driver", "end_reason", "error",
-                         "no_overtake_reason", "unfinished_overtake", "seed"})
+                         "no_overtake_reason", "unfinished_overtake", "seed",
+                         "collision_with", "collision_kind"})
 OBJECTIVE_KEYS = tuple(k for k in dict.fromkeys(SUMMARY_KEYS + SAFETY_KEYS + RUN_KEYS + FAILED_RUN_KEYS)
                        if k not in NOT_NUMERIC)
 DEFAULT_STARTUP = {"tpe": 10, "cmaes": 0, "random": 0}   # random trials before the model

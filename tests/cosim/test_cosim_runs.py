@@ -1,6 +1,7 @@
 """Closed-loop runs in real SUMO: cruise, ACC, a follower that brakes, a crash, determinism."""
 import numpy as np
 import pandas as pd
+import pytest
 
 from cosim.runner import run_scenario
 from cosim.scenario import parse_scenario
@@ -77,6 +78,38 @@ def test_scripted_crash_is_seen_by_the_referee_and_by_sumo(tmp_path):
     # 60 m - 4.6 m of bumper gap at 10 m/s closing: contact near t = 5.4 s; then stop 1 s later
     assert 5.0 < s["sim_time_s"] < 7.0 and s["end_reason"] == "collision"
     assert s["min_ttc_s"] is not None and s["min_ttc_s"] < 0.2
+    # the referee tells who hit whom: the rammer struck the ego's rear at about 25 - 15 m/s
+    assert s["collision_kind"] == "struck_from_behind" and s["collision_with"] == "rammer"
+    assert 5.0 < s["collision_t_s"] < 5.8
+    assert_rel_speed_from_the_files(s, f, "rammer")
+
+
+def assert_rel_speed_from_the_files(s, f, vid):
+    """collision_rel_speed_mps is |ego's speed - the other's| along x at collision_t_s, read
+    back from trace.csv and traffic.csv (the ego drives straight: its speed along x is vx)."""
+    tr, tf = f["trace"], f["traffic"]
+    other = tf[tf.id == vid]
+    t = s["collision_t_s"]          # rounded to 6 decimals, the files' t is k * step
+
+    def at(df, col):
+        return df.loc[np.isclose(df.t, t, rtol=0, atol=1e-6), col].item()
+    assert s["collision_rel_speed_mps"] == pytest.approx(abs(at(tr, "vx") - at(other, "speed")),
+                                                         abs=1e-5)
+
+
+def test_a_leader_stopping_dead_is_a_rear_end_collision(tmp_path):
+    # the leader, 3.4 m ahead at 20 m/s, stops in 1 s (20 m/s^2, a crash of its own): the
+    # ego's guard brakes at its 8 m/s^2 but cannot stop in time
+    s, f = run(tmp_path, ego={"x": 200, "speed": 20.0, "set_speed": 20.0},
+               simulation={"duration": 20, "step": 0.05, "seed": 1}, planner={"enabled": False},
+               traffic=[{"id": "lead", "lane": "ego", "x": 208, "speed": 20.0,
+                         "speed_changes": [{"at": 0.5, "speed": 0, "accel": 20}]}])
+    assert s["outcome"] == "collision" and s["collisions"] == 1
+    assert s["collision_kind"] == "rear_end" and s["collision_with"] == "lead"
+    tr = f["trace"]
+    assert tr.vx[np.isclose(tr.t, s["collision_t_s"], rtol=0, atol=1e-6)].item() < 19.0  # braking
+    assert_rel_speed_from_the_files(s, f, "lead")
+    assert s["collision_rel_speed_mps"] > 5.0
 
 
 def test_same_scenario_and_seed_give_identical_trace_twice(tmp_path):

@@ -83,6 +83,13 @@ def test_a_reacting_car_slows_down_well_before_a_moving_wrong_way_ego(tmp_path):
     assert speed_at_gap(car, gap, 35.0) < 10.0
     assert speed_at_gap(car0, gap0, 35.0) > 17.0
     assert braking_onset(car) < braking_onset(car0) - 2.0
+    # both meet the ego head on; the reacting car, nearly stopped, at a far lower speed: the
+    # relative speed of the collision is the ego's 15 m/s plus the car's speed at that step
+    for summary, c in ((s, car), (s0, car0)):
+        assert summary["collision_kind"] == "head_on" and summary["collision_with"] == "oncoming"
+        at = c.speed[np.isclose(c.index, summary["collision_t_s"], rtol=0, atol=1e-6)]
+        assert summary["collision_rel_speed_mps"] == pytest.approx(15.0 + at.item(), abs=1e-5)
+    assert s["collision_rel_speed_mps"] < 15.5 and s0["collision_rel_speed_mps"] > 25.0
 
 
 def test_oncoming_decel_stops_the_car_within_its_share_of_the_gap():

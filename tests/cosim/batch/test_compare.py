@@ -40,6 +40,20 @@ def test_side_by_side_pivots_each_driver_into_its_own_columns():
     assert side_by_side(summarise(df[df["ego.driver"] == "sumo"], ["ego.driver"])) is None
 
 
+def test_side_by_side_keeps_the_group_with_no_value():
+    # grouped by the driver and a column with empty cells (collision_kind of the runs without
+    # a collision): the empty group is a row of the comparison too, not dropped
+    rows = []
+    for drv, kind in [("planner", "head_on"), ("planner", None), ("sumo", None), ("sumo", None)]:
+        rows.append({"run": len(rows), "ego.driver": drv, "collision_kind": kind,
+                     "outcome": "collision" if kind else "overtake", "collisions": int(bool(kind))})
+    cmp = side_by_side(summarise(pd.DataFrame(rows), ["ego.driver", "collision_kind"]))
+    assert len(cmp) == 2
+    empty = cmp[cmp["collision_kind"].isna()].iloc[0]
+    assert empty["runs[planner]"] == 1 and empty["runs[sumo]"] == 2
+    assert empty["success_rate[sumo]"] == 1.0
+
+
 def test_comparison_batch_writes_side_by_side_tables(tmp_path):
     batch = {
         "scenario": str(SCENARIOS / "seed_oncoming_car.yaml"),

@@ -184,3 +184,24 @@ def test_summary_has_collision_upper_bound():
     assert g20["collision_rate"] == 0 and g20["collision_rate_ci_high"] == pytest.approx(1 - 0.05 ** (1 / 3))
     assert g22["collision_rate_ci_high"] > g22["collision_rate"] > 0
     assert list(s.columns).index("collision_rate_ci_high") == list(s.columns).index("collision_rate") + 1
+
+
+def test_summary_counts_the_runs_per_collision_kind():
+    from cosim.collision_kind import KINDS
+    from cosim.keys import SAFETY_KEYS
+    rows = []
+    kinds = ["head_on", None, "struck_from_behind", "head_on", None]
+    for i, kind in enumerate(kinds):
+        s = {k: None for k in SUMMARY_KEYS + SAFETY_KEYS}
+        s.update(scenario="s", outcome="collision" if kind else "overtake",
+                 collisions=int(kind is not None), collision_kind=kind, seed=i)
+        rows.append(result_row(i, i, {"ego.set_speed": 20 if i < 3 else 22}, s))
+    rows.append(error_row(5, 5, {"ego.set_speed": 22}, "boom", "s"))
+    df = runs_table(rows, ["ego.set_speed"])
+    s = summarise(df, ["ego.set_speed"]).set_index("ego.set_speed")
+    assert [s.loc[20, f"n_collision_{k}"] for k in KINDS] == [0, 1, 1, 0, 0]
+    assert [s.loc[22, f"n_collision_{k}"] for k in KINDS] == [0, 0, 1, 0, 0]
+    assert (s["n_collision"] == [2, 1]).all()
+    # the runs table of a batch directory written before the kinds existed: no such columns
+    old = summarise(df.drop(columns=["collision_kind"]))
+    assert not [c for c in old.columns if c.startswith("n_collision_")]
