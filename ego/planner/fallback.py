@@ -5,8 +5,11 @@
 2. With the ego (partly) in the left lane, an abort manoeuvre in the time domain (the s-domain
    QP cannot brake below the leader's speed): a constant-acceleration speed profile and
    quintic lateral moves (on into the left lane first, for the candidates that pass or evade
-   there; back into the own lane once the return is clear). The verified candidate that is
-   back soonest wins. If none verifies, a QP plan that verifies in emergency mode (no
+   there; back into the own lane once the return is clear). A candidate that comes back in
+   without the planner's margins to the leader (m_lon behind it, the return gap in front of
+   it) also has variants that wait in the left lane and return later. Of the verified
+   candidates, those that keep the margins win, then the one back soonest, then the one with
+   the largest gap to the vehicle ahead. If none verifies, a QP plan that verifies in emergency mode (no
    time-to-collision bound) comes next, then an abort that does; else the abort with the
    largest clearance is returned unverified (the per-step safety layer watches it).
 3. Otherwise no plan: the driver follows the leader in ACC.
@@ -17,6 +20,7 @@ import math
 
 import numpy as np
 
+from ego.lanes import lateral_gap
 from ego.prediction import Prediction
 from ego.types import Trajectory
 
@@ -81,20 +85,36 @@ def lateral_move(tg, y0, v0, a0, y1, t_start, v_min: float, cfg):
     return y, vy, T
 
 
+def _min_headway(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float) -> float:
+    """The smallest predicted bumper gap (m) along x between the ego on `tr` (footprint taken
+    straight) and any vehicle ahead of it driving +x whose lateral extent overlaps the ego's
+    (the referee's headway, docs/formats.md `min_headway_m`); inf if there is none."""
+    if len(pred) == 0:
+        return math.inf
+    ox, ovx = pred.state_at(tr.t)                       # (T, n)
+    dxc = ox - tr.x[:, None]
+    gap_x = dxc - (0.5 * ego_len + pred.half_x[None, :])
+    shared = lateral_gap(tr.y[:, None], 0.5 * ego_wid, pred.y[None, :], pred.half_y[None, :]) < 0.0
+    ahead = shared & (dxc > 0.0) & (ovx > 0.0)
+    return float(gap_x[ahead].min()) if ahead.any() else math.inf
+
+
 def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: float,
-               leader: tuple[float, float, float] | None, pred: Prediction, ego_len: float,
+               leader: tuple[float, float, float, str] | None, pred: Prediction, ego_len: float,
                ego_wid: float, lane_width: float, v_max: float, cfg):
     """Best abort trajectory: (Trajectory | None, level, description), level "nominal" (it
     verifies), "emergency" (it verifies without the time-to-collision bound) or "unverified"
     (none does: the one with the largest clearance).
 
     vy0, ay0: the ego's lateral speed (m/s) and acceleration (m/s^2) now, where every lateral
-    move starts. leader: (x, vx, length) of the vehicle being overtaken (absolute, at t_abs),
-    or None.
+    move starts. leader: (x, vx, length, id) of the vehicle being overtaken (absolute, at
+    t_abs), or None.
     Candidates: brake at three levels and return once behind the leader; move on into the
     left lane and complete the pass at full acceleration; move into the left lane while
     braking and return behind the leader (the escape from a leader braking beside the ego);
-    return now at constant speed."""
+    return now at constant speed. A candidate that returns without the margin to the leader
+    (m_lon behind it, the return gap in front of it) also has variants that wait in the left
+    lane and return later; the margin decides first (docs/planner.md "Fallbacks")."""
     dt = cfg.output.output_dt
     own, left = -0.5 * lane_width, 0.5 * lane_width
     tg = np.arange(0.0, ABORT_HORIZON + dt / 2, dt)
@@ -103,27 +123,34 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
     options = ((ax_min * 0.5, "brake", v_back), (ax_min * 0.75, "brake", v_back),
                (ax_min * 0.95, "brake", v_back), (ax_max * 0.95, "complete", v_max),
                (ax_min * 0.75, "evade", v_back), (0.0, "now", vx0))
-    candidates = []
-    for a, kind, v_t in options:
-        xs, v, ax = _speed_profile(tg, vx0, a, v_t)
-        x = x0 + xs
-        v_low = max(min(v.min(), v_t), 1.0)
-        y, vy = np.full_like(tg, y0), np.full_like(tg, vy0)
-        t_left = 0.0                    # s, when the move into the left lane (if any) ends
-        y_from, v_from, a_from = y0, vy0, ay0
-        if kind in ("complete", "evade") and y0 < left - 0.05:
-            y, vy, t_left = lateral_move(tg, y0, vy0, ay0, left, 0.0, v_low, cfg)
-            y_from, v_from, a_from = left, 0.0, 0.0
-        if leader is None or kind == "now":
-            t_start = 0.0
-        else:
-            xl = leader[0] + leader[1] * tg
-            gap = 0.5 * (ego_len + leader[2]) + cfg.margins.m_lon     # m, CG to CG: m_lon bumper gap
-            ok = (x <= xl - gap) if kind in ("brake", "evade") else (x >= xl + gap)
-            ok &= tg >= t_left
-            if not ok.any():
-                continue
-            t_start = float(tg[np.argmax(ok)])
+    common = dict(left_time_left=np.inf, ay_max=cfg.fallback.abort_ay_max)
+    m_lon = cfg.margins.m_lon
+
+    def verified(tr):
+        ver = verify(tr, pred, ego_len, ego_wid, lane_width, v_max, cfg, **common)
+        if ver.ok:
+            return "nominal", ver
+        ver = verify(tr, pred, ego_len, ego_wid, lane_width, v_max, cfg, emergency=True, **common)
+        return ("emergency" if ver.ok else "unverified"), ver
+
+    def margin(tr) -> tuple[bool, float]:
+        """(the margins are kept, the smallest gap to the vehicle ahead): m_lon to the vehicle
+        ahead once back in the lane, and, come back in front of the leader (a completed pass,
+        or a leader braking harder than the ego), the return gap of a pass to it (verify's
+        cut-in check, corridor.return_gap)."""
+        headway = _min_headway(tr, pred, ego_len, ego_wid)
+        kept = headway >= m_lon
+        if kept and leader is not None:
+            cut_in = verify(tr, pred, ego_len, ego_wid, lane_width, v_max, cfg,
+                            overtaken=(leader[3],), emergency=True, **common)
+            kept = cut_in.code != "cut_in"
+        return kept, headway
+
+    def returning(x, v, ax, lateral, t_left, t_start, v_low):
+        """The trajectory that returns into the own lane from t_start (later if the lateral
+        motion must come to rest first): (back at, trajectory, the return's start)."""
+        y, vy = lateral
+        y_from, v_from, a_from = (left, 0.0, 0.0) if t_left > 0.0 else (y0, vy0, ay0)
         if t_start > 0.0 and t_left == 0.0:
             # wait for the return: bring the present lateral motion to rest (a quintic to rest
             # over T covers about v0 T / 2 m, T >= 2 s) and hold there
@@ -134,23 +161,61 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
         y_r, vy_r, T = lateral_move(tg, y_from, v_from, a_from, own, t_start, v_low, cfg)
         back = tg >= t_start
         y, vy = np.where(back, y_r, y), np.where(back, vy_r, vy)
-        tr = Trajectory(t_abs + tg, x, y, v, vy, ax)
-        common = dict(left_time_left=np.inf, ay_max=cfg.fallback.abort_ay_max)
-        ver = verify(tr, pred, ego_len, ego_wid, lane_width, v_max, cfg, **common)
-        level = "nominal"
-        if not ver.ok:
-            level = "emergency"
-            ver = verify(tr, pred, ego_len, ego_wid, lane_width, v_max, cfg, emergency=True,
-                         **common)
-            if not ver.ok:
-                level = "unverified"
-        candidates.append((t_start + T, level, ver, tr, f"{kind} a={a:.2f}"))
+        return t_start + T, Trajectory(t_abs + tg, x, y, v, vy, ax), t_start
+
+    candidates = []     # (back at, level, verdict, trajectory, description, margin)
+    for a, kind, v_t in options:
+        xs, v, ax = _speed_profile(tg, vx0, a, v_t)
+        x = x0 + xs
+        v_low = max(min(v.min(), v_t), 1.0)
+        lateral = np.full_like(tg, y0), np.full_like(tg, vy0)
+        t_left = 0.0                    # s, when the move into the left lane (if any) ends
+        if kind in ("complete", "evade") and y0 < left - 0.05:
+            y, vy, t_left = lateral_move(tg, y0, vy0, ay0, left, 0.0, v_low, cfg)
+            lateral = y, vy
+        if leader is None or kind == "now":
+            t_start = 0.0
+        else:
+            xl = leader[0] + leader[1] * tg
+            gap = 0.5 * (ego_len + leader[2]) + m_lon     # m, CG to CG: m_lon bumper gap
+            ok = (x <= xl - gap) if kind in ("brake", "evade") else (x >= xl + gap)
+            ok &= tg >= t_left
+            if not ok.any():
+                continue
+            t_start = float(tg[np.argmax(ok)])
+        name = f"{kind} a={a:.2f}"
+        back_at, tr, _ = returning(x, v, ax, lateral, t_left, t_start, v_low)
+        kept = margin(tr)
+        candidates.append((back_at, *verified(tr), tr, name, kept))
+        if kind != "now" and leader is not None and not kept[0]:
+            # back in without the margin to the leader (it speeds up as the ego draws level,
+            # or the ego still brakes as it returns): the same speed profile, waiting in the
+            # left lane (not astride the lane line, beside the leader) and returning in steps
+            # of 0.5 s later, up to 6 s; the first that keeps the margin is a candidate too
+            if t_left == 0.0 and y0 < left - 0.05:
+                y, vy, t_left = lateral_move(tg, y0, vy0, ay0, left, 0.0, v_low, cfg)
+                lateral = y, vy
+            last = back_at
+            for k in range(1, 13):
+                back_at, tr, start = returning(x, v, ax, lateral, t_left,
+                                               max(t_start + 0.5 * k, t_left), v_low)
+                if back_at == last:
+                    continue            # put off less than the lateral hold takes: the same
+                last = back_at
+                kept = margin(tr)
+                if kept[0]:
+                    candidates.append((back_at, *verified(tr), tr,
+                                       f"{name}, return at +{start:.1f} s", kept))
+                    break
     if not candidates:
         return None, "unverified", "no abort candidate"
     for level in ("nominal", "emergency"):
         good = [c for c in candidates if c[1] == level]
         if good:
-            best = min(good, key=lambda c: c[0])
+            # those that keep the margin to the leader first; then back soonest; of those back
+            # at the same time (the brake levels, when the return can start at once), the one
+            # that keeps the largest gap to the vehicle ahead
+            best = min(good, key=lambda c: (not c[5][0], c[0], -c[5][1]))
             return best[3], level, best[4]
     best = max(candidates, key=lambda c: c[2].min_clearance if np.isfinite(c[2].min_clearance) else -1e9)
     return best[3], "unverified", f"{best[4]}: {best[2].reason}"

@@ -206,7 +206,7 @@ class OvertakePlanner:
             lead = None
             if sit.leaders:
                 L = sit.leaders[0]
-                lead = (ego.x + L.s0, L.v, L.length)
+                lead = (ego.x + L.s0, L.v, L.length, L.id)
             tr, level, desc = abort_plan(t, ego.x, ego.y, sit.vx, sit.vy, sit.ay, lead, sit.prediction,
                                          self.lE, self.wE, w, self.v_max, cfg)
             if emergency is not None and (tr is None or level != "nominal"):

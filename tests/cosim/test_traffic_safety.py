@@ -2,7 +2,8 @@
 the approach and during the pass (with and without oncoming traffic), oncoming Poisson streams
 at 250 and 400 veh/h, a 16.5 m truck. In every one: no collision (our referee and SUMO's own),
 min TTC >= 1 s, lateral acceleration <= 3 m/s^2, never above the speed limit, cut-in time gap
->= 1 s, return margin >= 1.5 s; and the ego overtakes."""
+>= 1 s, return margin >= 1.5 s; and the ego overtakes. And a leader that speeds up during the
+pass, which the ego leaves with a margin."""
 import pytest
 
 from cosim.runner import run_scenario
@@ -41,3 +42,14 @@ def test_braking_leaders_trigger_replans_beside_the_period(summaries):
 def test_oncoming_streams_meet_oncoming_traffic_after_the_return(summaries):
     for name in ("oncoming_stream_250", "oncoming_stream_400", "brake_approach_oncoming"):
         assert summaries[name]["min_return_margin_s"] is not None, name
+
+
+def test_a_leader_that_speeds_up_during_the_pass_is_left_with_a_margin():
+    # it speeds up as the ego draws level: the pass no longer fits before the oncoming cars,
+    # and the ego comes back in behind it keeping the planner's m_lon (5 m), safely
+    s = run_scenario(load_scenario(SCENARIOS / "leader_speeds_up.yaml"))
+    assert s["outcome"] == "aborted" and s["collisions"] == 0 and s["sumo_collisions"] == 0
+    assert s["min_headway_m"] >= 5.0
+    assert s["min_ttc_s"] is None or s["min_ttc_s"] >= 1.0
+    assert s["min_return_margin_s"] is None or s["min_return_margin_s"] >= 1.5
+    assert s["max_time_in_left_lane_s"] <= 15.0 + 0.05

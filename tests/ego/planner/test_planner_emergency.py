@@ -52,11 +52,46 @@ def test_lateral_clear_time_matches_the_closed_form():
     assert lateral_clear_time(2.0, 0.5, 0.0, A, J, 0.5) == pytest.approx(4.0, abs=0.011)
 
 
-def test_escape_beside_a_braking_leader_goes_on_into_the_free_left_lane():
+def true_min_ttc(tr, t0):
+    """The smallest time to collision (s) with the leader's true motion, where the ego shares
+    its lane with it and closes on it, ahead or behind (the referee's definition)."""
+    xl = lead_x(tr.t - t0)
+    shared = tr.y - 0.5 * C.EGO_WIDTH < LEAD["y"] + 0.9
+    gap = np.abs(xl - tr.x) - C.HALF
+    vl = np.gradient(xl, tr.t)
+    closing = np.where(xl > tr.x, tr.vx - vl, vl - tr.vx)
+    ok = shared & (closing > 0) & (gap > 0)
+    return float((gap[ok] / closing[ok]).min()) if ok.any() else np.inf
+
+
+def test_beside_a_braking_leader_an_abort_that_keeps_every_margin_comes_first():
+    # going on past the leader at speed gives up the time-to-collision bound (1.4 s with its
+    # true motion). The abort that waits in the left lane while braking, then comes back in
+    # (here in front of the leader, which brakes harder than the ego) keeps every margin of
+    # the planner: it is taken before the emergency plan
     t0 = 9.5
     r = C.planner().plan(t0, EGO, C.snapshot(t0, [LEAD, ONC]), None)
-    # the time to collision falls to 1.3 s whatever the ego does now: an emergency plan
+    assert r.accepted and r.status == "abort", r.reason
+    desc = r.reason.rsplit("abort (", 1)[1]
+    assert "return at +" in desc and "emergency" not in desc and "unverified" not in desc
+    tr = r.trajectory
+    assert (tr.y - 0.5 * C.EGO_WIDTH).max() > 0.0             # wholly in the left lane
+    assert not overlap_with_leader(tr, t0).any()
+    assert true_min_ttc(tr, t0) >= PlannerConfig().margins.ttc_min
+    assert tr.y[-1] == pytest.approx(-1.75, abs=1e-6)
+    bad = C.limit_violations(tr, PlannerConfig(), 25.0, ay_max=PlannerConfig().fallback.abort_ay_max)
+    assert all(v <= PlannerConfig().verify.tol_accel for v in bad.values()), bad
+
+
+def test_escape_beside_a_braking_leader_goes_on_into_the_free_left_lane(monkeypatch):
+    # with no abort that verifies (here: none at all), the emergency plan goes on past the
+    # leader into the free left lane, giving up only the time-to-collision bound
+    import ego.planner.planner as P
+    monkeypatch.setattr(P, "abort_plan", lambda *a, **k: (None, "unverified", "no abort candidate"))
+    t0 = 9.5
+    r = C.planner().plan(t0, EGO, C.snapshot(t0, [LEAD, ONC]), None)
     assert r.accepted and r.status == "emergency", r.reason
+    assert true_min_ttc(r.trajectory, t0) < PlannerConfig().margins.ttc_min
     tr = r.trajectory
     ahead = tr.t <= t0 + 4.0
     # it goes on to the left: beside the leader, its footprint wholly in the left lane

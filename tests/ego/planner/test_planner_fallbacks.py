@@ -105,3 +105,39 @@ def test_in_left_lane_without_leader_returns_to_own_lane():
     r = C.planner().plan(0.0, EgoState(100.0, 1.75, 0.0, 20.0, 0.0, 0.0), C.snapshot(0.0, []), None)
     assert r.accepted and r.status == "abort"
     assert r.trajectory.y[-1] == pytest.approx(-1.75)
+
+
+def predicted_gap_back_in_lane(tr, lead, t0):
+    """Bumper gap (m) from the ego on `tr` to the leader, predicted as the planner does (its
+    measured acceleration for 2 s, then constant speed), where the ego shares its lane."""
+    tt = tr.t - t0
+    ta = np.minimum(tt, 2.0)
+    xl = lead["x"] + lead["vx"] * tt + 0.5 * lead["ax"] * ta ** 2 + lead["ax"] * ta * (tt - ta)
+    shared = tr.y - 0.5 * C.EGO_WIDTH < lead["y"] + 0.9
+    return (xl - tr.x - C.HALF)[shared]
+
+
+@pytest.mark.parametrize(("oncoming_x", "put_off"), [(700.0, True), (450.0, False)])
+def test_an_abort_behind_an_accelerating_leader_comes_back_in_with_a_margin(oncoming_x, put_off):
+    """The leader speeds up while the ego, in the left lane 9.6 m behind its rear at 23.7 m/s,
+    is about to pass it. Every brake level could return at once, and the mildest is back no
+    later than the others; it comes back in 2.5 m behind the leader. The abort keeps m_lon
+    (5 m) to it: it puts the return off while the oncoming car leaves time for that (700 m
+    away), and otherwise (450 m) returns at once with the hardest brake level."""
+    t0 = 6.9
+    ego = EgoState(248.8, 1.36, 0.0, 23.7, 0.0, 0.0)
+    lead = C.leader(x=248.8 + 9.6 + C.HALF, v=16.0, ax=2.0)
+    r = C.planner(set_speed=24.0).plan(t0, ego, C.snapshot(t0, [lead, C.oncoming(oncoming_x)]), None)
+    assert r.status == "abort" and r.accepted and "unverified" not in r.reason, r.reason
+    gap = predicted_gap_back_in_lane(r.trajectory, lead, t0)
+    m_lon = PlannerConfig().margins.m_lon
+    if put_off:
+        assert "return at +" in r.reason
+        assert gap.min() >= m_lon - 1e-6
+    else:
+        assert "brake a=-3.80)" in r.reason
+        assert 4.0 < gap.min() < m_lon                 # the best the oncoming car allows
+    tr = r.trajectory
+    back = tr.y + 0.5 * C.EGO_WIDTH <= 0.0
+    xo = oncoming_x - 20.0 * (tr.t - t0)
+    assert np.all(xo[~back] - tr.x[~back] > C.HALF)    # out of the left lane before the car
