@@ -144,7 +144,7 @@ def report_command(args) -> int:
     _write(summary, fmt, columns, groups, output, "summary")
     pair_by = list(meta.get("pair_by") or [])
     compare = pair_by[0] if len(pair_by) == 1 else COMPARE_COLUMN
-    comparison = side_by_side(summary, compare)
+    comparison = _compared(side_by_side(summary, compare), columns, groups)
     if comparison is not None:      # grouped by ego.driver (or the paired path): side by side
         if output is None and fmt in ("markdown", "latex", "csv"):
             sys.stdout.write("\n")
@@ -178,6 +178,16 @@ def report_command(args) -> int:
         for f in files:
             print(f"wrote {f}", file=sys.stderr)
     return 0
+
+
+def _compared(comparison: pd.DataFrame | None, columns: list[str] | None,
+              groups: list[str]) -> pd.DataFrame | None:
+    """The comparison table (`metric[value]` columns) with the metrics --columns names, as the
+    summary shows them; None if it names none of them (or there is no comparison)."""
+    if comparison is None or columns is None or columns == ["all"]:
+        return comparison
+    chosen = [c for c in comparison.columns if c.split("[", 1)[0] in columns]
+    return comparison[[g for g in groups if g in comparison.columns] + chosen] if chosen else None
 
 
 def _columns(values: list[str] | None) -> list[str] | None:

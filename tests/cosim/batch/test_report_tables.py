@@ -70,6 +70,18 @@ def test_report_default_columns_and_choice(batch_dir, capsys):
     assert "--columns nope: not a column of this table" in err and "success_rate" in err
 
 
+def test_columns_choose_the_metrics_of_the_comparison_too(batch_dir, capsys):
+    assert main(["report", str(batch_dir), "--columns", "runs,collision_rate", "--format", "csv"]) == 0
+    summary, comparison = capsys.readouterr().out.strip().split("\n\n")[:2]
+    assert comparison.splitlines()[0] == ("runs[planner],runs[sumo],"
+                                          "collision_rate[planner],collision_rate[sumo]")
+    # a column that is not a metric of the comparison: no comparison table
+    assert main(["report", str(batch_dir), "--columns", "mean_min_gap_m", "--format", "csv"]) == 0
+    assert "[planner]" not in capsys.readouterr().out
+    assert main(["report", str(batch_dir), "--columns", "all", "--format", "csv"]) == 0
+    assert "min_ttc_s_p50[sumo]" in capsys.readouterr().out
+
+
 def test_continuous_by_is_binned_and_says_so(batch_dir, capsys):
     assert main(["report", str(batch_dir), "--by", "traffic.lead.speed", "--format", "csv"]) == 0
     cap = capsys.readouterr()
