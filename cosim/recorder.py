@@ -130,7 +130,7 @@ class RunRecorder:
             "collision_kind": hit.kind if hit else None,
             "collision_rel_speed_mps": rounded(hit.rel_speed) if hit else None,
             "overtake_duration_s": rounded(ref.overtake_duration),
-            "first_overtake_t_s": ref.first_overtake_t,
+            "first_overtake_t_s": rounded(ref.first_overtake_t),
             "unfinished_overtake": ref.unfinished_overtake,
             "max_tracking_error_m": rounded(self.tracking_max) if tracked else None,
             "event_replans": plans.event_replans,

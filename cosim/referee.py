@@ -245,14 +245,14 @@ class Referee:
                   traffic: TrafficSnapshot) -> None:
         """A collision with `vid` found this step: its kind, from the box gaps of this step and
         of the step before (cosim/collision_kind.py), and the speed at which the two met."""
-        now = _box_gaps(ego.x, ego.y, hx, hy, traffic, traffic.ids.index(vid))
+        i = traffic.ids.index(vid)
+        now = _box_gaps(ego.x, ego.y, hx, hy, traffic, i)
         before: Gaps | None = None
         if self._last is not None:
             px, py, phx, phy, prev = self._last
             if vid in prev.ids:
                 before = _box_gaps(px, py, phx, phy, prev, prev.ids.index(vid))
         xs, ys, vxs, psis, _, _, _ = traffic.columns()
-        i = traffic.ids.index(vid)
         kind = classify(contact_axis(before, now), ego.psi, xs[i] - ego.x, ys[i] - ego.y, psis[i])
         self.collision_log.append(Collision(t, vid, kind, abs(evx - vxs[i])))
 

@@ -53,3 +53,11 @@ def test_a_leader_that_speeds_up_during_the_pass_is_left_with_a_margin():
     assert s["min_ttc_s"] is None or s["min_ttc_s"] >= 1.0
     assert s["min_return_margin_s"] is None or s["min_return_margin_s"] >= 1.5
     assert s["max_time_in_left_lane_s"] <= 15.0 + 0.05
+
+
+def test_summary_times_are_rounded_like_the_other_keys(summaries):
+    # t = k * step carries float noise (14.600000000000001 for step 281 of 0.05 s); the
+    # summary keeps 6 decimals, as for every other key
+    for name in CASES:
+        t = summaries[name]["first_overtake_t_s"]
+        assert t is not None and round(t, 6) == t, (name, t)
