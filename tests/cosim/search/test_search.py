@@ -30,6 +30,17 @@ def _search(tmp_path, name="o", **kw):
 
 # ------------------------------------------------------------------------------- the file
 
+def test_the_severity_of_a_collision_is_an_objective(tmp_path):
+    # collision_rel_speed_mps, with `missing` for the runs without a collision: the search
+    # looks for the hardest impact
+    f = S.write_search(tmp_path)
+    data = yaml.safe_load(f.read_text())
+    data["objective"] = {"maximise": "collision_rel_speed_mps", "missing": 0.0}
+    f.write_text(yaml.safe_dump(data))
+    spec = load_search(f)
+    assert (spec.objective, spec.sense) == ("collision_rel_speed_mps", "maximise")
+
+
 @pytest.mark.parametrize("change,message", [
     ({"objective": None}, "search.yaml: objective: required: {minimise: KEY}"),
     ({"objective": {"minimise": "outcome"}}, "objective.minimise: 'outcome' is not a number"),
@@ -39,6 +50,8 @@ def _search(tmp_path, name="o", **kw):
     ({"objective": {"missing": 1.0}}, "objective: give exactly one of minimise or maximise (got neither)"),
     ({"paired": ["traffic.lead.speed"]}, "paired: a search's runs are not a grid"),
     ({"objective": {"maximise": "outcome"}}, "objective.maximise: 'outcome' is not a number"),
+    ({"objective": {"maximise": "collision_kind"}},
+     "objective.maximise: 'collision_kind' is not a number"),
     ({"objective": {"maximise": "min_ttc_s", "most": 1}}, "objective.most: unknown key"),
     ({"objective": {"maximise": "min_ttc_s", "mising": 1.0}},
      "objective.mising: unknown key (did you mean 'missing'?)"),
