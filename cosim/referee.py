@@ -83,7 +83,8 @@ class Referee:
         self._sumo_touching: set[str] = set()
         self._ahead: set[str] = set()           # were ahead of the ego in the ego lane
         self._overtaken: set[str] = set()
-        self._last: tuple[float, float, float, float, TrafficSnapshot] | None = None
+        self._last_ego: EgoState | None = None
+        self._last_traffic = TrafficSnapshot.empty()
 
     def update(self, t: float, ego: EgoState, traffic: TrafficSnapshot,
                sumo_hits: list[tuple[str, str]]) -> None:
@@ -98,7 +99,8 @@ class Referee:
         touching = self._vehicles(t, ego, hx, hy, evx, traffic, returning, watch_cut_in)
         for vid in self._collisions(t, touching, sumo_hits):
             self._describe(t, vid, ego, hx, hy, evx, traffic)
-        self._last = (ego.x, ego.y, hx, hy, traffic)   # the step before, for the next collision
+        # the step before, for the next collision (each step brings new objects: nothing copied)
+        self._last_ego, self._last_traffic = ego, traffic
 
     def _ego_lanes(self, t: float, ego: EgoState, hx: float, hy: float) -> tuple[bool, bool]:
         """The ego's own measures (speed, left lane, off road); returns (returning: it leaves
@@ -248,10 +250,10 @@ class Referee:
         i = traffic.ids.index(vid)
         now = _box_gaps(ego.x, ego.y, hx, hy, traffic, i)
         before: Gaps | None = None
-        if self._last is not None:
-            px, py, phx, phy, prev = self._last
-            if vid in prev.ids:
-                before = _box_gaps(px, py, phx, phy, prev, prev.ids.index(vid))
+        prev, pe = self._last_traffic, self._last_ego
+        if pe is not None and vid in prev.ids:
+            phx, phy = half_extents(pe.psi, self.L, self.W)     # as update() had them
+            before = _box_gaps(pe.x, pe.y, phx, phy, prev, prev.ids.index(vid))
         xs, ys, vxs, psis, _, _, _ = traffic.columns()
         kind = classify(contact_axis(before, now), ego.psi, xs[i] - ego.x, ys[i] - ego.y, psis[i])
         self.collision_log.append(Collision(t, vid, kind, abs(evx - vxs[i])))

@@ -24,7 +24,7 @@ from ego.lanes import lateral_gap
 from ego.prediction import Prediction
 from ego.types import Trajectory
 
-from .verify import verify
+from .verify import Verdict, verify
 
 ABORT_HORIZON = 30.0     # s, length of an abort trajectory
 
@@ -85,13 +85,14 @@ def lateral_move(tg, y0, v0, a0, y1, t_start, v_min: float, cfg):
     return y, vy, T
 
 
-def _min_headway(tr: Trajectory, pred: Prediction, ego_len: float, ego_wid: float) -> float:
+def _min_headway(tr: Trajectory, states, pred: Prediction, ego_len: float, ego_wid: float) -> float:
     """The smallest predicted bumper gap (m) along x between the ego on `tr` (footprint taken
     straight) and any vehicle ahead of it driving +x whose lateral extent overlaps the ego's
-    (the referee's headway, docs/formats.md `min_headway_m`); inf if there is none."""
+    (the referee's headway, docs/formats.md `min_headway_m`); inf if there is none. `states`:
+    pred.state_at(tr.t), (x, vx) of every vehicle on the trajectory's grid."""
     if len(pred) == 0:
         return math.inf
-    ox, ovx = pred.state_at(tr.t)                       # (T, n)
+    ox, ovx = states                                    # (T, n)
     dxc = ox - tr.x[:, None]
     gap_x = dxc - (0.5 * ego_len + pred.half_x[None, :])
     shared = lateral_gap(tr.y[:, None], 0.5 * ego_wid, pred.y[None, :], pred.half_y[None, :]) < 0.0
@@ -126,25 +127,22 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
     common = dict(left_time_left=np.inf, ay_max=cfg.fallback.abort_ay_max)
     m_lon = cfg.margins.m_lon
 
-    def verified(tr):
-        ver = verify(tr, pred, ego_len, ego_wid, lane_width, v_max, cfg, **common)
-        if ver.ok:
-            return "nominal", ver
-        ver = verify(tr, pred, ego_len, ego_wid, lane_width, v_max, cfg, emergency=True, **common)
-        return ("emergency" if ver.ok else "unverified"), ver
+    # every candidate is on the grid t_abs + tg: the traffic predicted on it once
+    states = pred.state_at(t_abs + tg) if len(pred) else None
+    overtaken = (leader[3],) if leader is not None else ()
 
-    def margin(tr) -> tuple[bool, float]:
-        """(the margins are kept, the smallest gap to the vehicle ahead): m_lon to the vehicle
-        ahead once back in the lane, and, come back in front of the leader (a completed pass,
-        or a leader braking harder than the ego), the return gap of a pass to it (verify's
-        cut-in check, corridor.return_gap)."""
-        headway = _min_headway(tr, pred, ego_len, ego_wid)
-        kept = headway >= m_lon
-        if kept and leader is not None:
-            cut_in = verify(tr, pred, ego_len, ego_wid, lane_width, v_max, cfg,
-                            overtaken=(leader[3],), emergency=True, **common)
-            kept = cut_in.code != "cut_in"
-        return kept, headway
+    def verified(tr):
+        """(level, verdict, in front of the leader only with the return gap of a pass): one
+        verification with the cut-in check, the last of verify's checks, so a trajectory that
+        fails only that one has passed every other and keeps its level."""
+        for level, emergency in (("nominal", False), ("emergency", True)):
+            ver = verify(tr, pred, ego_len, ego_wid, lane_width, v_max, cfg, overtaken=overtaken,
+                         emergency=emergency, **common)
+            if ver.ok:
+                return level, ver, True
+            if ver.code == "cut_in":
+                return level, Verdict(True, "", "", ver.min_clearance), False
+        return "unverified", ver, True
 
     def returning(x, v, ax, lateral, t_left, t_start, v_low):
         """The trajectory that returns into the own lane from t_start (later if the lateral
@@ -185,8 +183,13 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
             t_start = float(tg[np.argmax(ok)])
         name = f"{kind} a={a:.2f}"
         back_at, tr, _ = returning(x, v, ax, lateral, t_left, t_start, v_low)
-        kept = margin(tr)
-        candidates.append((back_at, *verified(tr), tr, name, kept))
+        level, ver, cut_in_kept = verified(tr)
+        headway = _min_headway(tr, states, pred, ego_len, ego_wid)
+        # the margins: m_lon to the vehicle ahead once back in the lane and, come back in front
+        # of the leader (a completed pass, or a leader braking harder than the ego), the return
+        # gap of a pass to it (verify's cut-in check, corridor.return_gap)
+        kept = (headway >= m_lon and cut_in_kept, headway)
+        candidates.append((back_at, level, ver, tr, name, kept))
         if kind != "now" and leader is not None and not kept[0]:
             # back in without the margin to the leader (it speeds up as the ego draws level,
             # or the ego still brakes as it returns): the same speed profile, waiting in the
@@ -202,10 +205,13 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
                 if back_at == last:
                     continue            # put off less than the lateral hold takes: the same
                 last = back_at
-                kept = margin(tr)
-                if kept[0]:
-                    candidates.append((back_at, *verified(tr), tr,
-                                       f"{name}, return at +{start:.1f} s", kept))
+                headway = _min_headway(tr, states, pred, ego_len, ego_wid)
+                if headway < m_lon:
+                    continue
+                level, ver, cut_in_kept = verified(tr)
+                if cut_in_kept:
+                    candidates.append((back_at, level, ver, tr,
+                                       f"{name}, return at +{start:.1f} s", (True, headway)))
                     break
     if not candidates:
         return None, "unverified", "no abort candidate"
