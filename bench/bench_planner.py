@@ -33,10 +33,12 @@ from last_qp import LastQP  # noqa: E402
 from ego.planner import PlannerConfig  # noqa: E402
 
 SEED_CASES = {
-    "seed (1 leader)": ("two_way", [C.leader()]),
-    "seed + oncoming far (ego first)": ("two_way", [C.leader(), C.oncoming(1000.0)]),
-    "seed + oncoming 300 m (it passes first)": ("two_way", [C.leader(), C.oncoming(300.0)]),
-    "seed + adjacent (one-way road)": ("one_way", [C.leader(), C.adjacent(100.0, 22.0)]),
+    # name: (layout, cars, config overrides); the seed case keeps the report's assumption, as
+    # scenarios/seed_*.yaml do, so that its figures compare with earlier revisions'
+    "seed (1 leader)": ("two_way", [C.leader()], C.REPORT_ASSUMPTION),
+    "seed + oncoming far (ego first)": ("two_way", [C.leader(), C.oncoming(1000.0)], {}),
+    "seed + oncoming 300 m (it passes first)": ("two_way", [C.leader(), C.oncoming(300.0)], {}),
+    "seed + adjacent (one-way road)": ("one_way", [C.leader(), C.adjacent(100.0, 22.0)], {}),
 }
 
 
@@ -76,11 +78,11 @@ def seed_cases(runs: int) -> None:
     print(f"{'case':42s} {'calls':>5} {'plan()':>13} {'situation':>9} {'orders':>7} {'solve':>7} "
           f"{'verify':>7} {'iters':>6} {'bare':>6} {'plan/bare':>9} {'first':>7} {'best':>6} "
           f"{'bare':>6} {'plan/bare':>9}")
-    for name, (layout, cars) in SEED_CASES.items():
+    for name, (layout, cars, ov) in SEED_CASES.items():
         rows, first, bare = [], [], []
         best: dict[int, list[float]] = {}       # replan k -> [fastest plan(), fastest bare]
         for _ in range(runs):
-            cfg = PlannerConfig()
+            cfg = PlannerConfig.from_flat(**ov)
             pl = C.planner(cfg, layout=layout)
             cache: dict = {}
             ego, prev = C.seed_ego(), None

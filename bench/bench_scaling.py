@@ -38,7 +38,7 @@ GRID_QUICK = sorted({60, BASE, 160, 320})
 
 QP_CASES = {
     # name: (layout, cars, config overrides)
-    "seed (1 leader)": ("two_way", [C.leader()], {}),
+    "seed (1 leader)": ("two_way", [C.leader()], C.REPORT_ASSUMPTION),
     "oncoming 1000 m (ego first)": ("two_way", [C.leader(), C.oncoming(1000.0)], {}),
     "oncoming 300 m (O first)": ("two_way", [C.leader(), C.oncoming(300.0)], {}),
     "adjacent (one_way)": ("one_way", [C.leader(), C.adjacent(100.0, 22.0)], {}),
@@ -54,7 +54,7 @@ def replan_times(intervals: int, runs: int, n_replans: int):
     last QP)."""
     ms, its, cfg = [], [], None
     for _ in range(runs):
-        cfg = PlannerConfig.from_flat(intervals=intervals)
+        cfg = PlannerConfig.from_flat(intervals=intervals, **C.REPORT_ASSUMPTION)
         pl = OvertakePlanner(cfg, C.road(), C.EGO_LENGTH, C.EGO_WIDTH, C.SET_SPEED)
         cars = [C.leader()]
         ego, prev = C.seed_ego(), None

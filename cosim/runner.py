@@ -41,6 +41,10 @@ def make_planner(s: Scenario, params: VehicleParams) -> tuple[OvertakePlanner, P
     """The run's planner (the QP planner, or the class of `planner.class`) and the planner
     configuration (whose replan_period says when it is called)."""
     cfg = s.planner.config()
+    if cfg.scope.detection_range > s.ego.sensor_range:
+        # the planner sees only the subscription: it must not take the road between the sensor
+        # range and its own detection range for empty (docs/planner.md "Corridor")
+        cfg = cfg.replace(detection_range=s.ego.sensor_range)
     if s.planner.planner_class not in (None, "qp"):
         from ego.planner_protocol import PlannerSetup
 

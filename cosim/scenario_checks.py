@@ -95,6 +95,14 @@ def _settings_problems(s: Scenario) -> list[tuple[str, str]]:
             s.planner.config()
         except ValueError as e:
             out.append(("planner", f"inconsistent settings: {e}"))
+    # the stack sees only what the context subscription reports (docs/cosim.md
+    # "Subscriptions"): a range set beyond it is a range the planner trusts but never sees
+    for name, settings, key in (("planner", s.planner.settings(), "detection_range"),
+                                ("control", s.control.settings(), "detect_range")):
+        r = settings.get(key)
+        if r is not None and r > s.ego.sensor_range:
+            out.append((f"{name}.{key}", f"must be <= ego.sensor_range ({s.ego.sensor_range:g} "
+                        f"m): nothing beyond the sensor range is seen; got {r:g}"))
     if s.control.settings():
         try:
             s.control.config()

@@ -8,6 +8,7 @@ parquet and JSON of `--format`); only the Markdown and LaTeX tables get the head
 """
 from __future__ import annotations
 
+import difflib
 import math
 import re
 from collections.abc import Sequence
@@ -101,10 +102,21 @@ def select_columns(df: pd.DataFrame, columns: Sequence[str] | None, keep: Sequen
     else:
         bad = [c for c in columns if c not in df.columns]
         if bad:
-            raise InputError([f"--columns {c}: not a column of this table (columns: "
-                              f"{', '.join(map(str, df.columns))})" for c in bad])
+            known = [str(c) for c in df.columns]
+            raise InputError([f"--columns {c}: not a column of this table{_near(c, known)}"
+                              for c in bad]
+                             + [f"--columns: the columns of this table are {', '.join(known)}"])
         chosen = list(columns)
     return df[[c for c in keep if c in df.columns] + [c for c in chosen if c not in keep]]
+
+
+def _near(name: str, known: list[str]) -> str:
+    """' (did you mean ...?)': the statistics of a per-run key (`min_ttc_s` -> `min_ttc_s_p05`,
+    `min_ttc_s_p50`), else the closest names, else ''."""
+    near = [k for k in known if k.startswith(name + "_") or k == f"mean_{name}"
+            or k == f"n_{name}"]
+    near = near or difflib.get_close_matches(name, known, n=3)
+    return f" (did you mean {', '.join(near)}?)" if near else ""
 
 
 def humanised(df: pd.DataFrame) -> pd.DataFrame:

@@ -24,7 +24,8 @@ class CheckResult:
     ok: bool
     worst: str = ""        # the worst violation, e.g. "ay 2.31 m/s2 > 2.00"
     kind: str = ""         # "accel" | "lateral" | "speed" | "corridor" | "ramp" | "time" |
-                           # "occupancy"
+                           # "occupancy_row" (the Occ row's node times) | "occupancy" (the
+                           # true stay, lane-line crossings between nodes)
     ratios: dict | None = None   # value / limit of ax (per interval), ay (per interval of the
                                  # node speeds) and jy (per inner node), for the repair passes
     stay_excess: float = 0.0     # s, the true stay in the left lane beyond its limit
@@ -88,7 +89,7 @@ def check_solution(d: QPData, Y: np.ndarray, z: np.ndarray, n: Nodes, cfg, v_max
     stay_excess = 0.0
     if d.occ is not None:
         ka, kb, T = d.occ
-        over_at(float(n.t[kb] - n.t[ka]), T, 0.01, "time in the left lane", "s", "time")
+        over_at(float(n.t[kb] - n.t[ka]), T, 0.01, "time in the left lane", "s", "occupancy_row")
         # the true stay: the footprint crosses the lane line between nodes (linear in time,
         # as the trajectory is)
         stay = left_stay(n.t, Y, d.y_left)

@@ -43,9 +43,12 @@ class Scope(Group):
     replan_period: float | None = setting(
         2.0, "s", "re-optimisation period (read by the driver); null = once", gt=0)
     min_speed_advantage: float = setting(1.4, "m/s", "plan only if vref − vL ≥ this", ge=0)
-    detection_range: float = setting(1000.0, "m", "vehicles farther away are not seen", gt=0)
-    unseen_oncoming: bool = setting(True, "", "when every oncoming car seen passes first, assume "
-                                    "one more (unseen, at `detection_range`) after them")
+    detection_range: float = setting(1000.0, "m", "vehicles farther away are not seen (the sight "
+                                     "distance; at most `ego.sensor_range` in a co-simulation)",
+                                     gt=0)
+    unseen_oncoming: bool = setting(True, "", "on a two-way road, when every oncoming car seen "
+                                    "passes first or none is seen, assume one more (unseen, at "
+                                    "`detection_range`) after them")
     v0_clip_tol: float = setting(1.0, "m/s", "plan from vL + eps if vx ≥ vL + eps − this", ge=0)
 
 

@@ -30,6 +30,9 @@ from .qp import QPData
 from .screens import choose_k_go, kinematic_bounds, prune_ramps, screen_times
 from .situation import Situation
 
+UNSEEN_LENGTH = 4.6   # m, the unseen oncoming car when none is seen: a passenger car (SUMO's
+UNSEEN_WIDTH = 1.8    # m  passenger vType)
+
 
 @dataclass(slots=True)
 class Candidate:
@@ -39,7 +42,8 @@ class Candidate:
     data: QPData
     platoon: tuple        # ids of the leaders overtaken
     needs_speed: bool     # some vehicle must be passed first: may need up to v_max
-    primary: bool         # the first order: overtake now, ahead of every oncoming car seen
+    primary: bool         # the first order (overtake now, ahead of every oncoming car seen)
+                          # of the smallest platoon that leaves room to return (docs/planner.md)
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,6 +68,7 @@ class Frame:
     vref: float
     v_max: float
     left_time_left: float     # s the ego may still spend in the left lane
+    two_way: bool             # the left lane is the oncoming lane (road.layout two_way)
 
 
 def initial_state(sit: Situation, vL: float, v_max: float, cfg) -> tuple[float, float, float]:
@@ -110,11 +115,19 @@ def candidate_orders(sit: Situation, fr: Frame, cfg) -> tuple[list[Candidate], l
     out: list[Candidate] = []
     rejected: list[Rejection] = []
     ia_now = sum(1 for a in adj if a.s0 < 0.0)        # adjacent cars behind the ego
-    for j in range(_platoon_size(Ls, vL, dv_ref, fr, cfg, dv_at)):
+    n_pl = _platoon_size(Ls, vL, dv_ref, fr, cfg, dv_at)
+    j_first = None            # the smallest platoon built: its first order is the primary one
+    for j in range(n_pl):
         pl = _platoon(j, sit, fr, cfg, z0, dv_at)
         if isinstance(pl, Rejection):
-            rejected.append(Rejection(pl.order, pl.code, pl.detail, j == 0))
+            # no room to return before leader j + 2: the larger platoon that takes that leader
+            # in holds the primary order, and its rejection says why the ego stays behind
+            # (docs/planner.md "Orders")
+            rejected.append(Rejection(pl.order, pl.code, pl.detail,
+                                      j_first is None and j == n_pl - 1))
             continue
+        if j_first is None:
+            j_first = j
         n_adj = 0
         for ia in sorted(range(len(adj) + 1), key=lambda i: (abs(i - ia_now), i)):
             if n_adj >= cfg.orders.max_gaps:
@@ -122,7 +135,7 @@ def candidate_orders(sit: Situation, fr: Frame, cfg) -> tuple[list[Candidate], l
             n_onc = 0
             for io in range(len(onc) + 1):
                 name = f"L{j + 1}/O{io}/A{ia}"
-                primary = j == 0 and io == 0 and ia == ia_now
+                primary = j == j_first and io == 0 and ia == ia_now
                 if n_onc >= cfg.orders.max_gaps or len(out) >= cfg.orders.max_candidates:
                     rejected.append(Rejection(name, "beyond_max_gaps", "beyond max_gaps", primary))
                     continue
@@ -191,12 +204,16 @@ def _platoon(j: int, sit: Situation, fr: Frame, cfg, z0: float, dv_at) -> _Plato
     half_lc = 0.5 * cfg.margins.lane_change_time * float(dv_at(max(zones.crit_lo, 0.0)))  # m
     k_go_max = max(base.k_lo, node_index(s, zones.crit_lo - half_lc))
     unseen_r = None
-    if onc and cfg.scope.unseen_oncoming:
-        # every oncoming car seen passing first does not make the road beyond the detection
-        # range empty: one more car, at the speed limit (or the fastest seen), comes after
-        v_u = max(fr.speed_limit, max(-o.v for o in onc))
-        unseen = Vehicle("unseen", cfg.scope.detection_range, -v_u, 1.5 * w,
-                         max(o.length for o in onc), max(o.width for o in onc))
+    if fr.two_way and cfg.scope.unseen_oncoming:
+        # every oncoming car seen passing first, or none seen, does not make the road beyond
+        # the detection range empty: one more car, at the speed limit (or the fastest seen),
+        # comes after them, as long as the longest seen (a passenger car if none is seen)
+        v_u = max([fr.speed_limit] + [-o.v for o in onc])
+        if onc:
+            length, width = max(o.length for o in onc), max(o.width for o in onc)
+        else:
+            length, width = UNSEEN_LENGTH, UNSEEN_WIDTH
+        unseen = Vehicle("unseen", cfg.scope.detection_range, -v_u, 1.5 * w, length, width)
         unseen_r = oncoming_ramp(base, unseen, vL, fr.v_max, w, fr.ego_len, True, cfg)
     return _Platoon(
         j, tuple(L.id for L in Ls[: j + 1]), s, base, s / max(dv0, cfg.limits.eps_speed), k_go_max,
@@ -211,10 +228,11 @@ def _platoon(j: int, sit: Situation, fr: Frame, cfg, z0: float, dv_at) -> _Plato
 def _order(pl: _Platoon, io: int, ia: int, name: str, sit: Situation, fr: Frame, cfg,
            z0: float, p0: float, q0: float) -> Candidate | Rejection:
     """One order: oncoming cars 1..io pass first, the others (and, when every car seen passes
-    first, the unseen one) after the ego; adjacent cars 1..ia end behind the ego."""
+    first or none is seen, the unseen one) after the ego; adjacent cars 1..ia end behind the
+    ego."""
     vL = sit.leaders[0].v
     ramps = [r[0] if k >= io else r[1] for k, r in enumerate(pl.onc_r)]
-    if io == len(pl.onc_r) > 0 and pl.unseen_r is not None:
+    if io == len(pl.onc_r) and pl.unseen_r is not None:
         ramps.append(pl.unseen_r)
     ramps += [r[0] if k >= ia else r[1] for k, r in enumerate(pl.adj_r)]
     k_go = choose_k_go(pl.base, ramps, pl.t_nom, pl.k_go_max)

@@ -93,7 +93,7 @@ class OvertakePlanner:
                                   f"leader {vL:.2f} m/s + eps", "skipped")
         tc = time.perf_counter()
         frame = Frame(self.road.lane_width, self.road.speed_limit, self.lE, self.wE, self.vref,
-                      self.v_max, self._left_time_left(sit))
+                      self.v_max, self._left_time_left(sit), self.road.layout == "two_way")
         cands, rejected = candidate_orders(sit, frame, cfg)
         self._timers["orders"] += time.perf_counter() - tc
         best = emergency = None

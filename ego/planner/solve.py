@@ -111,7 +111,8 @@ class SolveStrategy:
             if chk.ok and not chk2.ok:
                 break          # the pass only refines: keep the solution that checked
             zbar, sol, nd, chk = znew, sol2, nd2, chk2
-        if not chk.ok and chk.kind in ("accel", "lateral", "corridor", "ramp", "time"):
+        if not chk.ok and chk.kind in ("accel", "lateral", "corridor", "ramp", "time",
+                                       "occupancy_row"):
             # solved only to OSQP's relative tolerance: refine to the absolute one first
             sol2 = self._call(qp, d, zbar, sol.x, budget, precise=True)
             if sol2 is not None and sol2.status == "solved":
@@ -132,7 +133,7 @@ class SolveStrategy:
             sol = sol2
             nd, chk = self._check(d, sol, qp.has_tb)
         if not chk.ok:
-            code = "occupancy" if chk.kind == "occupancy" else "limits"
+            code = "occupancy" if chk.kind in ("occupancy", "occupancy_row") else "limits"
             return Outcome(None, None, code, f"plan breaks a limit: {chk.worst}")
         self._remember(cand.key, _Memory(t, ego_x, d.vL, leader, d.s, sol.Y.copy(), sol.z.copy()))
         return Outcome(sol, nd, "", "")

@@ -3,12 +3,14 @@ the approach and during the pass (with and without oncoming traffic), oncoming P
 at 250 and 400 veh/h, a 16.5 m truck. In every one: no collision (our referee and SUMO's own),
 min TTC >= 1 s, lateral acceleration <= 3 m/s^2, never above the speed limit, cut-in time gap
 >= 1 s, return margin >= 1.5 s; and the ego overtakes. And a leader that speeds up during the
-pass, which the ego leaves with a margin."""
+pass, which the ego leaves with a margin. And a short sensor range, within which the ego's
+sight ends."""
 import pytest
 
-from cosim.runner import run_scenario
-from cosim.scenario import load_scenario
-from tests.conftest import SCENARIOS
+from cosim.runner import make_planner, run_scenario
+from cosim.scenario import load_scenario, parse_scenario
+from ego.vehicle import vehicle_params
+from tests.conftest import SCENARIOS, make_scenario
 
 CASES = ["brake_approach", "brake_approach_oncoming", "brake_during_pass",
          "brake_during_pass_oncoming", "oncoming_stream_250", "oncoming_stream_400",
@@ -61,3 +63,32 @@ def test_summary_times_are_rounded_like_the_other_keys(summaries):
     for name in CASES:
         t = summaries[name]["first_overtake_t_s"]
         assert t is not None and round(t, 6) == t, (name, t)
+
+
+def _short_sight(sensor_range: float) -> dict:
+    """The seed case (leader 60 m ahead at 15 m/s) with one oncoming car 600 m ahead at the
+    speed limit, and the given sensor range."""
+    return make_scenario(
+        road={"layout": "two_way", "length": 3000, "lane_width": 3.5, "speed_limit": 25.0},
+        simulation={"duration": 30, "step": 0.05, "seed": 1},
+        ego={"x": 100, "speed": 19.44, "set_speed": 22.0, "sensor_range": sensor_range},
+        planner={},
+        traffic=[{"id": "lead", "lane": "ego", "x": 160, "speed": 15.0, "driver": "constant"},
+                 {"id": "onc", "lane": "left", "x": 700, "speed": 25.0, "driver": "constant"}])
+
+
+def test_the_planner_sees_no_farther_than_the_sensor_range():
+    """Found with a 250 m sensor range: the planner kept its 1000 m detection range, took the
+    road beyond the sensors for empty, started passes an oncoming car then cut short (13 aborts
+    and a collision in 80 runs of an oncoming stream). With 300 m of sight the ego now stays in
+    its lane (a pass at these speeds needs about 600 m); with 1000 m it lets the car pass,
+    then overtakes."""
+    s = parse_scenario(_short_sight(300.0), "short_sight")
+    _, cfg = make_planner(s, vehicle_params(s.ego.vehicle))
+    assert cfg.scope.detection_range == 300.0
+    short = run_scenario(s)
+    assert short["time_in_left_lane_s"] == 0.0 and short["outcome"] == "no_overtake"
+    assert short["no_overtake_reason"] == "oncoming_ahead"
+    far = run_scenario(parse_scenario(_short_sight(1000.0), "short_sight"))
+    assert far["outcome"] == "overtake" and far["collisions"] == 0
+    assert far["min_return_margin_s"] is None      # the oncoming car had passed before

@@ -68,6 +68,13 @@ def test_report_default_columns_and_choice(batch_dir, capsys):
     assert main(["report", str(batch_dir), "--columns", "runs,nope"]) == 2
     err = capsys.readouterr().err
     assert "--columns nope: not a column of this table" in err and "success_rate" in err
+    # a per-run key names the statistics the table has of it; the known columns come once
+    assert main(["report", str(batch_dir), "--columns", "min_ttc_s,min_gap_m"]) == 2
+    err = capsys.readouterr().err
+    assert ("--columns min_ttc_s: not a column of this table (did you mean min_ttc_s_p05, "
+            "min_ttc_s_p50?)") in err
+    assert "--columns min_gap_m: not a column of this table (did you mean mean_min_gap_m?)" in err
+    assert err.count("success_rate") == 1
 
 
 def test_columns_choose_the_metrics_of_the_comparison_too(batch_dir, capsys):

@@ -16,6 +16,9 @@ EGO_WIDTH = 1.87      # m
 SET_SPEED = 22.0      # m/s
 W = 3.5               # m, lane width
 HALF = 0.5 * (EGO_LENGTH + 4.6)   # m, CG-to-CG distance to a 4.6 m car at bumper contact
+# the report's assumption: the empty oncoming lane stays empty beyond the sensors (no unseen
+# oncoming car; scenarios/seed_*.yaml, docs/planner.md "Corridor")
+REPORT_ASSUMPTION = {"unseen_oncoming": False}
 
 
 def road(layout: str = "two_way", speed_limit: float = 25.0) -> RoadGeometry:

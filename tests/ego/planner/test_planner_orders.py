@@ -97,19 +97,53 @@ def test_oncoming_in_between_passes_first_and_the_ego_waits():
     assert np.all(xc[left] < tr.x[left] - C.HALF)
 
 
+def _clear_of(tr, cars) -> bool:
+    """The footprints of the ego and of every car (constant speed) never overlap over the
+    horizon (the tail apart)."""
+    horizon = tr.t <= tr.t[-1] - PlannerConfig().output.tail_time
+    for c in cars:
+        xc = c["x"] + c["vx"] * tr.t
+        gx = np.abs(tr.x - xc) - 0.5 * (C.EGO_LENGTH + c.get("length", 4.6))
+        gy = np.abs(tr.y - c["y"]) - 0.5 * (C.EGO_WIDTH + 1.8)
+        if np.maximum(gx, gy)[horizon].min() <= 0.0:
+            return False
+    return True
+
+
 @pytest.mark.parametrize("x2, v2, first", [(200.0, 15.0, "L2"),     # close: both at once
                                             (400.0, 15.0, "L1")])   # far: one by one
 def test_second_leader(x2, v2, first):
     cars = [C.leader(160.0), C.leader(x2, v=v2, id="lead2")]
     r = C.planner().plan(0.0, C.seed_ego(), C.snapshot(0.0, cars), None)
     assert r.accepted and r.order.startswith(first), r.reason
-    tr = r.trajectory
-    horizon = tr.t <= tr.t[-1] - PlannerConfig().output.tail_time
-    for c in cars:
-        xc = c["x"] + c["vx"] * tr.t
-        gx = np.abs(tr.x - xc) - C.HALF
-        gy = np.abs(tr.y - c["y"]) - 0.5 * (C.EGO_WIDTH + 1.8)
-        assert np.maximum(gx, gy)[horizon].min() > 0.0
+    assert _clear_of(r.trajectory, cars)
+
+
+# three leaders too close together to return between them, the middle one a 16.5 m truck
+COLUMN = [C.leader(160.0), C.leader(200.0, id="l2", length=16.5), C.leader(245.0, id="l3")]
+
+
+def test_behind_a_column_the_reason_is_why_the_column_cannot_be_passed():
+    """Found with a batch of platoons: every call behind a column of close leaders reported
+    `next_leader` (no room to return between the first two), although passing the whole column
+    was refused for its time in the left lane. The reason is the whole column's now; a longer
+    allowed stay in the left lane, and a sight distance that covers it, pass the column, clear
+    of all three."""
+    r = C.planner().plan(0.0, C.seed_ego(), C.snapshot(0.0, COLUMN), None)
+    assert not r.accepted
+    assert r.code == "occupancy", r.reason
+    assert "L1: no room to return before leader 2" in r.reason     # still listed
+    longer = PlannerConfig.from_flat(max_time_in_left=35.0, detection_range=2000.0)
+    r = C.planner(longer).plan(0.0, C.seed_ego(), C.snapshot(0.0, COLUMN), None)
+    assert r.accepted and r.order.startswith("L3/"), r.reason
+    assert _clear_of(r.trajectory, COLUMN)
+
+
+def test_behind_two_close_leaders_a_near_oncoming_car_is_the_reason():
+    cars = COLUMN[:2] + [C.oncoming(500.0)]
+    r = C.planner().plan(0.0, C.seed_ego(), C.snapshot(0.0, cars), None)
+    assert not r.accepted
+    assert r.code == "oncoming_ahead", r.reason
 
 
 def test_the_unseen_car_beyond_the_detection_range_comes_after():
@@ -122,6 +156,28 @@ def test_the_unseen_car_beyond_the_detection_range_comes_after():
     r = C.planner(PlannerConfig.from_flat(detection_range=600.0)).plan(
         0.0, C.seed_ego(), C.snapshot(0.0, cars), None)
     assert not (r.accepted and r.order.endswith("O3/A0"))
+
+
+@pytest.mark.parametrize("detection", [300.0, 450.0, 800.0])
+def test_with_no_oncoming_car_in_sight_one_may_still_come(detection):
+    """Found with a short sensor range: with no oncoming car seen, the planner took the road
+    beyond its detection range for empty, and its passes met a car just out of range at a time
+    to contact of 0.02 s. The unseen car at the detection range, at the speed limit, is now
+    assumed then too: the pass keeps its margin from it (tau_onc) or waits. On a one-way road
+    nothing comes the other way."""
+    ego = C.seed_ego()
+    unseen = C.oncoming(ego.x + detection, v=25.0)          # at the speed limit
+    snap = C.snapshot(0.0, [C.leader()])
+    blind = C.planner(PlannerConfig.from_flat(detection_range=detection, unseen_oncoming=False))
+    cfg = PlannerConfig.from_flat(detection_range=detection)
+    r = C.planner(cfg).plan(0.0, ego, snap, None)
+    assert r.accepted == (detection == 800.0), r.reason
+    if r.accepted:
+        assert _meeting_margin(r.trajectory, unseen) >= cfg.margins.tau_onc
+    else:
+        lax = blind.plan(0.0, ego, snap, None)
+        assert lax.accepted and _meeting_margin(lax.trajectory, unseen) < 0.1
+    assert C.planner(cfg, layout="one_way").plan(0.0, ego, snap, None).accepted
 
 
 def test_going_first_at_full_speed_when_the_gap_needs_it():
@@ -147,7 +203,7 @@ def _candidates(cars, cfg, ego=None):
     ego = ego or C.seed_ego()
     sit = read_situation(0.0, ego, C.snapshot(0.0, cars), None, pl.road, pl.lE, pl.wE, pl.vref,
                          (), cfg)
-    fr = Frame(C.W, 25.0, pl.lE, pl.wE, pl.vref, pl.v_max, cfg.limits.max_time_in_left)
+    fr = Frame(C.W, 25.0, pl.lE, pl.wE, pl.vref, pl.v_max, cfg.limits.max_time_in_left, True)
     return candidate_orders(sit, fr, cfg)
 
 

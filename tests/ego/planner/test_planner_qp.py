@@ -74,7 +74,8 @@ def _qps(cfg=None):
         sit = read_situation(0.0, C.seed_ego(), C.snapshot(0.0, cars), None, pl.road, pl.lE,
                              pl.wE, pl.vref, (), cfg)
         cands, _ = candidate_orders(sit, Frame(C.W, 25.0, pl.lE, pl.wE, pl.vref, pl.v_max,
-                                               cfg.limits.max_time_in_left), cfg)
+                                               cfg.limits.max_time_in_left,
+                                               layout == "two_way"), cfg)
         d = cands[0].data
         zbar = np.full(len(d.s), d.zref)
         zbar[0] = d.z0

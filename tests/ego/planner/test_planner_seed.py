@@ -128,14 +128,20 @@ def test_the_road_speed_limit_caps_the_plan():
 def test_a_pass_longer_than_the_left_lane_limit_is_not_started():
     """At 1.9 m/s of speed advantage (leader 23 m/s, v_max 24.9 m/s) the critical zone alone
     takes far longer than max_time_in_left: no plan, code "occupancy", decided before any
-    solver iteration. With a lax limit the same pass is tried."""
+    solver iteration. With a lax limit the same pass is tried if nothing can come the other way
+    (the report's assumption); with the unseen oncoming car at the detection range it is
+    refused for that car, again before any iteration."""
     pl = C.planner(set_speed=25.0, speed_limit=25.0)
     r = pl.plan(0.0, C.seed_ego(v=23.5), C.snapshot(0.0, [C.leader(v=23.0)]), None)
     assert not r.accepted and r.code == "occupancy", r.reason
     assert r.iterations == 0
-    r = C.planner(PlannerConfig.from_flat(max_time_in_left=60.0), set_speed=25.0, speed_limit=25.0).plan(
+    lax = PlannerConfig.from_flat(max_time_in_left=60.0, **C.REPORT_ASSUMPTION)
+    r = C.planner(lax, set_speed=25.0, speed_limit=25.0).plan(
         0.0, C.seed_ego(v=23.5), C.snapshot(0.0, [C.leader(v=23.0)]), None)
     assert r.code != "occupancy" and r.iterations > 0
+    r = C.planner(lax.replace(unseen_oncoming=True), set_speed=25.0, speed_limit=25.0).plan(
+        0.0, C.seed_ego(v=23.5), C.snapshot(0.0, [C.leader(v=23.0)]), None)
+    assert not r.accepted and r.code == "oncoming_ahead" and r.iterations == 0, r.reason
 
 
 def test_accepted_plans_stay_within_the_left_lane_time_limit():
