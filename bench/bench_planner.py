@@ -36,6 +36,8 @@ SEED_CASES = {
     # name: (layout, cars, config overrides); the seed case keeps the report's assumption, as
     # scenarios/seed_*.yaml do, so that its figures compare with earlier revisions'
     "seed (1 leader)": ("two_way", [C.leader()], C.REPORT_ASSUMPTION),
+    # the same with the default: an unseen oncoming car at the detection range (one ramp more)
+    "seed, default (unseen oncoming car)": ("two_way", [C.leader()], {}),
     "seed + oncoming far (ego first)": ("two_way", [C.leader(), C.oncoming(1000.0)], {}),
     "seed + oncoming 300 m (it passes first)": ("two_way", [C.leader(), C.oncoming(300.0)], {}),
     "seed + adjacent (one-way road)": ("one_way", [C.leader(), C.adjacent(100.0, 22.0)], {}),
