@@ -9,9 +9,10 @@
    without the planner's margins to the leader (m_lon behind it, the return gap in front of
    it) also has variants that wait in the left lane and return later. Of the verified
    candidates, those that keep the margins win, then the one back soonest, then the one with
-   the largest gap to the vehicle ahead. If none verifies, a QP plan that verifies in emergency mode (no
-   time-to-collision bound) comes next, then an abort that does; else the abort with the
-   largest clearance is returned unverified (the per-step safety layer watches it).
+   the largest gap to the vehicle ahead. If none verifies, of a QP plan and an abort that
+   verify in emergency mode (no time-to-collision bound) the one that keeps the larger time to
+   collision comes next; else the abort with the largest clearance is returned unverified
+   (the per-step safety layer watches it).
 3. Otherwise no plan: the driver follows the leader in ACC.
 """
 from __future__ import annotations
@@ -60,24 +61,37 @@ _D = [np.array([math.perm(k, d) for k in _K], float) * _TAU[:, None] ** np.maxim
       for d in (1, 2, 3)]
 
 
-def lateral_move(tg, y0, v0, a0, y1, t_start, v_min: float, cfg):
+def lateral_move(tg, y0, v0, a0, y1, t_start, speed, cfg):
     """The quickest quintic from (y0, v0, a0) at t_start to rest at y1 that keeps the abort
-    limits (lateral speed, heading at the lowest speed v_min, lateral acceleration and jerk,
-    each at 90 %), found by lengthening T from 2 s in steps of 10 % (checked on 61 points of
-    the move); returns (y, vy, T) on the grid tg, held before t_start (start values: use
-    t_start > 0 only from rest) and after the move."""
-    vy_lim = max(0.9 * min(cfg.limits.vy_max, cfg.limits.tan_heading * max(v_min, 1.0)), abs(v0))
-    ay_lim = max(0.9 * cfg.fallback.abort_ay_max, abs(a0))
-    jy_lim = 0.9 * cfg.fallback.abort_jy_max
-    T = 2.0
+    limits, each at 90 %: lateral speed, heading at the ego's speed along the move (`speed`,
+    m/s on the grid tg: a move late in a braking profile is slower), lateral acceleration and
+    jerk; found by lengthening T from 2 s in steps of 10 % (checked on 61 points of the move).
+    The move may start at the ego's present lateral speed and acceleration, the allowance
+    fading over the move. If no T keeps them all, the T that breaks them least (the largest
+    ratio to a limit). Returns (y, vy, T) on the grid tg, held before t_start (start values:
+    use t_start > 0 only from rest) and after the move."""
+    vy_cap = 0.9 * cfg.limits.vy_max                         # m/s
+    tan_h = 0.9 * cfg.limits.tan_heading
+    ay_lim = max(0.9 * cfg.fallback.abort_ay_max, abs(a0))   # m/s^2
+    jy_lim = 0.9 * cfg.fallback.abort_jy_max                 # m/s^3
+    allowance = abs(v0) * (1.0 - _TAU)                       # m/s, the present lateral speed
+    T, best = 2.0, (math.inf, 2.0)
     for _ in range(40):
         c = _quintic_coeffs(y0, v0, a0, y1, T)
         b = c * T ** _K                          # coefficients in tau = u / T
         vy, ay, jy = (_D[d] @ b / T ** (d + 1) for d in range(3))
-        if (np.abs(vy).max() <= vy_lim and np.abs(ay).max() <= ay_lim
-                and np.abs(jy).max() <= jy_lim):
+        v_move = np.interp(t_start + _TAU * T, tg, speed)
+        vy_lim = np.maximum(np.minimum(vy_cap, tan_h * np.maximum(v_move, 1.0)), allowance)
+        worst = max(float((np.abs(vy) / vy_lim).max()), float(np.abs(ay).max()) / ay_lim,
+                    float(np.abs(jy).max()) / jy_lim)
+        if worst <= 1.0:
+            best = (worst, T)
             break
+        if worst < best[0]:
+            best = (worst, T)
         T *= 1.1
+    T = best[1]
+    c = _quintic_coeffs(y0, v0, a0, y1, T)
     u = np.clip(tg - t_start, 0.0, T)
     y = np.polyval(c[::-1], u)
     vy = np.polyval((c[1:] * _K[1:])[::-1], u)
@@ -103,14 +117,16 @@ def _min_headway(tr: Trajectory, states, pred: Prediction, ego_len: float, ego_w
 def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: float,
                leader: tuple[float, float, float, str] | None, pred: Prediction, ego_len: float,
                ego_wid: float, lane_width: float, v_max: float, cfg):
-    """Best abort trajectory: (Trajectory | None, level, description), level "nominal" (it
-    verifies), "emergency" (it verifies without the time-to-collision bound) or "unverified"
-    (none does: the one with the largest clearance).
+    """Best abort trajectory: (Trajectory | None, level, description, predicted min time to
+    collision in s), level "nominal" (it verifies), "emergency" (it verifies without the
+    time-to-collision bound: the one that keeps the largest) or "unverified" (none does: the
+    one with the largest clearance).
 
     vy0, ay0: the ego's lateral speed (m/s) and acceleration (m/s^2) now, where every lateral
     move starts. leader: (x, vx, length, id) of the vehicle being overtaken (absolute, at
     t_abs), or None.
-    Candidates: brake at three levels and return once behind the leader; move on into the
+    Candidates: brake at three levels (below the leader's present speed and, if it brakes, below
+    its lowest predicted speed) and return once behind the leader; move on into the
     left lane and complete the pass at full acceleration; move into the left lane while
     braking and return behind the leader (the escape from a leader braking beside the ego);
     return now at constant speed. A candidate that returns without the margin to the leader
@@ -119,17 +135,32 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
     dt = cfg.output.output_dt
     own, left = -0.5 * lane_width, 0.5 * lane_width
     tg = np.arange(0.0, ABORT_HORIZON + dt / 2, dt)
-    v_back = max(0.0, (leader[1] if leader else vx0) - 2.0)
-    ax_min, ax_max = cfg.limits.ax_min, cfg.limits.ax_max
-    options = ((ax_min * 0.5, "brake", v_back), (ax_min * 0.75, "brake", v_back),
-               (ax_min * 0.95, "brake", v_back), (ax_max * 0.95, "complete", v_max),
-               (ax_min * 0.75, "evade", v_back), (0.0, "now", vx0))
-    common = dict(left_time_left=np.inf, ay_max=cfg.fallback.abort_ay_max)
-    m_lon = cfg.margins.m_lon
-
     # every candidate is on the grid t_abs + tg: the traffic predicted on it once
     states = pred.state_at(t_abs + tg) if len(pred) else None
     overtaken = (leader[3],) if leader is not None else ()
+    xl = None
+    v_back = max(0.0, (leader[1] if leader else vx0) - 2.0)   # m/s, 2 m/s below the leader now
+    backs = [v_back]
+    if leader is not None:
+        if states is not None and leader[3] in pred.ids:
+            # the leader as the verification predicts it, with its measured acceleration
+            j = pred.ids.index(leader[3])
+            xl = states[0][:, j]
+            # a leader that brakes as the ego aborts: braking back behind it needs a speed
+            # below its predicted one, so the brakes also go down to 2 m/s below its lowest
+            # (the present speed stays a target: ahead of a leader that brakes harder than the
+            # ego, the way back in is in front of it)
+            v_low = max(0.0, float(states[1][:, j].min()) - 2.0)
+            if v_low < v_back:
+                backs.append(v_low)
+        else:
+            xl = leader[0] + leader[1] * tg
+    ax_min, ax_max = cfg.limits.ax_min, cfg.limits.ax_max
+    options = tuple((ax_min * f, "brake", vb) for vb in backs for f in (0.5, 0.75, 0.95)) + (
+        (ax_max * 0.95, "complete", v_max),) + tuple((ax_min * 0.75, "evade", vb) for vb in backs) + (
+        (0.0, "now", vx0),)
+    common = dict(left_time_left=np.inf, ay_max=cfg.fallback.abort_ay_max)
+    m_lon = cfg.margins.m_lon
 
     def verified(tr):
         """(level, verdict, in front of the leader only with the return gap of a pass): one
@@ -141,10 +172,10 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
             if ver.ok:
                 return level, ver, True
             if ver.code == "cut_in":
-                return level, Verdict(True, "", "", ver.min_clearance), False
+                return level, Verdict(True, "", "", ver.min_clearance, ver.min_ttc), False
         return "unverified", ver, True
 
-    def returning(x, v, ax, lateral, t_left, t_start, v_low):
+    def returning(x, v, ax, lateral, t_left, t_start):
         """The trajectory that returns into the own lane from t_start (later if the lateral
         motion must come to rest first): (back at, trajectory, the return's start)."""
         y, vy = lateral
@@ -153,10 +184,10 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
             # wait for the return: bring the present lateral motion to rest (a quintic to rest
             # over T covers about v0 T / 2 m, T >= 2 s) and hold there
             y_hold = float(np.clip(y0 + vy0, own, left))
-            y, vy, T_h = lateral_move(tg, y0, vy0, ay0, y_hold, 0.0, v_low, cfg)
+            y, vy, T_h = lateral_move(tg, y0, vy0, ay0, y_hold, 0.0, v, cfg)
             y_from, v_from, a_from = y_hold, 0.0, 0.0
             t_start = max(t_start, T_h)
-        y_r, vy_r, T = lateral_move(tg, y_from, v_from, a_from, own, t_start, v_low, cfg)
+        y_r, vy_r, T = lateral_move(tg, y_from, v_from, a_from, own, t_start, v, cfg)
         back = tg >= t_start
         y, vy = np.where(back, y_r, y), np.where(back, vy_r, vy)
         return t_start + T, Trajectory(t_abs + tg, x, y, v, vy, ax), t_start
@@ -165,16 +196,14 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
     for a, kind, v_t in options:
         xs, v, ax = _speed_profile(tg, vx0, a, v_t)
         x = x0 + xs
-        v_low = max(min(v.min(), v_t), 1.0)
         lateral = np.full_like(tg, y0), np.full_like(tg, vy0)
         t_left = 0.0                    # s, when the move into the left lane (if any) ends
         if kind in ("complete", "evade") and y0 < left - 0.05:
-            y, vy, t_left = lateral_move(tg, y0, vy0, ay0, left, 0.0, v_low, cfg)
+            y, vy, t_left = lateral_move(tg, y0, vy0, ay0, left, 0.0, v, cfg)
             lateral = y, vy
         if leader is None or kind == "now":
             t_start = 0.0
         else:
-            xl = leader[0] + leader[1] * tg
             gap = 0.5 * (ego_len + leader[2]) + m_lon     # m, CG to CG: m_lon bumper gap
             ok = (x <= xl - gap) if kind in ("brake", "evade") else (x >= xl + gap)
             ok &= tg >= t_left
@@ -182,7 +211,9 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
                 continue
             t_start = float(tg[np.argmax(ok)])
         name = f"{kind} a={a:.2f}"
-        back_at, tr, _ = returning(x, v, ax, lateral, t_left, t_start, v_low)
+        if len(backs) > 1 and kind in ("brake", "evade"):
+            name += f" to {v_t:.1f} m/s"
+        back_at, tr, _ = returning(x, v, ax, lateral, t_left, t_start)
         level, ver, cut_in_kept = verified(tr)
         headway = _min_headway(tr, states, pred, ego_len, ego_wid)
         # the margins: m_lon to the vehicle ahead once back in the lane and, come back in front
@@ -196,12 +227,12 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
             # left lane (not astride the lane line, beside the leader) and returning in steps
             # of 0.5 s later, up to 6 s; the first that keeps the margin is a candidate too
             if t_left == 0.0 and y0 < left - 0.05:
-                y, vy, t_left = lateral_move(tg, y0, vy0, ay0, left, 0.0, v_low, cfg)
+                y, vy, t_left = lateral_move(tg, y0, vy0, ay0, left, 0.0, v, cfg)
                 lateral = y, vy
             last = back_at
             for k in range(1, 13):
                 back_at, tr, start = returning(x, v, ax, lateral, t_left,
-                                               max(t_start + 0.5 * k, t_left), v_low)
+                                               max(t_start + 0.5 * k, t_left))
                 if back_at == last:
                     continue            # put off less than the lateral hold takes: the same
                 last = back_at
@@ -214,14 +245,19 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
                                        f"{name}, return at +{start:.1f} s", (True, headway)))
                     break
     if not candidates:
-        return None, "unverified", "no abort candidate"
-    for level in ("nominal", "emergency"):
-        good = [c for c in candidates if c[1] == level]
-        if good:
-            # those that keep the margin to the leader first; then back soonest; of those back
-            # at the same time (the brake levels, when the return can start at once), the one
-            # that keeps the largest gap to the vehicle ahead
-            best = min(good, key=lambda c: (not c[5][0], c[0], -c[5][1]))
-            return best[3], level, best[4]
+        return None, "unverified", "no abort candidate", -math.inf
+    nominal = [c for c in candidates if c[1] == "nominal"]
+    if nominal:
+        # those that keep the margin to the leader first; then back soonest; of those back at
+        # the same time (the brake levels, when the return can start at once), the one that
+        # keeps the largest gap to the vehicle ahead
+        best = min(nominal, key=lambda c: (not c[5][0], c[0], -c[5][1]))
+        return best[3], "nominal", best[4], best[2].min_ttc
+    emergency = [c for c in candidates if c[1] == "emergency"]
+    if emergency:
+        # no abort keeps the time-to-collision bound: the one that keeps the largest time to
+        # collision (of those that keep the margin to the leader), then back soonest
+        best = min(emergency, key=lambda c: (not c[5][0], -c[2].min_ttc, c[0], -c[5][1]))
+        return best[3], "emergency", best[4], best[2].min_ttc
     best = max(candidates, key=lambda c: c[2].min_clearance if np.isfinite(c[2].min_clearance) else -1e9)
-    return best[3], "unverified", f"{best[4]}: {best[2].reason}"
+    return best[3], "unverified", f"{best[4]}: {best[2].reason}", -math.inf

@@ -125,12 +125,14 @@ class OvertakePlanner:
                 rejected.append(Rejection(cand.name, "unsafe", f"verification failed: {ver.reason}",
                                           cand.primary))
                 if ver.code == "ttc" and sit.in_left:
-                    # an ego beside a leader it closes on: kept as the emergency plan
+                    # an ego beside a leader it closes on: kept as the emergency plan, the one
+                    # that keeps the largest time to collision (then the lowest cost)
                     em = verify(tr, sit.prediction, self.lE, self.wE, self.road.lane_width,
                                 self.v_max, cfg, t_to=t_hor, overtaken=cand.platoon,
                                 left_time_left=frame.left_time_left, emergency=True)
-                    if em.ok and (emergency is None or out.sol.obj < emergency[1].obj):
-                        emergency = (cand, out.sol, tr, t_hor, nd)
+                    if em.ok and (emergency is None or (-em.min_ttc, out.sol.obj)
+                                  < (-emergency[0], emergency[1][1].obj)):
+                        emergency = (em.min_ttc, (cand, out.sol, tr, t_hor, nd))
                 continue
             if best is None or out.sol.obj < best[1].obj:
                 best = (cand, out.sol, tr, t_hor, nd)
@@ -176,7 +178,8 @@ class OvertakePlanner:
     def _fallback(self, sit: Situation, code: str, reason: str, status: str | None = None,
                   emergency=None, candidates: int = 0) -> PlanResult:
         """Keep the previous plan while it verifies; abort a started overtake (a verified
-        abort, else the emergency QP plan, else an emergency or unverified abort); else no
+        abort, else of the emergency QP plan and an abort verified without the time-to-collision
+        bound the one that keeps the larger, else an unverified abort); else no
         plan (the driver follows the leader in ACC). drop_previous: the reference being
         tracked no longer verifies and must not be kept."""
         if status is None:
@@ -207,12 +210,17 @@ class OvertakePlanner:
             if sit.leaders:
                 L = sit.leaders[0]
                 lead = (ego.x + L.s0, L.v, L.length, L.id)
-            tr, level, desc = abort_plan(t, ego.x, ego.y, sit.vx, sit.vy, sit.ay, lead, sit.prediction,
-                                         self.lE, self.wE, w, self.v_max, cfg)
-            if emergency is not None and (tr is None or level != "nominal"):
-                return self._accept(sit, emergency, "emergency", code,
-                                    f"{code}: {reason}; emergency plan {emergency[0].name} "
-                                    "(no time-to-collision bound)", candidates)
+            tr, level, desc, ttc = abort_plan(t, ego.x, ego.y, sit.vx, sit.vy, sit.ay, lead,
+                                              sit.prediction, self.lE, self.wE, w, self.v_max, cfg)
+            # no abort verifies fully: the emergency QP plan, unless an abort that verifies
+            # without the time-to-collision bound keeps a larger one
+            if emergency is not None and (tr is None or level == "unverified"
+                                          or (level == "emergency" and emergency[0] >= ttc)):
+                em = emergency[1]
+                return self._accept(sit, em, "emergency", code,
+                                    f"{code}: {reason}; emergency plan {em[0].name} "
+                                    f"(no time-to-collision bound; predicted {emergency[0]:.2f} s)",
+                                    candidates)
             if tr is not None:
                 self._issued = (tr, None)
                 return PlanResult(t, "abort", True, 0.0, 0, code=code,

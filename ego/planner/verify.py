@@ -34,10 +34,11 @@ class Verdict:
     code: str              # "" | "limits" | "road" | "occupancy" | "clearance" | "ttc" |
                            # "return_margin" | "cut_in"
     min_clearance: float   # m, min over time and vehicles of the margin-inflated gap
+    min_ttc: float = np.inf     # s, the smallest time to collision (once the clearance held)
 
 
-def _fail(code: str, reason: str, clearance: float = np.nan) -> Verdict:
-    return Verdict(False, reason, code, clearance)
+def _fail(code: str, reason: str, clearance: float = np.nan, ttc: float = np.inf) -> Verdict:
+    return Verdict(False, reason, code, clearance, ttc)
 
 
 def longest_run(mask: np.ndarray, dt: np.ndarray) -> float:
@@ -164,9 +165,10 @@ def _traffic(t: np.ndarray, x: np.ndarray, y: np.ndarray, vx: np.ndarray, hx: np
     ttc = np.divide(gap_x, closing, out=np.full(gap_x.shape, np.inf),
                     where=shared & (closing > 0) & (gap_x > 0))
     i, j = divmod(int(ttc.argmin()), ttc.shape[1])
-    if ttc[i, j] < cfg.margins.ttc_min - 1e-6 and not emergency:
-        return _fail("ttc", f"time to collision {ttc[i, j]:.2f} s with {pred.ids[j]} at "
-                     f"t={t[i]:.2f} s", cmin)
+    tmin = float(ttc[i, j])
+    if tmin < cfg.margins.ttc_min - 1e-6 and not emergency:
+        return _fail("ttc", f"time to collision {tmin:.2f} s with {pred.ids[j]} at "
+                     f"t={t[i]:.2f} s", cmin, tmin)
     onc = (ovx < 0.0) & ahead & in_left[:, None]
     if onc.any():
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -174,7 +176,7 @@ def _traffic(t: np.ndarray, x: np.ndarray, y: np.ndarray, vx: np.ndarray, hx: np
         i, j = divmod(int(ttm.argmin()), ttm.shape[1])
         if ttm[i, j] < cfg.margins.tau_onc - 0.05:
             return _fail("return_margin", f"{ttm[i, j]:.2f} s from meeting {pred.ids[j]} in "
-                         f"the left lane at t={t[i]:.2f} s", cmin)
+                         f"the left lane at t={t[i]:.2f} s", cmin, tmin)
     if overtaken:
         ids = set(overtaken)
         for k in [k for k, vid in enumerate(pred.ids) if vid in ids]:
@@ -186,5 +188,5 @@ def _traffic(t: np.ndarray, x: np.ndarray, y: np.ndarray, vx: np.ndarray, hx: np
             have = gap_x[m, k]
             if have < need * 0.98 - vf.tol_pos:
                 return _fail("cut_in", f"returns {have:.1f} m in front of {pred.ids[k]} "
-                             f"(needs {need:.1f} m) at t={t[m]:.2f} s", cmin)
-    return Verdict(True, "", "", cmin)
+                             f"(needs {need:.1f} m) at t={t[m]:.2f} s", cmin, tmin)
+    return Verdict(True, "", "", cmin, tmin)

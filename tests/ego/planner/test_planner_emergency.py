@@ -9,7 +9,7 @@ import pytest
 import ego.planner.orders as orders
 from ego.planner import PlannerConfig
 from ego.planner.corridor import lateral_clear_time
-from ego.types import EgoState
+from ego.types import EgoState, Trajectory
 
 # Mid-lane-change state from a braking-leader batch run (scenarios/batch_braking_leader.yaml):
 # the ego's left edge already 0.5 m into the left lane, moving out at 0.68 m/s, 16.5 m behind
@@ -87,7 +87,7 @@ def test_escape_beside_a_braking_leader_goes_on_into_the_free_left_lane(monkeypa
     # with no abort that verifies (here: none at all), the emergency plan goes on past the
     # leader into the free left lane, giving up only the time-to-collision bound
     import ego.planner.planner as P
-    monkeypatch.setattr(P, "abort_plan", lambda *a, **k: (None, "unverified", "no abort candidate"))
+    monkeypatch.setattr(P, "abort_plan", lambda *a, **k: (None, "unverified", "no abort candidate", -np.inf))
     t0 = 9.5
     r = C.planner().plan(t0, EGO, C.snapshot(t0, [LEAD, ONC]), None)
     assert r.accepted and r.status == "emergency", r.reason
@@ -103,11 +103,15 @@ def test_escape_beside_a_braking_leader_goes_on_into_the_free_left_lane(monkeypa
 
 def test_without_the_escape_gap_the_qp_has_no_plan(monkeypatch):
     """The nominal approach gap (m_lon + tau_f dv, 12 m) is already behind the ego: no QP plan
-    exists, and only the abort is left. The escape gap is what lets the QP find the escape."""
+    exists, and only the abort is left. The escape gap is what lets the QP find the escape.
+    (Here braking back behind the leader verifies too, and would come first: the aborts are
+    left out to see the QP alone.)"""
+    import ego.planner.planner as P
+    monkeypatch.setattr(P, "abort_plan", lambda *a, **k: (None, "unverified", "no abort candidate", -np.inf))
     cfg = PlannerConfig.from_flat(accel_prediction_time=1.0)
     t0 = 9.5
     r = C.planner(cfg).plan(t0, EGO, C.snapshot(t0, [LEAD, ONC]), None)
-    assert r.accepted and r.order == "L1/O0/A0", r.reason
+    assert r.accepted and r.status == "emergency" and r.order == "L1/O0/A0", r.reason
     monkeypatch.setattr(orders, "escape_gap", lambda *a, **k: None)
     r = C.planner(cfg).plan(t0, EGO, C.snapshot(t0, [LEAD, ONC]), None)
     assert r.order != "L1/O0/A0", r.reason
@@ -127,3 +131,65 @@ def test_abort_starts_from_the_lateral_motion_of_the_ego():
     bad = C.limit_violations(tr, cfg, 25.0, ay_max=cfg.fallback.abort_ay_max)
     assert bad["ay"] <= cfg.verify.tol_accel and bad["ax"] <= cfg.verify.tol_accel, bad
     assert tr.y[-1] == pytest.approx(-1.75, abs=1e-6)
+
+
+def test_an_abort_brakes_behind_a_leader_that_keeps_braking():
+    """Found by `cosim search scenarios/search_braking_leader.yaml` (seed 1, its worst run): the
+    leader brakes (2.61 m/s^2, 16.1 -> 6.1 m/s) just as the ego's left edge crosses the lane
+    line, 27 m behind it. Braking back into the lane is the way out; the aborts used to brake
+    only to 2 m/s below the leader's present speed, so each of them met the still braking
+    leader, and the emergency plan went on past it at a time to collision of 0.5 s. The abort
+    brakes below the leader's predicted speed and stays behind it, keeping `ttc_min` against
+    the leader's true motion over the next two replan periods (the plan holds a speed the
+    prediction's 2 s of braking gives; later calls see the leader slower)."""
+    ego = EgoState(268.55, -0.943, 0.0131, 20.58, -0.026, -0.048)
+    a, v0, v1 = 2.609, 16.087, 6.084
+    lead = dict(id="lead", x=295.82, y=-1.75, vx=v0, ax=-a)
+    t0 = 8.0
+    r = C.planner().plan(t0, ego, C.snapshot(t0, [lead, C.oncoming(1389.0)]), None)
+    assert r.accepted and r.status == "abort" and "brake" in r.reason, r.reason
+    tr = r.trajectory
+    tr = Trajectory(*(getattr(tr, k)[tr.t <= t0 + 4.0] for k in ("t", "x", "y", "vx", "vy", "ax")))
+    tau = tr.t - t0
+    tb = np.minimum(tau, (v0 - v1) / a)
+    xl = lead["x"] + v0 * tb - 0.5 * a * tb ** 2 + v1 * (tau - tb)     # the leader's true motion
+    assert (xl - tr.x).min() > C.HALF + PlannerConfig().margins.m_lon   # behind it, with m_lon
+    gap = xl - tr.x - C.HALF
+    vl = np.gradient(xl, tr.t)
+    closing = tr.vx - vl
+    assert (gap / np.where(closing > 0, closing, np.nan))[closing > 0].min() >= \
+        PlannerConfig().margins.ttc_min
+    assert r.trajectory.y[-1] == pytest.approx(-1.75, abs=1e-6)
+
+
+def test_with_no_plan_that_keeps_ttc_min_the_larger_time_to_collision_is_taken(monkeypatch):
+    """Found by the search's seed 5 (bench/search_vs_random.py): a leader braking at 5.6 m/s^2,
+    harder than the ego may (4 m/s^2), as the ego pulls out 20 m behind it, and an oncoming car
+    430 m ahead. Neither the QP nor an abort keeps `ttc_min`; an abort that brakes and waits in
+    the left lane keeps a larger time to collision than the emergency QP plan, which goes on
+    past the leader, and is taken. Both are checked against the leader's true motion."""
+    import ego.planner.planner as P
+    ego = EgoState(242.71, -0.700, 0.0355, 24.725, -0.017, 0.016)
+    a, v0, v1 = 5.634, 16.718, 7.194
+    lead = dict(id="lead", x=267.94, y=-1.75, vx=v0, ax=-a)
+    t0 = 6.35
+    cars = [lead, C.oncoming(675.77)]
+
+    def true_ttc(tr):
+        tau = tr.t - t0
+        tb = np.minimum(tau, (v0 - v1) / a)
+        xl = lead["x"] + v0 * tb - 0.5 * a * tb ** 2 + v1 * (tau - tb)
+        vl = v0 - a * tb
+        shared = tr.y - 0.5 * C.EGO_WIDTH < lead["y"] + 0.9
+        gap = np.abs(xl - tr.x) - C.HALF
+        closing = np.where(xl > tr.x, tr.vx - vl, vl - tr.vx)
+        ok = shared & (closing > 0) & (gap > 0) & (tau <= 4.0)
+        return float((gap[ok] / closing[ok]).min()) if ok.any() else np.inf
+
+    r = C.planner().plan(t0, ego, C.snapshot(t0, cars), None)
+    assert r.accepted and r.status == "abort" and r.reason.endswith("emergency)"), r.reason
+    chosen = true_ttc(r.trajectory)
+    monkeypatch.setattr(P, "abort_plan", lambda *a, **k: (None, "unverified", "no abort candidate", -np.inf))
+    q = C.planner().plan(t0, ego, C.snapshot(t0, cars), None)
+    assert q.accepted and q.status == "emergency", q.reason
+    assert chosen > true_ttc(q.trajectory) + 0.2

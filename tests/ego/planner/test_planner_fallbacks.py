@@ -141,3 +141,23 @@ def test_an_abort_behind_an_accelerating_leader_comes_back_in_with_a_margin(onco
     back = tr.y + 0.5 * C.EGO_WIDTH <= 0.0
     xo = oncoming_x - 20.0 * (tr.t - t0)
     assert np.all(xo[~back] - tr.x[~back] > C.HALF)    # out of the left lane before the car
+
+
+def test_an_abort_move_keeps_the_heading_limit_at_the_speed_it_is_made_at():
+    """A lateral move while braking hard (24 -> 4 m/s at 4 m/s^2), started moving left at
+    0.87 m/s and going back right: the heading limit holds at the ego's speed along the move
+    (finite differences of the path against the profile's own speed), and the move is a few
+    seconds long. The limit used to be taken at the profile's lowest speed with the starting
+    lateral speed allowed throughout: no move length kept it, and the last one tried (90 s,
+    at 2.5 m/s lateral speed) was returned."""
+    from ego.planner.fallback import lateral_move
+    cfg = PlannerConfig()
+    tg = np.arange(0.0, 30.0 + 0.025, 0.05)
+    speed = np.maximum(24.0 - 4.0 * tg, 4.0)                  # m/s
+    y, vy, T = lateral_move(tg, -0.57, 0.87, 0.35, -1.75, 0.0, speed, cfg)
+    assert T < 10.0
+    assert y[0] == pytest.approx(-0.57) and y[-1] == pytest.approx(-1.75)
+    heading = np.abs(np.gradient(y, tg)) / speed
+    during = (tg > 0.5) & (tg < T)                            # past the starting allowance
+    assert heading[during].max() <= cfg.limits.tan_heading
+    assert np.abs(vy).max() <= max(0.87, cfg.limits.vy_max)
