@@ -1,11 +1,11 @@
 # A column of three (scenarios/platoon.yaml): where the vehicles are, how long the truck is, how
-# dense the oncoming stream; the planner with its defaults, with 30 s allowed in the left lane,
-# and with 2000 m of sight as well, beside SUMO's own driver, all on the same draws and seed
-# (paired). SUMO's driver ignores the planner's settings: its four rows are the same runs.
+# dense the oncoming stream; each point run with four variants on the same draws and seed
+# (paired): the planner with its defaults, with 30 s allowed in the left lane, and with 2000 m
+# of sight as well, and SUMO's own driver.
 #   cosim batch scenarios/batch_platoon.yaml --out runs/platoon
 #   cosim report runs/platoon --columns runs,success_rate,collision_rate,min_ttc_s_p05,...
 scenario: platoon.yaml
-runs: 40                  # points, x 2 drivers x 2 x 2 planner settings
+runs: 40                  # points, x 4 variants
 seed: 5
 sampling: lhs
 vary:
@@ -14,8 +14,8 @@ vary:
   traffic.p3.x: {uniform: [255, 300]}        # m
   traffic.p2.length: {uniform: [7, 18]}      # m, the truck
   flows.oncoming.rate: {uniform: [50, 400]}  # veh/h
-  ego.driver: {choice: [planner, sumo]}
-  planner.max_time_in_left: {choice: [15, 30]}       # s (15: the default)
-  planner.detection_range: {choice: [1000, 2000]}    # m (1000: the default)
-pair_by: [ego.driver, planner.max_time_in_left, planner.detection_range]
-group_by: [ego.driver, planner.max_time_in_left, planner.detection_range]
+variants:
+  defaults: {}                                             # 15 s in the left lane, 1000 m
+  30 s in the left lane: {planner.max_time_in_left: 30}
+  30 s and 2000 m: {planner.max_time_in_left: 30, planner.detection_range: 2000}
+  SUMO's driver: {ego.driver: sumo}

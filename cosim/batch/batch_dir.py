@@ -114,6 +114,7 @@ def start_meta(batch: Batch, engine: dict, run_timeout: float | None, previous: 
         "group_by": batch.group_by,
         "pair_by": batch.pair_by,
         "pair_size": batch.pair_size,
+        "variants": batch.variants,
         "project_version": project_version(),
         **source_revision(),                  # git_commit, git_dirty (cosim/provenance.py)
         "sumo_version": sumo_version(),

@@ -41,6 +41,7 @@ MAX_RUNS = 100_000          # runs of one batch (each is planned, written and jo
 MAX_VALUES = 100_000        # listed values of one range
 # paths the batch sets itself, per run
 RESERVED_PATHS = {"simulation.seed": "each run's seed is derived from the batch `seed`; vary that instead"}
+VARIANT = "variant"     # the runs table's column of a batch with `variants`: the variant's name
 
 
 # ---------------------------------------------------------------------------------- paths
@@ -137,6 +138,7 @@ class _BatchModel(BaseModel):
     group_by: list[StrictStr] = Field(default_factory=list)
     pair_by: list[StrictStr] = Field(default_factory=list)
     paired: list[StrictStr] = Field(default_factory=list)
+    variants: dict[StrictStr, dict[StrictStr, Any]] | None = None
     name: StrictStr | None = None
     description: StrictStr | None = None
 
@@ -158,6 +160,7 @@ class Batch:
     pair_by: list[str] = field(default_factory=list)
     pair_size: int = 1              # runs per sampled point: the combinations of paired values
     paired: list[str] = field(default_factory=list)   # grid runs differing only in these share a seed
+    variants: dict[str, dict] = field(default_factory=dict)   # name -> {path: value}, file order
 
     @property
     def points(self) -> int:
@@ -176,6 +179,8 @@ class Batch:
             what["runs"] = self.runs
         if self.paired:
             what["paired"] = self.paired
+        if self.variants:
+            what["variants"] = self.variants
         blob = json.dumps(what, sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
@@ -351,22 +356,73 @@ def load_batch(path: str | Path,
     problems += pair_problems(m.pair_by, m.vary, dists, src)
     runs, more = _run_count(m, {p: d for p, d in dists.items() if p not in m.pair_by}, src)
     problems += more
-    pair_size = math.prod(dists[p].count() or 1 for p in m.pair_by if p in dists)
+    pair_by, group_by, variants = list(m.pair_by), list(m.group_by), dict(m.variants or {})
+    if m.variants is not None:
+        problems += _variant_problems(m, base, scenario_path, parse, src)
+        # a paired design over the variants' names: each point once per variant (its values
+        # set in plan.plan_run), on the same draws and seed
+        dists = {VARIANT: Discrete(tuple(variants), "choice"), **dists}
+        pair_by, group_by = [VARIANT], group_by or [VARIANT]
+    pair_size = math.prod(dists[p].count() or 1 for p in pair_by if p in dists)
     if runs * pair_size > MAX_RUNS and not more:
         problems.append(f"{src}: runs: {runs} points x {pair_size} paired values = "
                         f"{runs * pair_size} runs, more than the {MAX_RUNS} a batch may have")
     for i, g in enumerate(m.group_by):
-        if g not in m.vary:
+        if g not in m.vary and not (g == VARIANT and m.variants is not None):
             problems.append(f"{src}: group_by[{i}]: {g!r} is not a varied path"
-                            + (f" (varied: {', '.join(m.vary)})" if m.vary else " (nothing is varied)"))
+                            + (f" (varied: {', '.join(m.vary)})" if m.vary else " (nothing is varied)")
+                            + (f" (or {VARIANT!r}, with variants)" if m.variants is not None else ""))
     problems += paired_problems(m.paired, m.pair_by, m.sampling, m.vary, src)
     if problems:
         raise InputError(problems)
     name = m.name or path.stem
     return Batch(path=path, raw=raw, scenario_path=scenario_path, base=base,
                  runs=runs * pair_size, seed=m.seed, sampling=m.sampling, vary=dists,
-                 group_by=list(m.group_by), name=name, pair_by=list(m.pair_by),
-                 pair_size=pair_size, paired=list(m.paired))
+                 group_by=group_by, name=name, pair_by=pair_by,
+                 pair_size=pair_size, paired=list(m.paired), variants=variants)
+
+
+def _variant_problems(m: _BatchModel, base: dict, scenario_path: Path,
+                      parse: Callable[[dict, str], Any], src: str) -> list[str]:
+    """The problems of `variants`: named sets of {path: value} that each sampled point is run
+    with (docs/formats.md "Variants"); each path addresses the base scenario, is not varied, and
+    the base scenario with a variant's values is valid."""
+    variants = m.variants or {}
+    out: list[str] = []
+    if not variants:
+        out.append(f"{src}: variants: lists no variant; give at least one, e.g. "
+                   f"{{default: {{}}, longer_stay: {{planner.max_time_in_left: 30}}}}")
+    if m.pair_by or m.paired:
+        key = "pair_by" if m.pair_by else "paired"
+        out.append(f"{src}: variants and {key}: choose one (variants pair the runs of each "
+                   f"point by named sets of values; vary the paths of {key} inside them)")
+    for name, values in variants.items():
+        where = f"{src}: variants[{name}]"
+        if not name.strip():
+            out.append(f"{src}: variants: a variant's name is empty")
+        bad = False
+        for p in values:
+            if p in RESERVED_PATHS:
+                out.append(f"{where}.{p}: cannot be set: {RESERVED_PATHS[p]}")
+                bad = True
+            elif p in m.vary:
+                out.append(f"{where}.{p}: is varied too (vary[{p}]); set it in vary or in the "
+                           f"variants, not both")
+                bad = True
+            else:
+                try:
+                    _walk(base, p)
+                except PathError as e:
+                    out.append(f"{where}.{p}: addresses nothing in the base scenario "
+                               f"{scenario_path} ({e.args[0]})")
+                    bad = True
+        if bad:
+            continue
+        try:
+            parse(with_values(base, values), f"{scenario_path} with variant {name}")
+        except InputError as e:
+            out += [f"{where}: the base scenario with it is invalid"] + e.problems
+    return out
 
 
 def _distributions(vary: dict[str, Any], base: dict, scenario_path: Path,

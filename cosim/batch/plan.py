@@ -13,7 +13,7 @@ import yaml
 
 from ..errors import InputError
 from ..outputs import atomic_write_text
-from .batch_file import Batch, with_values
+from .batch_file import VARIANT, Batch, with_values
 from .sampling import design, grid_size, run_seed
 
 SCENARIO_DIR = "scenarios"
@@ -84,7 +84,11 @@ def plan_run(batch: Batch, i: int, vals: dict, out_dir: Path | None,
     `run_seed(batch.seed, i)`), its resolved scenario (as `cosim run` of its file reads it back)
     written to DIR/scenarios/run_XXXXX.yaml under a comment `what` and the values, and validated."""
     seed = run_seed(batch.seed, i) if seed is None else seed
-    data = with_values(batch.base, vals)
+    over = vals
+    if batch.variants and VARIANT in vals:
+        # a variant's name stands for its values (docs/formats.md "Variants")
+        over = {p: v for p, v in vals.items() if p != VARIANT} | batch.variants[vals[VARIANT]]
+    data = with_values(batch.base, over)
     data.setdefault("simulation", {})
     if isinstance(data["simulation"], dict):
         data["simulation"]["seed"] = seed

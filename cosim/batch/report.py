@@ -16,7 +16,7 @@ from ..keys import SUMMARY_KEYS
 from ..outputs import atomic_write
 from .journal import read_journal
 from .paired import paired_of_batch
-from .tables import COMPARE_COLUMN, binned, read_runs, runs_table, side_by_side, summarise
+from .tables import COMPARE_COLUMN, binned, in_variant_order, read_runs, runs_table, side_by_side, summarise
 
 REPORT_FORMATS = ("markdown", "csv", "latex", "json", "parquet")
 DEFAULT_BINS = 8        # a continuous --by without --bins: this many equal-width intervals
@@ -86,7 +86,7 @@ def _report(df: pd.DataFrame, meta: dict, d: Path, by: list[str] | None, bins: i
                 note(f"{b}: {df[b].nunique()} distinct values, grouped into {n} equal-width "
                      f"intervals (--bins N for another number, --bins 0 for one group per value)")
             df = df.assign(**{b: col})
-    return summarise(df, by, bin_continuous=False)
+    return summarise(in_variant_order(df, meta.get("variants")), by, bin_continuous=False)
 
 
 def _write(table: pd.DataFrame, fmt: str, columns: list[str] | None, by: list[str],

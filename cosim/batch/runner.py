@@ -108,11 +108,11 @@ def _finish(out: Path, batch: Batch, meta: dict, rows: Rows, interrupted: bool,
     not raised: the original error is the one to report, and the journal keeps every row that
     was recorded before it."""
     from .paired import paired_of_batch
-    from .tables import COMPARE_COLUMN, summarise, write_paired, write_runs, write_summary
+    from .tables import COMPARE_COLUMN, in_variant_order, summarise, write_paired, write_runs, write_summary
 
     rows.close()
     table = rows.table()
-    summary = summarise(table, batch.group_by)
+    summary = summarise(in_variant_order(table, batch.variants), batch.group_by)
     try:
         write_runs(table, out)
         write_summary(summary, out, batch.pair_by[0] if len(batch.pair_by) == 1 else COMPARE_COLUMN)

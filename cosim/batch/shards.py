@@ -175,11 +175,11 @@ def write_tables(out: Path, rows: dict[int, dict], meta: dict) -> Any:
     """runs, summary, comparison and paired tables of a merged batch, as the batch writes them;
     returns the summary."""
     from .paired import paired_of_batch
-    from .tables import COMPARE_COLUMN, runs_table, summarise, write_paired, write_runs, write_summary
+    from .tables import COMPARE_COLUMN, in_variant_order, runs_table, summarise, write_paired, write_runs, write_summary
 
     table = runs_table(rows.values(), meta.get("varied", []))
     pair_by = list(meta.get("pair_by") or [])
-    summary = summarise(table, meta.get("group_by") or [])
+    summary = summarise(in_variant_order(table, meta.get("variants")), meta.get("group_by") or [])
     write_runs(table, out)
     write_summary(summary, out, pair_by[0] if len(pair_by) == 1 else COMPARE_COLUMN)
     write_paired(paired_of_batch(table, meta), out)

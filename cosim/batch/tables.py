@@ -201,6 +201,18 @@ def binned(s: pd.Series, max_levels: int = MAX_GROUP_LEVELS, bins: int = GROUP_B
     return cut.cat.rename_categories(labels)
 
 
+def in_variant_order(df: pd.DataFrame, variants: Iterable[str] | None) -> pd.DataFrame:
+    """The runs table with its `variant` column ordered as the batch file lists the variants
+    (docs/formats.md "Variants"), so that summaries and comparisons follow the file, not the
+    alphabet; unchanged without variants."""
+    from .batch_file import VARIANT
+
+    if not variants or VARIANT not in df.columns:
+        return df
+    names = list(variants)
+    return df.assign(**{VARIANT: pd.Categorical(df[VARIANT].astype(str), categories=names, ordered=True)})
+
+
 def summarise(df: pd.DataFrame, by: Sequence[str] = (), bin_continuous: bool = True) -> pd.DataFrame:
     """Per-group summary: the group columns, then SUMMARY_COLUMNS, then extras (errors, outcome
     counts n_<outcome>, mean_min_gap_m, plan_ms_max, mean_wall_time_s). No `by`: one row.

@@ -109,6 +109,10 @@ def _search_problems(raw: dict, src: str) -> tuple[_SearchModel | None, list[str
     if "pair_by" in raw:
         problems.append(f"{src}: pair_by: a search chooses each run's values itself, it has no sampled "
                         f"points to pair; remove pair_by")
+    if "variants" in raw:
+        problems.append(f"{src}: variants: a search drives one configuration towards its worst "
+                        f"cases; search each variant with a file of its own (its values set in "
+                        f"the base scenario), or compare them with a batch")
     if "runs" not in raw:
         problems.append(f"{src}: runs: required: the search's budget, how many runs it may make")
     if problems:
