@@ -31,6 +31,9 @@ class CruiseConfig(Group):
     a_max: float = setting(2.0, "m/s²", "strongest acceleration the controller asks for", gt=0)
     jerk_max: float = setting(5.0, "m/s³", "rate limit of the acceleration command (comfort; a "
                               "large value disables it)", gt=0)
+    abort_jerk_max: float = setting(10.0, "m/s³", "rate limit of the acceleration command while the "
+                                    "ego follows an abort or emergency plan (a manoeuvre away from "
+                                    "a collision, not comfort driving)", gt=0)
 
 
 @dataclass(frozen=True, slots=True)

@@ -116,12 +116,14 @@ class CruiseControl:
             self.pid.integral = min(self.pid.integral, 0.0)
         self._prev = accel
 
-    def update(self, v_des: float, vx: float, dt: float, a_ff: float = 0.0) -> float:
-        """Acc (m/s^2) to track v_des (m/s) from the speed vx (m/s); a_ff: feed-forward."""
+    def update(self, v_des: float, vx: float, dt: float, a_ff: float = 0.0,
+               abort: bool = False) -> float:
+        """Acc (m/s^2) to track v_des (m/s) from the speed vx (m/s); a_ff: feed-forward;
+        `abort`: the reference is an abort or emergency plan (jerk limit `abort_jerk_max`)."""
         if self._prev is None:
             lo = hi = None
         else:
-            dj = self.cfg.jerk_max * dt
+            dj = (self.cfg.abort_jerk_max if abort else self.cfg.jerk_max) * dt
             lo = self._prev - dj
             hi = self._prev + dj
         a = self.pid.update(v_des, vx, dt, a_ff, lo, hi)

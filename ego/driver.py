@@ -217,6 +217,7 @@ class EgoDriver:
 
         self.plans: list[PlanResult] = []
         self._ref: _Reference | None = None
+        self._ref_abort = False               # the reference is an abort or emergency plan
         self._prediction = None               # what the tracked plan was verified against
         self._next_plan: float | None = None  # None: plan at the first step
         self.mode = "cruise"
@@ -265,6 +266,8 @@ class EgoDriver:
                 log.warning("planner accepted a plan without trajectory at t=%.3f; ignored", t)
             else:
                 self._ref = _Reference(res.trajectory, self.params.length, self.params.width)
+                if res.status != "kept_previous":       # a kept abort is still an abort
+                    self._ref_abort = res.status in ("abort", "emergency")
                 self._prediction = res.prediction
         elif res.drop_previous:
             # the planner re-checked the reference being tracked and found it unsafe now:
@@ -326,7 +329,7 @@ class EgoDriver:
             v_des = math.hypot(vx_r, vy_r) + x_corr
             if v_des < 0.0:
                 v_des = 0.0
-            accel = self.cruise.update(v_des, state.vx, dt, ax_r)
+            accel = self.cruise.update(v_des, state.vx, dt, ax_r, self._ref_abort)
         else:
             leader = find_leader(state, traffic, self.road, self.params, cfg.acc.detect_range,
                                  self.lane, ego_box[0])

@@ -282,3 +282,41 @@ def test_beta_and_gamma_exposed_for_logging():
         assert d.gamma == pytest.approx(s.psi + beta(cmd.steer, P))
         s = step(s, cmd.accel, cmd.steer, DT, P)
     assert abs(cmd.steer) > 0.0 and cmd.gamma_ref > 0.0
+
+
+def _braking_in_the_left_lane(t0: float, x0: float, t_end: float = 10.0) -> Trajectory:
+    """From t0 at x0 in the left lane at 20 m/s, braking at 4 m/s^2 down to 10 m/s."""
+    t = np.arange(t0, t_end + 1e-9, 0.05)
+    u = t - t0
+    v = np.maximum(20.0 - 4.0 * u, 10.0)
+    x = x0 + np.where(u < 2.5, 20.0 * u - 2.0 * u ** 2, 12.5 + 10.0 * u)
+    return Trajectory(t, x, np.full_like(t, LEFT_Y), v, np.zeros_like(t), np.where(u < 2.5, -4.0, 0.0))
+
+
+@pytest.mark.parametrize("status, jerk", [("solved", 5.0), ("abort", 10.0), ("emergency", 10.0)])
+def test_an_abort_builds_up_its_braking_at_the_abort_jerk_limit(status, jerk):
+    """A plan that brakes at once, handed over at t = 1 s while the ego cruises in the left
+    lane: the cruise control's command changes at most at `jerk_max` (comfort), at
+    `abort_jerk_max` while the plan is an abort or an emergency plan, also once the planner
+    keeps it (`kept_previous` from t = 2 s; the braking ends at 3.5 s)."""
+    traj = _braking_in_the_left_lane(1.0, 20.0)
+    results = iter([PlanResult(0.0, "infeasible", False, 1.0, 5, reason="none yet"),
+                    PlanResult(1.0, status, True, 1.0, 5, trajectory=traj)]
+                   + [PlanResult(k, "kept_previous", True, 1.0, 0, trajectory=traj)
+                      for k in (2.0, 3.0, 4.0)])
+    fp = FakePlanner()
+    fp.plan = lambda t, ego, tr, prev: next(results)
+    d = make_driver(fp, replan_period=1.0, road=RoadGeometry("one_way", 3000.0, 3.5, 25.0))
+    log, _ = drive(d, EgoState(0, LEFT_Y, 0, 20, 0, 0), 4.5)
+    a = np.array([r[2].accel for r in log])
+    t = np.array([r[0] for r in log])
+    after = t >= 1.0 - 1e-9
+    assert {r[2].mode for r, k in zip(log, after, strict=True) if k} == {"overtake"}
+    assert abs(a[~after]).max() < 0.1                          # cruising before
+    rate = np.abs(np.diff(a)) / DT
+    assert rate.max() == pytest.approx(jerk, rel=1e-6)         # the limit binds
+    # the time the deceleration takes to build up to the plan's 4 m/s^2
+    t_built = t[int(np.argmax(a <= -3.9))] - 1.0
+    assert t_built == pytest.approx(3.9 / jerk, abs=2 * DT)
+    # kept since t = 2 s, the plan stops braking at 3.5 s: the release is as fast
+    assert rate[t[1:] > 3.5].max() == pytest.approx(jerk, rel=1e-6)
