@@ -75,7 +75,8 @@ def lateral_move(tg, y0, v0, a0, y1, t_start, speed, cfg):
     ay_lim = max(0.9 * cfg.fallback.abort_ay_max, abs(a0))   # m/s^2
     jy_lim = 0.9 * cfg.fallback.abort_jy_max                 # m/s^3
     allowance = abs(v0) * (1.0 - _TAU)                       # m/s, the present lateral speed
-    T, best = 2.0, (math.inf, 2.0)
+    T = 2.0
+    best: tuple = (math.inf, T, None)           # (worst ratio to a limit, T, coefficients)
     for _ in range(40):
         c = _quintic_coeffs(y0, v0, a0, y1, T)
         b = c * T ** _K                          # coefficients in tau = u / T
@@ -84,14 +85,12 @@ def lateral_move(tg, y0, v0, a0, y1, t_start, speed, cfg):
         vy_lim = np.maximum(np.minimum(vy_cap, tan_h * np.maximum(v_move, 1.0)), allowance)
         worst = max(float((np.abs(vy) / vy_lim).max()), float(np.abs(ay).max()) / ay_lim,
                     float(np.abs(jy).max()) / jy_lim)
-        if worst <= 1.0:
-            best = (worst, T)
-            break
         if worst < best[0]:
-            best = (worst, T)
+            best = (worst, T, c)
+        if worst <= 1.0:
+            break
         T *= 1.1
-    T = best[1]
-    c = _quintic_coeffs(y0, v0, a0, y1, T)
+    _, T, c = best
     u = np.clip(tg - t_start, 0.0, T)
     y = np.polyval(c[::-1], u)
     vy = np.polyval((c[1:] * _K[1:])[::-1], u)
@@ -156,9 +155,10 @@ def abort_plan(t_abs: float, x0: float, y0: float, vx0: float, vy0: float, ay0: 
         else:
             xl = leader[0] + leader[1] * tg
     ax_min, ax_max = cfg.limits.ax_min, cfg.limits.ax_max
-    options = tuple((ax_min * f, "brake", vb) for vb in backs for f in (0.5, 0.75, 0.95)) + (
-        (ax_max * 0.95, "complete", v_max),) + tuple((ax_min * 0.75, "evade", vb) for vb in backs) + (
-        (0.0, "now", vx0),)
+    options = [(ax_min * f, "brake", vb) for vb in backs for f in (0.5, 0.75, 0.95)]
+    options.append((ax_max * 0.95, "complete", v_max))
+    options += [(ax_min * 0.75, "evade", vb) for vb in backs]
+    options.append((0.0, "now", vx0))
     common = dict(left_time_left=np.inf, ay_max=cfg.fallback.abort_ay_max)
     m_lon = cfg.margins.m_lon
 
